@@ -1,0 +1,28 @@
+cmake_minimum_required(VERSION 3.25)
+project(spmtrack VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(SPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(SPM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Version.cmake)
+
+add_subdirectory(libsim)
+add_subdirectory(libident)
+add_subdirectory(libdesign)
+add_subdirectory(pipelines)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,52 @@
+# spmtrack front door. `make reproduce` (= `make`): set-up, build, every study, reports.
+# `make test`: set-up, build, ctest. See README.md.
+SHELL := /bin/bash
+BUILD_DIR ?= build
+JOBS ?= $(shell nproc)
+BIN := $(BUILD_DIR)/bin
+RESULTS := results
+CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
+
+# Debian packages the build needs (GoogleTest and Google Benchmark included for fresh machines).
+APT_PACKAGES := cmake g++ make pkg-config git libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev \
+  libsundials-dev libopencv-dev libfftw3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev \
+  libfmt-dev libmatio-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev
+
+.PHONY: all reproduce setup build test bench reports studies clean clean-results test-asan
+
+all: reproduce
+
+setup:
+	@bash scripts/setup.sh $(APT_PACKAGES)
+
+$(BUILD_DIR)/CMakeCache.txt: | setup
+	cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS)
+
+build: setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# Stage executables come from the build; studies depend on them (rebuilt only when sources change).
+SOURCES := $(shell find libsim libident libdesign pipelines cmake -name '*.cpp' -o -name '*.h' -o -name '*.cmake' -o -name CMakeLists.txt 2>/dev/null) CMakeLists.txt
+$(BIN)/spm-%: $(SOURCES) | setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target spm-$*
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BIN)/spm_bench
+
+test-asan: setup
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPM_SANITIZE=ON
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ctest --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD_DIR) build-asan
+
+clean-results:
+	rm -rf $(RESULTS)
+
+include studies/studies.mk
+
+reproduce: build studies reports

@@ -1,0 +1,64 @@
+#pragma once
+// Input delay of a sampled system: removal from an FRF, or estimation from the phase slope.
+#include <string>
+
+#include "spm/ident/frf.h"
+
+namespace spm::ident {
+
+/// G(e^{jw ts}) e^{+j w ts n_d} at each point: removes n_d samples of pure delay (Braker & Pao,
+/// Sec. II-B: "this amount of delay is first removed from the experimental frequency response").
+/// Preconditions: ts_s > 0 finite, delay_samples >= 0. Throws InputError otherwise.
+FrfData RemoveDelay(const FrfData& data, double ts_s, int delay_samples);
+
+/// The inverse: multiplies by e^{-j w ts n_d}. Same preconditions.
+FrfData AddDelay(const FrfData& data, double ts_s, int delay_samples);
+
+/// How the delay is obtained.
+struct DelayOptions {
+  std::string mode = "known";       ///< "known": remove delay_samples; "estimate": from phase slope
+  int delay_samples = 9;            ///< known delay in samples (>= 0); Braker & Pao: n_d = 9 at 25 kHz
+  double estimate_min_freq_frac = 0.5;  ///< estimate: band starts at this fraction of the highest frequency, (0, 1)
+  int model_delay_samples = 1;      ///< estimate: samples of phase slope left to the model (a strictly proper
+                                    ///< discrete model carries one), subtracted before rounding, >= 0
+
+  /// Throws InputError("Violated constraint: ...").
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("mode", mode, "", "\"known\" (remove delay_samples) or \"estimate\" (phase slope)");
+    v("delay_samples", delay_samples, "samples", "known input delay n_d, >= 0");
+    v("estimate_min_freq_frac", estimate_min_freq_frac, "",
+      "phase-slope band starts at this fraction of the highest frequency, (0, 1)");
+    v("model_delay_samples", model_delay_samples, "samples",
+      "phase slope left to the model (1 for a strictly proper model), subtracted before rounding");
+  }
+};
+
+/// Least-squares fit of the unwrapped phase on the band [frac * f_max, f_max]:
+/// phase(w) = phi0 - w ts tau, tau in samples (unrounded).
+struct PhaseSlopeFit {
+  double slope_samples = 0.0;   ///< tau, total linear-phase delay in samples
+  double intercept_rad = 0.0;   ///< phi0
+  double rms_residual_rad = 0.0;
+  int points = 0;
+};
+
+/// Fits the phase slope (see PhaseSlopeFit). Needs >= 2 points in the band with f > 0.
+/// Throws InputError (ts_s, frac, too few points).
+PhaseSlopeFit FitPhaseSlope(const FrfData& data, double ts_s, double min_freq_frac);
+
+/// What HandleDelay did.
+struct DelayResult {
+  FrfData frf;                  ///< the FRF with the delay removed
+  int delay_samples = 0;        ///< n_d removed
+  bool estimated = false;       ///< true: n_d = round(slope - model_delay_samples), clamped at >= 0
+  PhaseSlopeFit fit;            ///< filled when estimated
+};
+
+/// Removes the known delay (mode "known") or estimates and removes it (mode "estimate").
+/// Throws InputError for invalid options or data.
+DelayResult HandleDelay(const FrfData& data, double ts_s, const DelayOptions& options);
+
+}  // namespace spm::ident

@@ -1,0 +1,26 @@
+#pragma once
+// Measured or estimated frequency-response data of a SISO system (one complex point per
+// frequency), the common input of delay removal, ERA, refinement and validation.
+#include <Eigen/Dense>
+#include <string>
+
+namespace spm::ident {
+
+/// A SISO frequency response function sampled at increasing frequencies.
+struct FrfData {
+  Eigen::VectorXd freq_hz;      ///< frequencies in Hz, strictly increasing, >= 0, finite
+  Eigen::VectorXcd response;    ///< G(j 2 pi f) (output unit per input unit), one per frequency
+  Eigen::VectorXd coherence;    ///< magnitude-squared coherence in [0, 1], same size or empty
+  std::string source;           ///< where the data came from (file path or "estimated"), for messages
+};
+
+/// Checks an FRF: at least one point, equal sizes (coherence may be empty), finite values,
+/// frequencies >= 0 and strictly increasing (no duplicates), coherence in [0, 1].
+/// `where` prefixes the location in messages (defaults to data.source); the index is the
+/// 0-based point index. Throws spm::InputError(what, "<where> index <i>", value).
+void Validate(const FrfData& data, const std::string& where = "");
+
+/// The points of `data` with lo_hz <= freq_hz <= hi_hz (coherence subset too).
+FrfData Band(const FrfData& data, double lo_hz, double hi_hz);
+
+}  // namespace spm::ident

@@ -1,0 +1,64 @@
+#include "spm/ident/frf.h"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <vector>
+
+#include "spm/sim/errors.h"
+
+namespace spm::ident {
+
+void Validate(const FrfData& data, const std::string& where_in) {
+  const std::string where = where_in.empty() ? (data.source.empty() ? "frf" : data.source) : where_in;
+  const auto n = data.freq_hz.size();
+  if (n == 0) throw InputError("FRF has no points", where, "0 points");
+  if (data.response.size() != n) {
+    throw InputError("FRF response count differs from frequency count", where,
+                     fmt::format("{} responses, {} frequencies", data.response.size(), n));
+  }
+  if (data.coherence.size() != 0 && data.coherence.size() != n) {
+    throw InputError("FRF coherence count differs from frequency count", where,
+                     fmt::format("{} coherences, {} frequencies", data.coherence.size(), n));
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string at = fmt::format("{} index {}", where, i);
+    const double f = data.freq_hz(i);
+    if (std::isnan(f)) throw InputError("NaN frequency", at, ErrorValue(f));
+    if (std::isinf(f)) throw InputError("infinite frequency", at, ErrorValue(f));
+    if (f < 0.0) throw InputError("negative frequency", at, ErrorValue(f));
+    if (i > 0 && f == data.freq_hz(i - 1)) throw InputError("duplicate frequency", at, ErrorValue(f));
+    if (i > 0 && f < data.freq_hz(i - 1)) {
+      throw InputError("frequencies not increasing", at,
+                       fmt::format("{} after {}", ErrorValue(f), ErrorValue(data.freq_hz(i - 1))));
+    }
+    const auto g = data.response(i);
+    if (std::isnan(g.real()) || std::isnan(g.imag())) throw InputError("NaN response", at, ErrorValue(g));
+    if (std::isinf(g.real()) || std::isinf(g.imag())) throw InputError("infinite response", at, ErrorValue(g));
+    if (data.coherence.size() != 0) {
+      const double c = data.coherence(i);
+      if (std::isnan(c)) throw InputError("NaN coherence", at, ErrorValue(c));
+      if (!(c >= 0.0 && c <= 1.0)) throw InputError("coherence outside [0, 1]", at, ErrorValue(c));
+    }
+  }
+}
+
+FrfData Band(const FrfData& data, double lo_hz, double hi_hz) {
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < data.freq_hz.size(); ++i) {
+    if (data.freq_hz(i) >= lo_hz && data.freq_hz(i) <= hi_hz) keep.push_back(i);
+  }
+  FrfData out;
+  out.source = data.source;
+  const auto m = static_cast<Eigen::Index>(keep.size());
+  out.freq_hz.resize(m);
+  out.response.resize(m);
+  if (data.coherence.size() != 0) out.coherence.resize(m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    out.freq_hz(k) = data.freq_hz(keep[k]);
+    out.response(k) = data.response(keep[k]);
+    if (data.coherence.size() != 0) out.coherence(k) = data.coherence(keep[k]);
+  }
+  return out;
+}
+
+}  // namespace spm::ident

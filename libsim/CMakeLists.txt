@@ -1,0 +1,8 @@
+# libsim: LTI models, discretization, frequency response, simulation (incl. CVODE), actuator nonlinearities.
+file(GLOB_RECURSE SPM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(spm_sim STATIC ${SPM_SIM_SOURCES})
+target_include_directories(spm_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(spm_sim PUBLIC Eigen3::Eigen fmt::fmt
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial
+  # dense direct linear solver of ContinuousSimulator (SUNLinSol_Dense, SUNDenseMatrix)
+  SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)

@@ -1,0 +1,94 @@
+#pragma once
+// Continuous-time simulation of a linear plant driven through actuator nonlinearities, with
+// SUNDIALS CVODE (BDF, dense direct linear solver).
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "spm/sim/actuators.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/state_space.h"
+
+namespace spm::sim {
+
+/// Options of ContinuousSimulator (CVODE tolerances and limits).
+struct ContinuousSimulatorOptions {
+  double rel_tol = 1e-8;            ///< CVODE relative tolerance, in [1e-14, 1e-2]
+  double abs_tol = 1e-10;           ///< CVODE absolute tolerance (every state), in the state unit, > 0
+  int max_steps_per_sample = 20000; ///< CVODE steps allowed within one sample interval (mxstep), >= 1
+  int max_order = 5;                ///< largest BDF order, 1..5
+  double rest_input_v = 0.0;        ///< the command held before t = 0 (actuator rest state), V, finite
+
+  void Validate() const {
+    Require(rel_tol >= 1e-14 && rel_tol <= 1e-2, "ContinuousSimulatorOptions::rel_tol", rel_tol,
+            "1e-14 <= rel_tol <= 1e-2");
+    Require(abs_tol > 0.0 && std::isfinite(abs_tol), "ContinuousSimulatorOptions::abs_tol", abs_tol,
+            "abs_tol > 0, finite");
+    Require(max_steps_per_sample >= 1, "ContinuousSimulatorOptions::max_steps_per_sample",
+            max_steps_per_sample, "max_steps_per_sample >= 1");
+    Require(max_order >= 1 && max_order <= 5, "ContinuousSimulatorOptions::max_order", max_order,
+            "1 <= max_order <= 5");
+    Require(std::isfinite(rest_input_v), "ContinuousSimulatorOptions::rest_input_v", rest_input_v,
+            "finite");
+  }
+  template <class V>
+  void VisitFields(V&& v) {
+    v("rel_tol", rel_tol, "", "CVODE relative tolerance, [1e-14, 1e-2]");
+    v("abs_tol", abs_tol, "", "CVODE absolute tolerance on every state, > 0");
+    v("max_steps_per_sample", max_steps_per_sample, "", "CVODE steps allowed per sample interval, >= 1");
+    v("max_order", max_order, "", "largest BDF order, 1..5");
+    v("rest_input_v", rest_input_v, "V", "command held before t = 0 (actuator rest state)");
+  }
+};
+
+/// Outcome of the integration. kSolverFailure carries CVODE's own return flag.
+enum class SimulationStatus { kSuccess, kSolverFailure };
+
+/// Trajectories at the sample instants t_k = k ts_s, k = 0..N-1 (fewer rows on failure: the
+/// samples reached before it).
+struct ContinuousSimulationResult {
+  SimulationStatus status = SimulationStatus::kSuccess;
+  int solver_flag = 0;               ///< CVODE return flag of the failing call (0 = CV_SUCCESS)
+  std::string solver_flag_name;      ///< CVodeGetReturnFlagName of it ("CV_SUCCESS" on success)
+  int failed_interval = -1;          ///< k of the interval [t_k, t_k+1] that failed, -1 if none
+  long num_steps = 0;                ///< CVODE steps taken in total
+  Eigen::VectorXd t_s;               ///< N sample instants, s
+  Eigen::MatrixXd y;                 ///< N x p, y(t_k) = C x(t_k) + D v(t_k+)
+  Eigen::MatrixXd x;                 ///< N x n plant states x(t_k)
+  Eigen::MatrixXd v;                 ///< N x m actuator outputs v(t_k+) (after the edge)
+  Eigen::MatrixXd z;                 ///< N x (sum of actuator states) z(t_k+), channels in order
+  bool Ok() const { return status == SimulationStatus::kSuccess; }
+};
+
+/// Simulates x' = A x + B v, y = C x + D v with v_j = N_j[u_j](t) for a continuous plant
+/// (ts_s = 0; its time unit must be seconds), where N_j is a copy of the actuator for input j
+/// (or v = u without one) and u is given as samples held by zero-order hold at ts_s.
+/// At each sample edge t_k the actuators apply the input jump (Actuator::BeginInterval), CVODE
+/// is re-initialized (CVodeReInit: the right-hand side is discontinuous there) and integrates to
+/// the stop time t_k+1 (CVodeSetStopTime), BDF with SUNDenseMatrix / SUNLinSol_Dense and a
+/// difference-quotient Jacobian. The integrated state is [x; z] (z: actuator ODE states).
+/// Actuators start at rest for options.rest_input_v.
+class ContinuousSimulator {
+ public:
+  /// actuator may be null (v = u); it is cloned once per plant input.
+  /// Throws InputError for an invalid or discrete plant or invalid options.
+  explicit ContinuousSimulator(const StateSpace& plant, const Actuator* actuator = nullptr,
+                               const ContinuousSimulatorOptions& options = {});
+
+  /// Runs the simulation for u (N x m samples, finite), sample time ts_s (> 0, s), initial plant
+  /// state x0 (n entries, or empty for zero). CVODE integration failures are returned as
+  /// status kSolverFailure with CVODE's flag (never thrown); set-up failures of SUNDIALS (memory)
+  /// throw NumericalError. Throws InputError for bad sizes, ts_s or non-finite input.
+  ContinuousSimulationResult Simulate(const Eigen::MatrixXd& u, double ts_s,
+                                      const Eigen::VectorXd& x0 = Eigen::VectorXd());
+
+  int NumActuatorStates() const;
+
+ private:
+  StateSpace plant_;
+  std::vector<std::unique_ptr<Actuator>> actuators_;  // empty or one per input
+  ContinuousSimulatorOptions options_;
+};
+
+}  // namespace spm::sim

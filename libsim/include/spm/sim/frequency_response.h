@@ -1,0 +1,40 @@
+#pragma once
+// Frequency response over many frequencies (Hessenberg reduction once), margins and crossovers.
+#include <optional>
+#include "spm/sim/state_space.h"
+
+namespace spm::sim {
+
+/// G(jw) for a continuous model, or G(e^{jw ts}) e^{-jw ts n_d} for a discrete one, at each
+/// angular frequency w (rad per the model's time unit; rad/s for discrete models).
+/// A is reduced once to upper Hessenberg form H = Q^T A Q; each frequency then costs one
+/// O(n^2) Hessenberg solve. Returns one p x m complex matrix per frequency.
+/// Throws InputError when a frequency is not finite.
+std::vector<Eigen::MatrixXcd> FrequencyResponse(const StateSpace& sys, const Eigen::VectorXd& omega);
+
+/// SISO convenience: the (0,0) entry at each frequency. Throws InputError when not SISO.
+Eigen::VectorXcd FrequencyResponseSiso(const StateSpace& sys, const Eigen::VectorXd& omega);
+
+/// Phase of a frequency response, unwrapped along the grid, in degrees.
+Eigen::VectorXd UnwrappedPhaseDeg(const Eigen::VectorXcd& response);
+
+/// Classical loop margins of a SISO open loop L on a frequency grid (refined by bisection at
+/// each crossing on the model itself).
+struct Margins {
+  std::optional<double> gain_margin_db;           ///< at the first phase crossover (-180 deg)
+  std::optional<double> phase_crossover_rad;      ///< frequency of that crossover
+  std::optional<double> phase_margin_deg;         ///< at the first gain crossover (|L| = 1)
+  std::optional<double> gain_crossover_rad;       ///< frequency of that crossover
+};
+
+/// Margins of the SISO open loop `loop` over the grid `omega` (increasing, > 0).
+Margins ComputeMargins(const StateSpace& loop, const Eigen::VectorXd& omega);
+
+/// Frequencies in `omega` (refined by bisection) where the unwrapped phase of the SISO model
+/// crosses `phase_deg`. Used for theta_T crossings in the RC study.
+std::vector<double> PhaseCrossings(const StateSpace& sys, const Eigen::VectorXd& omega, double phase_deg);
+
+/// Logarithmically spaced grid of n points from lo to hi (both > 0, lo < hi, n >= 2).
+Eigen::VectorXd LogSpace(double lo, double hi, int n);
+
+}  // namespace spm::sim

@@ -1,0 +1,22 @@
+#pragma once
+// Interconnections of state-space models with sample-time checks.
+#include "spm/sim/state_space.h"
+
+namespace spm::sim {
+
+/// y = G2 (G1 u): state [x1; x2]. Sample times must match; input delays of discrete models are
+/// first appended as states (AppendDelayStates). Throws InputError on size/sample-time mismatch.
+StateSpace Series(const StateSpace& g1, const StateSpace& g2);
+
+/// y = G1 u + G2 u. Same checks as Series.
+StateSpace Parallel(const StateSpace& g1, const StateSpace& g2);
+
+/// Closed loop of G with H in the feedback path: y = G e, e = u - sign * H y with sign = +1 for
+/// negative feedback (default) and -1 for positive. Throws InputError when I + sign D_G D_H is
+/// singular (algebraic loop) or sizes/sample times mismatch.
+StateSpace Feedback(const StateSpace& g, const StateSpace& h, double sign = +1.0);
+
+/// Static gain as a state-space model with no states.
+StateSpace StaticGain(const Eigen::MatrixXd& K, double ts_s = 0.0);
+
+}  // namespace spm::sim

@@ -1,0 +1,54 @@
+#pragma once
+// Model specifications as they appear in study TOML files.
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "spm/sim/errors.h"
+#include "spm/sim/state_space.h"
+
+namespace spm::pipeline {
+
+/// A SISO model given by zeros, poles and gain: G(s) = gain prod(s - z) / prod(s - p).
+/// Units are the study's (the STM models: s in rad/ms, output angstrom per volt).
+struct ZpkSpec {
+  double gain = 1.0;                          ///< K in G = K prod(s - z)/prod(s - p), nonzero
+  std::vector<std::complex<double>> zeros;    ///< [re, im] pairs, conjugates complete
+  std::vector<std::complex<double>> poles;    ///< [re, im] pairs, conjugates complete, #poles >= #zeros
+  double ts_s = 0.0;                          ///< 0 = continuous
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("gain", gain, "", "K of the ZPK form, nonzero");
+    v("zeros", zeros, "", "zeros as [re, im] pairs");
+    v("poles", poles, "", "poles as [re, im] pairs");
+    v("ts_s", ts_s, "s", "sample time, 0 = continuous");
+  }
+  void Validate() const {
+    Require(gain != 0.0, "ZpkSpec::gain", gain, "gain != 0");
+    Require(zeros.size() <= poles.size(), "ZpkSpec::zeros", zeros.size(), "#zeros <= #poles (proper model)");
+    Require(ts_s >= 0.0, "ZpkSpec::ts_s", ts_s, "ts_s >= 0");
+  }
+  sim::Zpk ToZpk() const { return sim::Zpk{zeros, poles, gain, ts_s}; }
+};
+
+/// A logarithmic frequency grid.
+struct FrequencyGridSpec {
+  double w_min = 0.1;    ///< lowest angular frequency, rad per model time unit, > 0
+  double w_max = 1000;   ///< highest angular frequency, > w_min
+  int points = 1000;     ///< number of log-spaced points, >= 2
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("w_min", w_min, "rad per time unit", "lowest angular frequency, > 0");
+    v("w_max", w_max, "rad per time unit", "highest angular frequency, > w_min");
+    v("points", points, "", "number of log-spaced points, >= 2");
+  }
+  void Validate() const {
+    Require(w_min > 0.0, "FrequencyGridSpec::w_min", w_min, "w_min > 0");
+    Require(w_max > w_min, "FrequencyGridSpec::w_max", w_max, "w_max > w_min");
+    Require(points >= 2, "FrequencyGridSpec::points", points, "points >= 2");
+  }
+};
+
+}  // namespace spm::pipeline

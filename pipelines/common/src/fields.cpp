@@ -1,0 +1,29 @@
+#include "spm/pipeline/fields.h"
+
+namespace spm::pipeline {
+
+nlohmann::ordered_json FieldToJson(const FieldRef& f) {
+  switch (f.kind) {
+    case FieldKind::kDouble: return *static_cast<const double*>(f.ptr);
+    case FieldKind::kInt: return *static_cast<const int*>(f.ptr);
+    case FieldKind::kBool: return *static_cast<const bool*>(f.ptr);
+    case FieldKind::kString: return *static_cast<const std::string*>(f.ptr);
+    case FieldKind::kDoubleList: return *static_cast<const std::vector<double>*>(f.ptr);
+    case FieldKind::kIntList: return *static_cast<const std::vector<int>*>(f.ptr);
+    case FieldKind::kStringList: return *static_cast<const std::vector<std::string>*>(f.ptr);
+    case FieldKind::kComplexList: {
+      nlohmann::ordered_json out = nlohmann::ordered_json::array();
+      for (auto z : *static_cast<const std::vector<std::complex<double>>*>(f.ptr)) {
+        out.push_back({z.real(), z.imag()});
+      }
+      return out;
+    }
+    case FieldKind::kDoublePair: {
+      const auto& p = *static_cast<const std::array<double, 2>*>(f.ptr);
+      return nlohmann::ordered_json::array({p[0], p[1]});
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace spm::pipeline

@@ -1,0 +1,57 @@
+#include <cmath>
+#include <numbers>
+
+#include "preview_commands.h"
+#include "spm/pipeline/json_io.h"
+#include "spm/pipeline/model_spec.h"
+#include "spm/pipeline/output.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/frequency_response.h"
+
+namespace spm::preview_stage {
+
+void RunModel(const pipeline::CommonOptions& options) {
+  using pipeline::Json;
+  auto config = options.LoadConfig();
+  config.AllowFreeform("paper");
+  config.AllowFreeform("study");
+  pipeline::FrequencyGridSpec grid;
+  config.Bind("bode", grid);
+  std::vector<std::pair<std::string, pipeline::ZpkSpec>> axes;
+  for (const char* axis : {"x", "y"}) {
+    const std::string section = std::string("model.") + axis;
+    if (!config.HasSection(section)) continue;
+    pipeline::ZpkSpec spec;
+    config.Bind(section, spec);
+    axes.emplace_back(axis, spec);
+  }
+  config.CheckAllConsumed();
+  if (axes.empty()) throw InputError("no model given", "[model.x] or [model.y]", "none");
+
+  pipeline::OutputDir out(options.out_dir);
+  Json results = pipeline::StartResults("spm-preview model", config.Resolved());
+  const Eigen::VectorXd omega = sim::LogSpace(grid.w_min, grid.w_max, grid.points);
+  for (const auto& [axis, spec] : axes) {
+    const sim::StateSpace sys = sim::ZpkToStateSpace(spec.ToZpk());
+    Json r = Json::object();
+    r["model"] = pipeline::ModelToJson(sys);
+    r["poles_rad_per_ms"] = pipeline::ComplexListToJson(sim::Poles(sys));
+    r["zeros_rad_per_ms"] = pipeline::ComplexListToJson(sim::TransmissionZeros(sys));
+    r["dc_gain_angstrom_per_v"] = sim::DcGain(sys)(0, 0);
+    results["model"][axis] = r;
+
+    const Eigen::VectorXcd g = sim::FrequencyResponseSiso(sys, omega);
+    const Eigen::VectorXd phase = sim::UnwrappedPhaseDeg(g);
+    pipeline::CsvTable bode{{"omega_rad_per_ms", "freq_hz", "mag_db", "phase_deg"}, {{}, {}, {}, {}}};
+    for (Eigen::Index i = 0; i < omega.size(); ++i) {
+      bode.columns[0].push_back(omega(i));
+      bode.columns[1].push_back(omega(i) * 1000.0 / (2.0 * std::numbers::pi));  // rad/ms -> Hz
+      bode.columns[2].push_back(20.0 * std::log10(std::abs(g(i))));
+      bode.columns[3].push_back(phase(i));
+    }
+    out.AddCsv("bode_" + axis + ".csv", bode);
+  }
+  out.Commit(results);
+}
+
+}  // namespace spm::preview_stage

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs the Debian packages named on the command line that are missing.
+# As root: apt-get update (when the lists are empty or older than a day), then apt-get install.
+# Not root: prints the exact apt-get line and exits 2.
+set -euo pipefail
+missing=()
+for p in "$@"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+if [ "$(id -u)" -ne 0 ]; then
+  echo "setup: error: missing Debian packages, run as root: apt-get install -y ${missing[*]}" >&2
+  exit 2
+fi
+echo "setup: installing ${missing[*]}" >&2
+lists=(/var/lib/apt/lists/*_Packages)
+if [ ! -e "${lists[0]}" ] || [ -n "$(find /var/lib/apt/lists -maxdepth 1 -name '*_Packages' -mmin +1440 -print -quit)" ]; then
+  apt-get update -q
+fi
+DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,31 @@
+include(GoogleTest)
+# tests/common: CompareMatrices and other test helpers.
+add_library(spm_test_common INTERFACE)
+target_include_directories(spm_test_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_compile_definitions(spm_test_common INTERFACE
+  SPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SPM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  SPM_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+target_link_libraries(spm_test_common INTERFACE GTest::gtest GTest::gtest_main Eigen3::Eigen)
+
+# One test executable per file: tests/<suite>/test_<name>.cpp -> <suite>_<name>.
+foreach(suite sim ident design pipelines)
+  file(GLOB suite_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/test_*.cpp)
+  foreach(src ${suite_sources})
+    get_filename_component(name ${src} NAME_WE)
+    string(REPLACE "test_" "" name ${name})
+    set(target test_${suite}_${name})
+    add_executable(${target} ${src})
+    target_link_libraries(${target} PRIVATE spm_test_common spm_design spm_ident spm_sim spm_pipeline)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+    if(suite STREQUAL "pipelines")
+      # Stage executables must be built before the pipeline tests run them.
+      foreach(stage spm-ident spm-preview spm-lqr spm-rc spm-image spm-report)
+        if(TARGET ${stage})
+          add_dependencies(${target} ${stage})
+        endif()
+      endforeach()
+    endif()
+  endforeach()
+endforeach()
+
+add_subdirectory(bench)
