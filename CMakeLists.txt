@@ -7,6 +7,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
+# ccache, when installed, shares compiled objects between build trees (build/, build-asan/ ...).
+find_program(SPM_CCACHE ccache)
+if(SPM_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SPM_CCACHE})
+endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(SPM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

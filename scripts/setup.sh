@@ -12,7 +12,8 @@ done
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
-if [ "$(id -u)" -ne 0 ]; then
+# SPM_SETUP_NOT_ROOT=1 takes the not-root path even as root (for the test of that path).
+if [ "$(id -u)" -ne 0 ] || [ "${SPM_SETUP_NOT_ROOT:-0}" = 1 ]; then
   echo "setup: error: missing Debian packages, run as root: apt-get install -y ${missing[*]}" >&2
   exit 2
 fi

@@ -15,7 +15,18 @@ foreach(suite sim ident design pipelines)
     string(REPLACE "test_" "" name ${name})
     set(target test_${suite}_${name})
     add_executable(${target} ${src})
-    target_link_libraries(${target} PRIVATE spm_test_common spm_design spm_ident spm_sim spm_pipeline)
+    # Each suite links only its own library (and what that library uses), so that one library's
+    # broken build does not block the others' tests.
+    if(suite STREQUAL "sim")
+      target_link_libraries(${target} PRIVATE spm_test_common spm_sim)
+    elseif(suite STREQUAL "ident")
+      target_link_libraries(${target} PRIVATE spm_test_common spm_ident spm_sim)
+    elseif(suite STREQUAL "design")
+      target_link_libraries(${target} PRIVATE spm_test_common spm_design spm_sim)
+    else()
+      target_link_libraries(${target} PRIVATE spm_test_common spm_pipeline spm_design spm_ident spm_sim
+        nlohmann_json::nlohmann_json)
+    endif()
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
     if(suite STREQUAL "pipelines")
       # Stage executables must be built before the pipeline tests run them.

@@ -86,10 +86,44 @@ double BoucWenHysteresis::Slope(double h, double direction) const {
          (options_.beta * direction * h * pow_n1 + options_.gamma * abs_h * pow_n1);
 }
 
+namespace {
+// dh/dq = c - k h over a distance q along the input path, from h0 (exact).
+double LinearSegment(double h0, double c, double k, double q) {
+  if (k == 0.0) return h0 + c * q;
+  return h0 - (c / k - h0) * std::expm1(-k * q);
+}
+}  // namespace
+
 double BoucWenHysteresis::IntegratePath(double h, double u_from, double u_to) const {
   const double du = u_to - u_from;
   if (du == 0.0) return h;
   const double dir = Sign(du);
+  if (options_.n == 1.0) {
+    // Exact: with q = |u - u_from| and s = sgn(du), dh/dq = s alpha d - beta h - s gamma |h| is
+    // linear on each side of h = 0 (k = beta + s gamma for h >= 0, beta - s gamma for h < 0) and
+    // crosses h = 0 at most once; RK4 would lose its order at that kink.
+    const double c = dir * options_.alpha * options_.d;
+    double q = std::abs(du);
+    bool positive = h > 0.0 || (h == 0.0 && c > 0.0);
+    double k = positive ? options_.beta + dir * options_.gamma : options_.beta - dir * options_.gamma;
+    if (h != 0.0) {
+      double q_cross = std::numeric_limits<double>::infinity();
+      if (k == 0.0) {
+        if (c != 0.0 && -h / c > 0.0) q_cross = -h / c;
+      } else {
+        const double h_inf = c / k;
+        if (positive ? h_inf < 0.0 : h_inf > 0.0) q_cross = std::log1p(-h / h_inf) / k;
+      }
+      if (q_cross < q) {
+        q -= q_cross;
+        h = 0.0;
+        positive = !positive;
+        k = positive ? options_.beta + dir * options_.gamma : options_.beta - dir * options_.gamma;
+      }
+    }
+    return LinearSegment(h, c, k, q);
+  }
+  // n > 1: the right-hand side is C^1 in h, RK4 in u with steps <= path_step_v.
   const double steps = std::ceil(std::abs(du) / options_.path_step_v);
   const double step = du / steps;
   const long num = static_cast<long>(steps);

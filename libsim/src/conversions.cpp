@@ -255,6 +255,7 @@ ZeroDynamicsResult ZeroDynamics(const StateSpace& sys) {
       if (nw == 0.0) break;
       w /= nw;
       scale *= nw;
+      constraint_rows.push_back(w);  // c_i A^(k-1), k - 1 < r_i
       const Eigen::RowVectorXd mk = w * sys.B;
       if (mk.norm() > kMarkovZeroTol * nb) {
         res.relative_degrees[i] = k;
@@ -264,7 +265,6 @@ ZeroDynamicsResult ZeroDynamics(const StateSpace& sys) {
         gamma.row(i) = w * sys.A;
         break;
       }
-      constraint_rows.push_back(w);
       w = w * sys.A;
     }
     if (res.relative_degrees[i] < 0) {

@@ -37,6 +37,12 @@ struct CvodeResources {
   }
 };
 
+// Keeps CVODE's last error message for the result instead of printing it to stderr.
+void StoreErrorMessage(int, const char* module, const char* function, char* msg, void* eh_data) {
+  *static_cast<std::string*>(eh_data) = fmt::format("{} {}: {}", module ? module : "",
+                                                    function ? function : "", msg ? msg : "");
+}
+
 void CheckSetup(int flag, const char* call) {
   if (flag < 0) {
     throw NumericalError("SUNDIALS set-up call failed", fmt::format("ContinuousSimulator {}", call),
@@ -159,6 +165,8 @@ ContinuousSimulationResult ContinuousSimulator::Simulate(const Eigen::MatrixXd& 
     cv.mem = CVodeCreate(CV_BDF, cv.ctx);
     if (!cv.mem) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator CVodeCreate", "null");
     std::copy(state.data(), state.data() + total, N_VGetArrayPointer(cv.y));
+    CheckSetup(CVodeSetErrHandlerFn(cv.mem, StoreErrorMessage, &result.solver_message),
+               "CVodeSetErrHandlerFn");
     CheckSetup(CVodeInit(cv.mem, Rhs, 0.0, cv.y), "CVodeInit");
     CheckSetup(CVodeSStolerances(cv.mem, options_.rel_tol, options_.abs_tol), "CVodeSStolerances");
     CheckSetup(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData");

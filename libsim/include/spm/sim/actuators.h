@@ -145,7 +145,7 @@ struct BoucWenOptions {
   double beta = 0.02;         ///< loop shape, 1/V^n, beta + gamma > 0
   double gamma = 0.01;        ///< loop shape, 1/V^n, |gamma| <= beta
   double n = 1.0;             ///< exponent of the loop shape, >= 1
-  double path_step_v = 1e-3;  ///< largest input increment of one RK4 step along a jump, V, > 0
+  double path_step_v = 1e-3;  ///< largest input increment of one RK4 step along a jump (n > 1), V, > 0
 
   void Validate() const {
     Require(d > 0.0, "BoucWenOptions::d", d, "d > 0");
@@ -169,9 +169,10 @@ struct BoucWenOptions {
 /// Bouc-Wen hysteresis: v = d u - h with the ODE state h,
 ///   dh/dt = alpha d du/dt - beta |du/dt| h |h|^(n-1) - gamma du/dt |h|^n,
 /// which is rate independent: along an input path, dh/du = alpha d - (beta sgn(du) h |h|^(n-1)
-/// + gamma |h|^n). A jump of u (zero-order hold) is applied by integrating dh/du over the jump
-/// with RK4 (steps <= path_step_v); within an interval h is a CVODE state. |h| stays below
-/// (alpha d / (beta + gamma))^(1/n) when started at 0.
+/// + gamma |h|^n). A jump of u (zero-order hold; every sample of the sample loop) is applied by
+/// integrating dh/du over the jump: in closed form for n = 1 (the ODE is linear on each side of
+/// h = 0), by RK4 in u with steps <= path_step_v for n > 1. Within an interval of the continuous
+/// mode h is a CVODE state. |h| stays below (alpha d / (beta + gamma))^(1/n) when started at 0.
 class BoucWenHysteresis final : public Actuator {
  public:
   /// Throws InputError for invalid options.
@@ -189,7 +190,8 @@ class BoucWenHysteresis final : public Actuator {
 
   /// Sample-loop state h after the last Step.
   double HysteresisState() const { return h_; }
-  /// h after the input moves monotonically from u_from to u_to starting at h (RK4 in u).
+  /// h after the input moves monotonically from u_from to u_to starting at h (exact for n = 1,
+  /// RK4 in u for n > 1).
   double IntegratePath(double h, double u_from, double u_to) const;
 
  private:

@@ -51,6 +51,7 @@ struct ContinuousSimulationResult {
   SimulationStatus status = SimulationStatus::kSuccess;
   int solver_flag = 0;               ///< CVODE return flag of the failing call (0 = CV_SUCCESS)
   std::string solver_flag_name;      ///< CVodeGetReturnFlagName of it ("CV_SUCCESS" on success)
+  std::string solver_message;        ///< CVODE's last error message (not printed), empty if none
   int failed_interval = -1;          ///< k of the interval [t_k, t_k+1] that failed, -1 if none
   long num_steps = 0;                ///< CVODE steps taken in total
   Eigen::VectorXd t_s;               ///< N sample instants, s
