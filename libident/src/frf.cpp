@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fmt/format.h>
+#include <complex>
 #include <vector>
 
 #include "spm/sim/errors.h"
@@ -40,6 +41,46 @@ void Validate(const FrfData& data, const std::string& where_in) {
       if (!(c >= 0.0 && c <= 1.0)) throw InputError("coherence outside [0, 1]", at, ErrorValue(c));
     }
   }
+}
+
+void FrfReadOptions::Validate() const {
+  Require(duplicates == "error" || duplicates == "average" || duplicates == "first",
+          "FrfReadOptions::duplicates", duplicates, "duplicates is \"error\", \"average\" or \"first\"");
+}
+
+FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy) {
+  if (policy == "error") return data;
+  const bool average = policy == "average";
+  const bool with_coh = data.coherence.size() == data.freq_hz.size() && data.coherence.size() != 0;
+  std::vector<double> f, c;
+  std::vector<std::complex<double>> g;
+  std::vector<int> count;
+  for (Eigen::Index i = 0; i < data.freq_hz.size(); ++i) {
+    if (!f.empty() && data.freq_hz(i) == f.back()) {
+      if (average) {
+        g.back() += data.response(i);
+        if (with_coh) c.back() += data.coherence(i);
+        ++count.back();
+      }
+      continue;
+    }
+    f.push_back(data.freq_hz(i));
+    g.push_back(data.response(i));
+    if (with_coh) c.push_back(data.coherence(i));
+    count.push_back(1);
+  }
+  FrfData out;
+  out.source = data.source;
+  const auto m = static_cast<Eigen::Index>(f.size());
+  out.freq_hz.resize(m);
+  out.response.resize(m);
+  if (with_coh) out.coherence.resize(m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    out.freq_hz(k) = f[k];
+    out.response(k) = g[k] / static_cast<double>(count[k]);
+    if (with_coh) out.coherence(k) = c[k] / count[k];
+  }
+  return out;
 }
 
 FrfData Band(const FrfData& data, double lo_hz, double hi_hz) {

@@ -64,7 +64,8 @@ double ParseNumber(std::string_view text, const std::string& where) {
 
 }  // namespace
 
-FrfData ReadFrfCsv(const std::string& path) {
+FrfData ReadFrfCsv(const std::string& path, const FrfReadOptions& options) {
+  options.Validate();
   std::ifstream in(path);
   if (!in) throw InputError("cannot open FRF file", path, "(unreadable)");
 
@@ -112,7 +113,7 @@ FrfData ReadFrfCsv(const std::string& path) {
     const double r = ParseNumber(fields[*col_re], at + " column re");
     const double i = ParseNumber(fields[*col_im], at + " column im");
     if (f < 0.0) throw InputError("negative frequency", at + " column freq_hz", ErrorValue(f));
-    if (!freq.empty() && f == freq.back()) {
+    if (!freq.empty() && f == freq.back() && options.duplicates == "error") {
       throw InputError("duplicate frequency", at + " column freq_hz", ErrorValue(f));
     }
     if (!freq.empty() && f < freq.back()) {
@@ -142,6 +143,7 @@ FrfData ReadFrfCsv(const std::string& path) {
   out.response.resize(n);
   for (Eigen::Index k = 0; k < n; ++k) out.response(k) = {re[k], im[k]};
   if (col_coh) out.coherence = Eigen::Map<const Eigen::VectorXd>(coh.data(), n);
+  out = CollapseDuplicateFrequencies(out, options.duplicates);
   Validate(out, path);
   return out;
 }

@@ -168,4 +168,15 @@ FrfEstimate EstimateFrf(const std::vector<SineRecord>& records, const FrfEstimat
   return out;
 }
 
+std::vector<SineRecord> ToSineRecords(const std::vector<spm::sim::SweptSineRecord>& records) {
+  std::vector<SineRecord> out;
+  out.reserve(records.size());
+  for (const auto& r : records) out.push_back({r.freq_hz, r.ts_s, r.u, r.y});
+  return out;
+}
+
+FrfEstimate EstimateFrf(const std::vector<spm::sim::SweptSineRecord>& records, const FrfEstimateOptions& options) {
+  return EstimateFrf(ToSineRecords(records), options);
+}
+
 }  // namespace spm::ident

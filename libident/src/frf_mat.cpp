@@ -123,8 +123,9 @@ matvar_t* Field(matvar_t* s, const std::string& name, const std::string& path, c
 
 }  // namespace
 
-FrfData ReadFrfMat(const std::string& path, const MatFields& fields) {
+FrfData ReadFrfMat(const std::string& path, const MatFields& fields, const FrfReadOptions& options) {
   fields.Validate();
+  options.Validate();
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw InputError("cannot open .mat file", path, "(unreadable or not a MAT file)");
   const auto parts = SplitPath(fields.struct_path);
@@ -167,6 +168,7 @@ FrfData ReadFrfMat(const std::string& path, const MatFields& fields) {
   out.response.resize(n);
   for (Eigen::Index k = 0; k < n; ++k) out.response(k) = {g_re[k], g_im[k]};
   if (with_coherence) out.coherence = Eigen::Map<const Eigen::VectorXd>(c_re.data(), n);
+  out = CollapseDuplicateFrequencies(out, options.duplicates);
   Validate(out, fmt::format("{} field {}", path, at));
   return out;
 }

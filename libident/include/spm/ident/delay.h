@@ -18,7 +18,8 @@ FrfData AddDelay(const FrfData& data, double ts_s, int delay_samples);
 struct DelayOptions {
   std::string mode = "known";       ///< "known": remove delay_samples; "estimate": from phase slope
   int delay_samples = 9;            ///< known delay in samples (>= 0); Braker & Pao: n_d = 9 at 25 kHz
-  double estimate_min_freq_frac = 0.5;  ///< estimate: band starts at this fraction of the highest frequency, (0, 1)
+  double estimate_min_freq_hz = 0.0;  ///< estimate: phase-slope band lower edge, Hz; 0 = half the band's upper edge
+  double estimate_max_freq_hz = 0.0;  ///< estimate: band upper edge, Hz; 0 = the highest frequency of the data
   int model_delay_samples = 1;      ///< estimate: samples of phase slope left to the model (a strictly proper
                                     ///< discrete model carries one), subtracted before rounding, >= 0
 
@@ -29,14 +30,14 @@ struct DelayOptions {
   void VisitFields(V&& v) {
     v("mode", mode, "", "\"known\" (remove delay_samples) or \"estimate\" (phase slope)");
     v("delay_samples", delay_samples, "samples", "known input delay n_d, >= 0");
-    v("estimate_min_freq_frac", estimate_min_freq_frac, "",
-      "phase-slope band starts at this fraction of the highest frequency, (0, 1)");
+    v("estimate_min_freq_hz", estimate_min_freq_hz, "Hz", "phase-slope band lower edge; 0 = half the upper edge");
+    v("estimate_max_freq_hz", estimate_max_freq_hz, "Hz", "phase-slope band upper edge; 0 = highest data frequency");
     v("model_delay_samples", model_delay_samples, "samples",
       "phase slope left to the model (1 for a strictly proper model), subtracted before rounding");
   }
 };
 
-/// Least-squares fit of the unwrapped phase on the band [frac * f_max, f_max]:
+/// Least-squares fit of the unwrapped phase (unwrapped along the whole grid) on the band [lo, hi]:
 /// phase(w) = phi0 - w ts tau, tau in samples (unrounded).
 struct PhaseSlopeFit {
   double slope_samples = 0.0;   ///< tau, total linear-phase delay in samples
@@ -45,9 +46,10 @@ struct PhaseSlopeFit {
   int points = 0;
 };
 
-/// Fits the phase slope (see PhaseSlopeFit). Needs >= 2 points in the band with f > 0.
-/// Throws InputError (ts_s, frac, too few points).
-PhaseSlopeFit FitPhaseSlope(const FrfData& data, double ts_s, double min_freq_frac);
+/// Fits the phase slope (see PhaseSlopeFit) on [min_freq_hz, max_freq_hz]; max_freq_hz = 0: the
+/// highest data frequency; min_freq_hz = 0: half of the upper edge. Needs >= 2 points in the band.
+/// Throws InputError (ts_s, band, too few points).
+PhaseSlopeFit FitPhaseSlope(const FrfData& data, double ts_s, double min_freq_hz = 0.0, double max_freq_hz = 0.0);
 
 /// What HandleDelay did.
 struct DelayResult {

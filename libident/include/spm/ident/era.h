@@ -14,7 +14,8 @@ struct EraOptions {
   int hankel_rows = 100;            ///< block rows r of the Hankel matrix, >= 1
   int hankel_cols = 100;            ///< block columns c, >= 1; needs r + c + 1 Markov parameters
   int order = 0;                    ///< model order n_s (states of G_1); 0 = chosen by order_criterion
-  std::string order_criterion = "gap";  ///< "gap": largest sigma_i / sigma_{i+1} for i <= max_order;
+  std::string order_criterion = "gap";  ///< "gap": largest sigma_i / sigma_{i+1} for i <= min(max_order, rank)
+                                        ///< (the gap to the first singular value below rank_tol included);
                                         ///< "energy": smallest n with sum_{i<=n} sigma_i >= energy_fraction * sum sigma_i
   double energy_fraction = 0.99;    ///< for "energy", (0, 1]
   int max_order = 40;               ///< upper bound of the automatic choice, >= 1

@@ -20,6 +20,25 @@ struct FrfData {
 /// 0-based point index. Throws spm::InputError(what, "<where> index <i>", value).
 void Validate(const FrfData& data, const std::string& where = "");
 
+/// How readers treat repeated frequencies (the measured AFM file repeats 230 Hz on two adjacent
+/// lines with two different measurements).
+struct FrfReadOptions {
+  std::string duplicates = "error";  ///< "error" (InputError), "average" (complex mean of the repeated
+                                     ///< points, coherence mean) or "first" (keep the first)
+
+  /// Throws InputError("Violated constraint: ...").
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("duplicates", duplicates, "", "repeated frequencies: \"error\", \"average\" or \"first\"");
+  }
+};
+
+/// Merges runs of equal adjacent frequencies per `policy` ("average" or "first"; "error" returns
+/// the data unchanged). Does not sort: decreasing frequencies stay for Validate to report.
+FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy);
+
 /// The points of `data` with lo_hz <= freq_hz <= hi_hz (coherence subset too).
 FrfData Band(const FrfData& data, double lo_hz, double hi_hz);
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "spm/ident/frf.h"
+#include "spm/sim/swept_sine.h"
 
 namespace spm::ident {
 
@@ -66,5 +67,12 @@ std::complex<double> FirstFourierCoefficient(const double* x, int n, double thet
 /// differ, NaN/Inf samples, fewer than num_blocks whole periods after settling, U = 0,
 /// duplicate frequencies.
 FrfEstimate EstimateFrf(const std::vector<SineRecord>& records, const FrfEstimateOptions& options = {});
+
+/// The records of the simulator (spm::sim::SweptSine, settling already cut off) as SineRecord.
+std::vector<SineRecord> ToSineRecords(const std::vector<spm::sim::SweptSineRecord>& records);
+
+/// EstimateFrf(ToSineRecords(records), options).
+FrfEstimate EstimateFrf(const std::vector<spm::sim::SweptSineRecord>& records,
+                        const FrfEstimateOptions& options = {});
 
 }  // namespace spm::ident

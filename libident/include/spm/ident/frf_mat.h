@@ -32,10 +32,11 @@ struct MatFields {
 /// reader is not asked for are never decoded, so MATLAB class objects (MCOS, matio's MAT_C_OPAQUE)
 /// elsewhere in the file are skipped without failing. Vectors may have any shape with one
 /// non-singleton dimension (e.g. 1x1x274); double or single.
+/// Repeated adjacent frequencies per options.duplicates (default an error).
 /// Returns FrfData with source = path, validated (Validate(FrfData)).
 /// Throws spm::InputError(what, "<path> field <a.b.c>", value) for an unreadable file, a missing
 /// variable or field, a field that is not a struct / numeric vector / is a class object, a
 /// length mismatch, and every FrfData violation (NaN, Inf, non-increasing, duplicate).
-FrfData ReadFrfMat(const std::string& path, const MatFields& fields = {});
+FrfData ReadFrfMat(const std::string& path, const MatFields& fields = {}, const FrfReadOptions& options = {});
 
 }  // namespace spm::ident
