@@ -1,0 +1,118 @@
+#include "spm/design/rc_sweep.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "spm/sim/errors.h"
+
+namespace spm::design {
+
+void RcSweepOptions::Validate() const {
+  Require(error_periods >= 1, "sweep.error_periods", error_periods, "error_periods >= 1");
+  Require(threads >= 0, "sweep.threads", threads, "threads >= 0");
+  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "sweep.divergence_factor", divergence_factor,
+          "divergence_factor > 1");
+}
+
+RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_per_period, int error_periods,
+                            double divergence_factor) {
+  loop.Reset();
+  const long n = r.size();
+  const long nper = samples_per_period;
+  const long cycles = n / nper;
+  const long win_begin = n - static_cast<long>(error_periods) * nper;
+  const double limit = divergence_factor * std::max(r.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  RcSweepResult res;
+  res.cycle_max_abs_error = Eigen::VectorXd::Constant(cycles, std::numeric_limits<double>::infinity());
+  double ymax = -std::numeric_limits<double>::infinity(), ymin = std::numeric_limits<double>::infinity();
+  double emax = 0.0, esq = 0.0, cyc = 0.0;
+  for (long k = 0; k < n; ++k) {
+    const double y = loop.Step(r(k));
+    if (!(std::abs(y) <= limit)) {
+      res.diverged = true;
+      break;
+    }
+    const double e = std::abs(r(k) - y);
+    cyc = std::max(cyc, e);
+    if ((k + 1) % nper == 0) {
+      res.cycle_max_abs_error((k + 1) / nper - 1) = cyc;
+      cyc = 0.0;
+    }
+    if (k >= win_begin) {
+      emax = std::max(emax, e);
+      esq += e * e;
+      ymax = std::max(ymax, y);
+      ymin = std::min(ymin, y);
+    }
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  if (res.diverged) {
+    res.e_max_pct = res.e_rms_pct = res.max_abs_error = res.rms_error = inf;
+    return res;
+  }
+  const double range = ymax - ymin;
+  res.max_abs_error = emax;
+  res.rms_error = std::sqrt(esq / static_cast<double>(n - win_begin));
+  res.e_max_pct = 100.0 * emax / range;
+  res.e_rms_pct = 100.0 * res.rms_error / range;
+  return res;
+}
+
+std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidOptions& pid, const Eigen::VectorXd& r,
+                                        int samples_per_period, const std::vector<RcOptions>& points,
+                                        const RcSweepOptions& options,
+                                        const std::function<void(long, long)>& progress) {
+  options.Validate();
+  pid.Validate();
+  for (size_t i = 0; i < points.size(); ++i) {
+    try {
+      points[i].ValidateFor(samples_per_period, pid.sample_time_s);
+    } catch (const InputError& e) {
+      throw e.WithWhere(fmt::format("points[{}].{}", i, e.Where()));
+    }
+  }
+  Require(r.size() >= static_cast<long>(options.error_periods) * samples_per_period, "SweepRcLoops(r)", r.size(),
+          "at least error_periods N samples");
+  for (Eigen::Index k = 0; k < r.size(); ++k) {
+    if (!std::isfinite(r(k))) throw InputError("non-finite reference sample", fmt::format("r[{}]", k), ErrorValue(r(k)));
+  }
+  if (!points.empty()) RcLoop probe(plant, pid, points[0], samples_per_period);  // plant checks
+
+  const long total = static_cast<long>(points.size());
+  std::vector<RcSweepResult> results(points.size());
+  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, std::min<int>(threads, static_cast<int>(std::max<long>(1, total))));
+  std::atomic<long> next{0}, done{0};
+  std::mutex progress_mutex;
+  const long report_every = std::max<long>(1, total / 100);
+  auto worker = [&]() {
+    while (true) {
+      const long i = next.fetch_add(1);
+      if (i >= total) break;
+      RcLoop loop(plant, pid, points[static_cast<size_t>(i)], samples_per_period);
+      results[static_cast<size_t>(i)] =
+          RunSweepPoint(loop, r, samples_per_period, options.error_periods, options.divergence_factor);
+      const long d = done.fetch_add(1) + 1;
+      if (progress && (d % report_every == 0 || d == total)) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(d, total);
+      }
+    }
+  };
+  if (threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<size_t>(threads));
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  return results;
+}
+
+}  // namespace spm::design

@@ -1,0 +1,82 @@
+// Benchmark of the RC sweep kernel (spm/design/rc_sweep.h): points per second for 1 and 2
+// threads. Issue target: 10 000 points x 20 periods at 25 Hz with 10 kHz sampling (8000
+// samples per point, 8e7 sample steps) in < 60 s on 2 cores, i.e. >= 167 points/s.
+// Plant: a 12th-order stand-in (the size of the paper's surrogate): a 1 kHz resonance and five
+// weak higher modes in parallel, ZOH at 10 kHz.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spm/design/pid.h"
+#include "spm/design/rc_sweep.h"
+#include "spm/design/rc_tracking.h"
+#include "spm/design/repetitive.h"
+#include "spm/sim/discretize.h"
+#include "spm/sim/interconnect.h"
+
+namespace {
+
+using namespace spm;
+constexpr double kPi = std::numbers::pi;
+constexpr double kTs = 1e-4;
+
+sim::StateSpace Section(double f_hz, double zeta) {
+  const double w = 2 * kPi * f_hz;
+  sim::StateSpace c;
+  c.A.resize(2, 2);
+  c.A << 0.0, w, -w, -2.0 * zeta * w;
+  c.B.resize(2, 1);
+  c.B << 0.0, w;
+  c.C.resize(1, 2);
+  c.C << 1.0, 0.0;
+  c.D = Eigen::MatrixXd::Zero(1, 1);
+  return c;
+}
+
+sim::StateSpace TwelfthOrderPlant() {
+  // Main 1 kHz mode plus five weak higher modes in parallel (a piezo-tube-like modal sum); the
+  // PID loop of eq. (14) is stable with it.
+  sim::StateSpace g = Section(1000.0, 0.1);
+  const double f[] = {2100.0, 2900.0, 3700.0, 4400.0, 6000.0};
+  for (double fi : f) {
+    sim::StateSpace m = Section(fi, 0.05);
+    m.C *= 0.01;
+    g = sim::Parallel(g, m);
+  }
+  return sim::C2dZoh(g, kTs);
+}
+
+void BM_RcSweep(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  const int num_points = 40;
+  const sim::StateSpace plant = TwelfthOrderPlant();
+  const design::PidOptions pid;
+  const int N = design::SamplesPerPeriod(25.0, kTs);
+  const Eigen::VectorXd r = design::ZeroPhaseFilter(design::ButterworthLowpass2(250.0, kTs),
+                                                    design::TriangleReference(25.0, 25.0, kTs, 20 * N), true);
+  std::vector<design::RcOptions> pts(num_points);
+  for (int i = 0; i < num_points; ++i) {
+    pts[i].krc = 0.1 + 0.02 * i;
+    pts[i].m1 = i % 10;
+    pts[i].m2 = 0;
+    pts[i].q_cutoff_hz = 250.0;
+  }
+  design::RcSweepOptions o;
+  o.threads = threads;
+  long diverged = 0;
+  for (auto _ : state) {
+    const auto res = design::SweepRcLoops(plant, pid, r, N, pts, o);
+    for (const auto& x : res) diverged += x.diverged;
+    benchmark::DoNotOptimize(res.data());
+  }
+  state.counters["points_per_s"] =
+      benchmark::Counter(static_cast<double>(num_points) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["sample_steps_per_s"] = benchmark::Counter(
+      static_cast<double>(num_points) * 20.0 * N * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["plant_states"] = plant.NumStates();
+  state.counters["diverged_points"] = static_cast<double>(diverged) / state.iterations();
+}
+BENCHMARK(BM_RcSweep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

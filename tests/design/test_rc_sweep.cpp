@@ -1,0 +1,140 @@
+// Tests of the RC parameter sweep kernel (spm/design/rc_sweep.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spm/design/pid.h"
+#include "spm/design/rc_analysis.h"
+#include "spm/design/rc_sweep.h"
+#include "spm/design/rc_tracking.h"
+#include "spm/design/repetitive.h"
+#include "spm/sim/discretize.h"
+#include "spm/sim/errors.h"
+
+namespace spm::design {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kTs = 1e-4;
+
+sim::StateSpace StandInPlant(double f_hz = 1000.0, double zeta = 0.1) {
+  const double w = 2 * kPi * f_hz;
+  sim::StateSpace c;
+  c.A.resize(2, 2);
+  c.A << 0.0, w, -w, -2.0 * zeta * w;
+  c.B.resize(2, 1);
+  c.B << 0.0, w;
+  c.C.resize(1, 2);
+  c.C << 1.0, 0.0;
+  c.D = Eigen::MatrixXd::Zero(1, 1);
+  return sim::C2dZoh(c, kTs);
+}
+
+std::vector<RcOptions> SomePoints() {
+  std::vector<RcOptions> pts;
+  for (double krc : {0.2, 0.4, 1.1}) {
+    for (int m1 : {0, 6}) {
+      for (double fc : {250.0, 1000.0, 4000.0}) {
+        RcOptions o;
+        o.krc = krc;
+        o.m1 = m1;
+        o.m2 = m1 == 0 ? 0 : 7;
+        o.q_cutoff_hz = fc;
+        pts.push_back(o);
+      }
+    }
+  }
+  return pts;
+}
+
+TEST(SweepRcLoops, EachPointEqualsTheDirectSimulationAndItsErrors) {
+  const sim::StateSpace plant = StandInPlant();
+  const PidOptions pid;
+  const int N = 400;
+  const Eigen::VectorXd r =
+      ZeroPhaseFilter(ButterworthLowpass2(250.0, kTs), TriangleReference(25.0, 25.0, kTs, 10 * N), true);
+  const auto pts = SomePoints();
+  const auto res = SweepRcLoops(plant, pid, r, N, pts);
+  ASSERT_EQ(res.size(), pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const LoopTrajectory t = SimulateRcLoop(plant, pid, pts[i], N, r);
+    const bool blew_up = !(t.y.cwiseAbs().maxCoeff() <= 1e3 * r.cwiseAbs().maxCoeff());
+    EXPECT_EQ(res[i].diverged, blew_up) << i;
+    if (blew_up) continue;
+    const TrackingErrors e = LastPeriodsErrors(t.y, r, N);
+    // Same recursion, same order: equal up to the summation order of the statistics.
+    EXPECT_NEAR(res[i].e_max_pct, e.e_max_pct, 1e-12 * e.e_max_pct) << i;
+    EXPECT_NEAR(res[i].e_rms_pct, e.e_rms_pct, 1e-10 * e.e_rms_pct) << i;
+    const Eigen::MatrixXd c = ErrorPerCycle(t.y, r, N);
+    for (int k = 0; k < c.rows(); ++k) EXPECT_DOUBLE_EQ(res[i].cycle_max_abs_error(k), c(k, 2));
+  }
+}
+
+TEST(SweepRcLoops, ResultsDoNotDependOnTheThreadCount) {
+  const sim::StateSpace plant = StandInPlant();
+  const PidOptions pid;
+  const int N = 200;
+  const Eigen::VectorXd r = TriangleReference(25.0, 50.0, kTs, 6 * N);
+  const auto pts = SomePoints();
+  RcSweepOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  long calls = 0;
+  const auto a = SweepRcLoops(plant, pid, r, N, pts, o1);
+  const auto b = SweepRcLoops(plant, pid, r, N, pts, o2, [&](long done, long total) {
+    ++calls;
+    EXPECT_LE(done, total);
+  });
+  EXPECT_GT(calls, 0);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    EXPECT_EQ(a[i].diverged, b[i].diverged);
+    if (!a[i].diverged) {
+      EXPECT_EQ(a[i].e_max_pct, b[i].e_max_pct);
+      EXPECT_EQ(a[i].e_rms_pct, b[i].e_rms_pct);
+    }
+  }
+}
+
+TEST(SweepRcLoops, DivergenceAgreesWithTheExactStabilityVerdict) {
+  // An unstable point (the exact analysis says so) diverges within 20 periods; a point with a
+  // spectral radius well below 1 converges.
+  const sim::StateSpace plant = StandInPlant();
+  const PidOptions pid;
+  const int N = 100;
+  const sim::StateSpace T = PidLoopStateSpace(plant, pid);
+  RcOptions bad;
+  bad.krc = 2.5;
+  bad.q_cutoff_hz = 4000.0;
+  RcOptions good;
+  good.krc = 0.4;
+  good.q_cutoff_hz = 250.0;
+  const RcStability sb = ExactStability(T, MakeRcParameters(bad, N, kTs));
+  const RcStability sg = ExactStability(T, MakeRcParameters(good, N, kTs));
+  ASSERT_FALSE(sb.stable);
+  ASSERT_TRUE(sg.stable);
+  const Eigen::VectorXd r = TriangleReference(1.0, 1.0 / (N * kTs), kTs, 200 * N);
+  RcSweepOptions o;
+  o.error_periods = 2;
+  const auto res = SweepRcLoops(plant, pid, r, N, {bad, good}, o);
+  // Growth over 200 periods is about rho^(200 N) >= e^20 for rho > 1.001: far beyond the 1e3 limit.
+  ASSERT_GT(sb.spectral_radius, 1.001);
+  EXPECT_TRUE(res[0].diverged);
+  EXPECT_FALSE(res[1].diverged);
+}
+
+TEST(SweepRcLoops, InvalidPointsAreReportedWithTheirIndex) {
+  const sim::StateSpace plant = StandInPlant();
+  auto pts = SomePoints();
+  pts[3].m1 = 500;
+  const Eigen::VectorXd r = TriangleReference(1.0, 25.0, kTs, 4000);
+  try {
+    SweepRcLoops(plant, PidOptions{}, r, 400, pts);
+    FAIL() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.Where().find("points[3]"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace spm::design
