@@ -50,6 +50,41 @@ int ControllableStaircase(Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::MatrixX
   return k;
 }
 
+// Diagonal similarity balancing of (A, B, C) (Parlett-Reinsch with radix 2, row/column norms of
+// [A B] and [A; C] as in SLICOT TB01ID): x = T x_b, returns T (diagonal) and scales in place.
+Eigen::VectorXd BalanceSystem(Eigen::MatrixXd& A, Eigen::MatrixXd& B, Eigen::MatrixXd& C) {
+  const int n = static_cast<int>(A.rows());
+  Eigen::VectorXd t = Eigen::VectorXd::Ones(n);
+  bool converged = false;
+  for (int sweep = 0; sweep < 100 && !converged; ++sweep) {
+    converged = true;
+    for (int i = 0; i < n; ++i) {
+      double c = A.col(i).cwiseAbs().sum() - std::abs(A(i, i)) + C.col(i).cwiseAbs().sum();
+      double r = A.row(i).cwiseAbs().sum() - std::abs(A(i, i)) + B.row(i).cwiseAbs().sum();
+      if (c == 0.0 || r == 0.0) continue;
+      const double s0 = c + r;
+      double f = 1.0;
+      while (c < r / 2.0) {
+        f *= 2.0;
+        c *= 4.0;
+      }
+      while (c > r * 2.0) {
+        f /= 2.0;
+        c /= 4.0;
+      }
+      if ((c + r) / f < 0.95 * s0) {
+        converged = false;
+        t(i) *= f;
+        A.row(i) /= f;
+        B.row(i) /= f;
+        A.col(i) *= f;
+        C.col(i) *= f;
+      }
+    }
+  }
+  return t;
+}
+
 Eigen::MatrixXcd EvaluateAt(const sim::StateSpace& g, sim::Complex s) {
   const int n = g.NumStates();
   if (n == 0) return g.D.cast<sim::Complex>();
@@ -139,7 +174,7 @@ InverseWeights ZouDevasiaWeights(const WeightOptions& options, int p) {
 void CheckAssumption1(const sim::StateSpace& g, double axis_tol, const std::string& where) {
   RequireContinuousSquare(g, where);
   RequireNoAxisPoles(g, axis_tol, "Assumption 1 violated: G has a pole on the imaginary axis", where);
-  const sim::ComplexVector zeros = sim::TransmissionZeros(g);
+  const sim::ComplexVector zeros = sim::TransmissionZerosQz(g);
   for (const auto& z : zeros) {
     if (OnAxis(z, axis_tol)) {
       throw InputError("Assumption 1 violated: G has a zero on the imaginary axis", where, FormatComplex(z));
@@ -170,10 +205,24 @@ sim::StateSpace MinimalRealization(const sim::StateSpace& sys, double tol) {
   Require(tol > 0.0 && tol < 1.0, "MinimalRealization(tol)", tol, "0 < tol < 1");
   const int n = sys.NumStates();
   if (n == 0) return sys;
-  Eigen::MatrixXd M(n + sys.NumOutputs(), n + sys.NumInputs());
-  M << sys.A, sys.B, sys.C, sys.D;
-  const double abs_tol = tol * std::max(1.0, M.norm());
+  // Scaling: a diagonal state balancing, then B and C to unit norm (the transfer function is
+  // G = (c_C c_B) C_s (sI - A_s)^-1 B_s + D), so that the rank decisions compare with ||A||.
   Eigen::MatrixXd A = sys.A, B = sys.B, C = sys.C;
+  BalanceSystem(A, B, C);
+  const double nb = B.norm(), nc = C.norm();
+  if (nb == 0.0 || nc == 0.0) {
+    sim::StateSpace out;
+    out.A.resize(0, 0);
+    out.B.resize(0, sys.NumInputs());
+    out.C.resize(sys.NumOutputs(), 0);
+    out.D = sys.D;
+    out.ts_s = sys.ts_s;
+    out.input_delay_samples = sys.input_delay_samples;
+    return out;
+  }
+  B /= nb;
+  C /= nc;
+  const double abs_tol = tol * std::max(1.0, A.norm());
   const int kc = ControllableStaircase(A, B, C, abs_tol);
   Eigen::MatrixXd Ac = A.topLeftCorner(kc, kc), Bc = B.topRows(kc), Cc = C.leftCols(kc);
   // Observability: staircase of the dual (A^T, C^T, B^T).
@@ -181,8 +230,8 @@ sim::StateSpace MinimalRealization(const sim::StateSpace& sys, double tol) {
   const int ko = ControllableStaircase(Ad, Bd, Cd, abs_tol);
   sim::StateSpace out;
   out.A = Ad.topLeftCorner(ko, ko).transpose();
-  out.B = Cd.leftCols(ko).transpose();
-  out.C = Bd.topRows(ko).transpose();
+  out.B = Cd.leftCols(ko).transpose() * nb;
+  out.C = Bd.topRows(ko).transpose() * nc;
   out.D = sys.D;
   out.ts_s = sys.ts_s;
   out.input_delay_samples = sys.input_delay_samples;
@@ -226,8 +275,8 @@ double FourFoldSymmetryResidual(const sim::ComplexVector& poles) {
   return res;
 }
 
-OptimalInverse DesignOptimalInverse(const sim::StateSpace& g, const InverseWeights& weights,
-                                    double rho, const OptimalInverseOptions& options) {
+sim::StateSpace CheckOptimalInverseAssumptions(const sim::StateSpace& g, const InverseWeights& weights,
+                                               double rho, const OptimalInverseOptions& options) {
   options.Validate();
   Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
   CheckAssumption1(g, options.axis_tol, "G");
@@ -243,20 +292,14 @@ OptimalInverse DesignOptimalInverse(const sim::StateSpace& g, const InverseWeigh
                      "Assumption 3 violated: R_o has a pole on the imaginary axis", "weights.R_o");
   RequireNoAxisPoles(weights.Q, options.axis_tol,
                      "Assumption 3 violated: Q has a pole on the imaginary axis", "weights.Q");
-
-  const sim::StateSpace g_tilde = sim::ParaConjugate(g);
-  const sim::StateSpace gq = sim::Series(weights.Q, g_tilde);          // G~ Q
-  const sim::StateSpace gqg = sim::Series(sim::Series(g, weights.Q), g_tilde);  // G~ Q G
+  const sim::StateSpace gqg = sim::Series(sim::Series(g, weights.Q), sim::ParaConjugate(g));  // G~ Q G
   sim::StateSpace r = weights.R_o;
   r.B *= rho;
   r.D *= rho;
-  OptimalInverse out;
-  out.rho = rho;
-  out.g_rq = sim::Parallel(r, gqg);
-
+  const sim::StateSpace g_rq = sim::Parallel(r, gqg);
   // Assumption 2 at w -> inf: G_rq(j inf) = D_rq must be symmetric positive definite (this is
   // also what makes G_opt proper and the state-space inverse exist, Remark 9).
-  const Eigen::MatrixXd& D = out.g_rq.D;
+  const Eigen::MatrixXd& D = g_rq.D;
   const double asym = (D - D.transpose()).norm() / std::max(1e-300, D.norm());
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> dsym(0.5 * (D + D.transpose()));
   const double dmin = dsym.eigenvalues()(0), dmax = dsym.eigenvalues()(p - 1);
@@ -266,6 +309,15 @@ OptimalInverse DesignOptimalInverse(const sim::StateSpace& g, const InverseWeigh
         "(G_opt improper or G_rq singular at high frequency)",
         "weights", fmt::format("min eigenvalue {}, asymmetry {}", dmin, asym));
   }
+  return g_rq;
+}
+
+OptimalInverse DesignOptimalInverse(const sim::StateSpace& g, const InverseWeights& weights,
+                                    double rho, const OptimalInverseOptions& options) {
+  OptimalInverse out;
+  out.rho = rho;
+  out.g_rq = CheckOptimalInverseAssumptions(g, weights, rho, options);
+  const sim::StateSpace gq = sim::Series(weights.Q, sim::ParaConjugate(g));  // G~ Q
   const sim::StateSpace g_rq_inv = InverseSystem(out.g_rq);
   // Assumption 2 on the finite axis: no zero of G_rq (eigenvalue of the inverse's A) on it.
   for (const auto& z : sim::Poles(g_rq_inv)) {

@@ -154,7 +154,7 @@ OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol) {
   Eigen::MatrixXd U = rs.matrixU();
   std::vector<Block> blocks = Blocks(T);
   std::vector<int> sizes;
-  std::vector<bool> stable;
+  std::vector<char> stable;
   for (const auto& b : blocks) {
     const std::complex<double> lambda = BlockEigenvalue(T, b);
     const double re = BlockRealPart(T, b);

@@ -37,7 +37,8 @@ struct OptimalInverseOptions {
   /// |Re lambda| <= axis_tol * max(1, |lambda|). Range (0, 1e-2].
   double axis_tol = 1e-8;
   /// Rank tolerance of the staircase minimal realization: a singular value sigma of a staircase
-  /// block counts as zero when sigma <= minreal_tol * max(1, ||[A B; C D]||_F). Range (0, 1e-3].
+  /// block counts as zero when sigma <= minreal_tol * max(1, ||A||_F) (balanced coordinates,
+  /// unit-norm B and C). Range (0, 1e-3].
   double minreal_tol = 1e-9;
 
   void Validate() const;
@@ -65,10 +66,18 @@ InverseWeights ZouDevasiaWeights(const WeightOptions& options, int p = 1);
 /// Throws InputError("Assumption 1 violated: ...", where, the offending pole/zero).
 void CheckAssumption1(const sim::StateSpace& g, double axis_tol, const std::string& where = "G");
 
-/// Minimal realization by orthogonal staircase reductions (Van Dooren / Varga): the
-/// controllability staircase of (A, B) drops the uncontrollable part, the staircase of the dual
-/// (A^T, C^T) then drops the unobservable part. A singular value sigma of a staircase block is
-/// zero when sigma <= tol * max(1, ||[A B; C D]||_F). Returns the reduced model (same D, ts_s).
+/// The checks of DesignOptimalInverse that need no realization of G_opt: Assumption 1 on G,
+/// Assumption 3 (no pole of R_o or Q on the axis, sizes), Assumption 2 at w -> inf (D of G_rq
+/// symmetric positive definite) and rho > 0. Returns G_rq = rho R_o + G~ Q G.
+/// Throws InputError naming the assumption, as DesignOptimalInverse.
+sim::StateSpace CheckOptimalInverseAssumptions(const sim::StateSpace& g, const InverseWeights& weights,
+                                               double rho, const OptimalInverseOptions& options = {});
+
+/// Minimal realization by orthogonal staircase reductions (Van Dooren / Varga) after a diagonal
+/// balancing of (A, B, C) and scaling of B and C to unit norm: the controllability staircase of
+/// (A, B) drops the uncontrollable part, the staircase of the dual (A^T, C^T) then drops the
+/// unobservable part. A singular value sigma of a staircase block is zero when
+/// sigma <= tol * max(1, ||A_balanced||_F). Returns the reduced model (same D, ts_s).
 /// Throws InputError (invalid model, tol not in (0, 1)).
 sim::StateSpace MinimalRealization(const sim::StateSpace& sys, double tol = 1e-9);
 
