@@ -13,5 +13,15 @@ endef
 
 studies: $(STUDY_TARGETS)
 
-reports: $(STUDY_TARGETS)
-	@if [ -x $(BIN)/spm-report ]; then $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports; fi
+# reports/<study>.md, reports/<study>/*.png and reports/index.md from the results of every study
+# with a studies/<study>/report.toml (pipelines/spm-report/README.md); one line with its time.
+reports: $(STUDY_TARGETS) $(BIN)/spm-report
+	@start=$$(date +%s%N); $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports --quiet && \
+	  echo "reports: spm-report $$(( ($$(date +%s%N) - start) / 1000000 )) ms"
+
+# Regenerates the tables of every report in memory (after the studies) and fails when a number
+# differs from the committed reports/<study>.md beyond 1e-9 relative (figures excluded).
+.PHONY: check-reports
+check-reports: $(STUDY_TARGETS) $(BIN)/spm-report
+	@start=$$(date +%s%N); $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports --check --quiet && \
+	  echo "check-reports: spm-report --check $$(( ($$(date +%s%N) - start) / 1000000 )) ms"

@@ -136,7 +136,7 @@ TEST_F(ConfigTest, AWrongTypeIsAnErrorWithTheValue) {
   }
 }
 
-TEST_F(ConfigTest, NonFiniteNumbersAreRejected) {
+TEST_F(ConfigTest, NanIsRejected) {
   auto config = Config::Load(WriteToml("[t]\nscan_rate_hz = nan\n"), {});
   ExampleOptions o;
   EXPECT_THROW(config.Bind("t", o), InputError);

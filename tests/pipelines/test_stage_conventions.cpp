@@ -24,10 +24,13 @@ class StageConventions : public ::testing::Test {
 };
 
 TEST_F(StageConventions, HelpExitsZeroOnEveryCommand) {
-  for (const std::string args : {"--help", "model --help"}) {
-    const auto r = Run(args);
-    EXPECT_EQ(r.exit_code, 0) << args;
-    EXPECT_NE(r.out.find("--config"), std::string::npos) << args;
+  const auto top = Run("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("model"), std::string::npos) << top.out;  // lists the subcommands
+  const auto sub = Run("model --help");
+  EXPECT_EQ(sub.exit_code, 0);
+  for (const char* option : {"--config", "--set", "--out", "--quiet", "--threads"}) {
+    EXPECT_NE(sub.out.find(option), std::string::npos) << option;
   }
 }
 

@@ -272,9 +272,10 @@ void ReadField(const toml::node& node, const FieldRef& f, const std::string& whe
       break;
     }
   }
-  // Non-finite numbers are never valid configuration (TOML allows nan and inf literals).
+  // NaN is never valid configuration (TOML allows the nan literal); +-inf is kept where an
+  // option means it (e.g. snr_db = inf: noise-free) and rejected by the options' Validate().
   auto check = [&](double x) {
-    if (!std::isfinite(x)) throw InputError("non-finite number", where, NodeText(node));
+    if (std::isnan(x)) throw InputError("NaN is not a valid value", where, NodeText(node));
   };
   if (f.kind == FieldKind::kDouble) check(*static_cast<double*>(f.ptr));
   if (f.kind == FieldKind::kDoubleList) for (double x : *static_cast<std::vector<double>*>(f.ptr)) check(x);

@@ -1,0 +1,554 @@
+// Mirrored tables: rows from a results file, paper values beside them, deviations, trends.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "report.h"
+
+namespace spm::report {
+
+const Json* ResultsCache::Get(const std::string& rel, std::string& error) {
+  auto it = files_.find(rel);
+  if (it == files_.end()) {
+    Json j;
+    std::string err;
+    const auto path = dir_ / rel;
+    std::ifstream in(path);
+    if (!in) {
+      err = fmt::format("no results file {}", rel);
+    } else {
+      try {
+        j = Json::parse(in);
+      } catch (const Json::parse_error& e) {
+        err = fmt::format("malformed JSON in {} (byte {})", rel, e.byte);
+      }
+    }
+    it = files_.emplace(rel, std::make_pair(std::move(j), err)).first;
+  }
+  error = it->second.second;
+  return error.empty() ? &it->second.first : nullptr;
+}
+
+std::string FormatNumber(const std::string& format, double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  char buf[128];
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-nonliteral"
+  std::snprintf(buf, sizeof buf, format.c_str(), x);
+#pragma GCC diagnostic pop
+  std::string s(buf);
+  // "-0", "-0.000", "-0e+00": a negative zero after rounding reads as a sign error.
+  if (!s.empty() && s[0] == '-' && s.find_first_of("123456789") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+namespace {
+
+// A value read from a row: real or complex ([re, im]).
+struct Value {
+  std::complex<double> z;
+  bool complex = false;
+  double scale = 0.0;  // |z| for the parts of a complex number
+};
+
+bool IsPair(const Json& j) {
+  return j.is_array() && j.size() == 2 && j[0].is_number() && j[1].is_number();
+}
+
+std::vector<std::string> SplitPath(const std::string& path) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream is(path);
+  while (std::getline(is, part, '/')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+// Field `path` of `row`: keys / indices separated by '/'; on a [re, im] pair the last part may be
+// re, im or abs; "value" is the row itself.
+std::optional<Value> GetValue(const Json& row, const std::string& path) {
+  const Json* cur = &row;
+  const auto parts = SplitPath(path);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    const bool last = i + 1 == parts.size();
+    if (p == "value" && last) break;
+    if (IsPair(*cur) && last && (p == "re" || p == "im" || p == "abs")) {
+      const std::complex<double> z((*cur)[0].get<double>(), (*cur)[1].get<double>());
+      Value v;
+      v.z = p == "re" ? z.real() : p == "im" ? z.imag() : std::abs(z);
+      v.scale = std::abs(z);
+      return v;
+    }
+    if (cur->is_object()) {
+      auto it = cur->find(p);
+      if (it == cur->end()) return std::nullopt;
+      cur = &*it;
+    } else if (cur->is_array() && !p.empty() && std::all_of(p.begin(), p.end(), ::isdigit)) {
+      const size_t k = std::stoul(p);
+      if (k >= cur->size()) return std::nullopt;
+      cur = &(*cur)[k];
+    } else {
+      return std::nullopt;
+    }
+  }
+  if (cur->is_number()) return Value{cur->get<double>(), false, 0.0};
+  if (IsPair(*cur)) {
+    const std::complex<double> z((*cur)[0].get<double>(), (*cur)[1].get<double>());
+    return Value{z, true, std::abs(z)};
+  }
+  return std::nullopt;
+}
+
+std::optional<double> GetReal(const Json* row, const std::string& path, double* scale) {
+  if (!row) return std::nullopt;
+  auto v = GetValue(*row, path);
+  if (!v || v->complex) return std::nullopt;
+  if (scale) *scale = v->scale;
+  return v->z.real();
+}
+
+// The last path component: what a scalar paper entry of an object row stands for.
+std::string LastPart(const std::string& path) {
+  const auto parts = SplitPath(path);
+  return parts.empty() ? "value" : parts.back();
+}
+
+std::string KeyText(const Json& j) {
+  if (j.is_string()) return j.get<std::string>();
+  if (j.is_number_integer()) return std::to_string(j.get<long long>());
+  if (j.is_number()) return FormatNumber("%.6g", j.get<double>());
+  return j.dump();
+}
+
+struct Row {
+  std::string key;        // key used by trends and paper matching
+  std::string label;      // printed
+  const Json* data = nullptr;   // computed row (nullptr: paper-only row)
+  const Json* paper = nullptr;  // its paper entry
+  bool object = false;          // object row (fields by path) or value row
+};
+
+double Distance(const Json& a, const Json& b) {
+  auto as_complex = [](const Json& j) -> std::optional<std::complex<double>> {
+    if (j.is_number()) return std::complex<double>(j.get<double>(), 0.0);
+    if (IsPair(j)) return std::complex<double>(j[0].get<double>(), j[1].get<double>());
+    return std::nullopt;
+  };
+  auto za = as_complex(a), zb = as_complex(b);
+  if (!za || !zb) return std::numeric_limits<double>::infinity();
+  return std::abs(*za - *zb);
+}
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') out += "\\|";
+    else if (c == '\n') out += ' ';
+    else out += c;
+  }
+  return out;
+}
+
+// Paper entry of an object row (the whole entry) and the field value it holds for `path`.
+std::optional<double> PaperValue(const Row& row, const std::string& path, bool first_paper_column, double* scale) {
+  if (!row.paper) return std::nullopt;
+  if (row.object) {
+    if (row.paper->is_object()) return GetReal(row.paper, path, scale);
+    if (!first_paper_column) return std::nullopt;
+    return GetReal(row.paper, LastPart(path) == "re" || LastPart(path) == "im" || LastPart(path) == "abs" ? LastPart(path) : "value", scale);
+  }
+  return GetReal(row.paper, path, scale);
+}
+
+std::optional<Value> PaperComplex(const Row& row, const std::string& path) {
+  if (!row.paper) return std::nullopt;
+  if (row.object && !row.paper->is_object()) return GetValue(*row.paper, "value");
+  return GetValue(*row.paper, path);
+}
+
+std::string TolText(const TrendSpec& t) {
+  if (t.tolerance == 0.0 && t.tolerance_rel == 0.0) return "exactly";
+  std::string s = "within ";
+  if (t.tolerance > 0.0) s += FormatNumber("%.3g", t.tolerance);
+  if (t.tolerance > 0.0 && t.tolerance_rel > 0.0) s += " + ";
+  if (t.tolerance_rel > 0.0) s += FormatNumber("%.3g", t.tolerance_rel) + " relative";
+  return s;
+}
+
+// Values in verdict details: 10 digits, enough to show why a tight tolerance failed.
+std::string ValueText(const Value& v) {
+  if (!v.complex) return FormatNumber("%.10g", v.z.real());
+  return FormatNumber("%.10g", v.z.real()) + (v.z.imag() < 0 ? " - " : " + ") + FormatNumber("%.10g", std::abs(v.z.imag())) + "i";
+}
+
+// Evaluates one trend; returns whether it holds and the verdict entry.
+std::pair<bool, std::string> EvaluateTrend(const TrendSpec& t, const std::vector<Row>& rows) {
+  auto find = [&](const std::string& key) -> const Row* {
+    for (const auto& r : rows) {
+      if (r.key == key && r.data) return &r;
+    }
+    return nullptr;
+  };
+  std::vector<std::string> failures;
+  bool holds = true;
+  std::string text;
+  if (t.relation == "increasing" || t.relation == "decreasing") {
+    std::vector<const Row*> seq;
+    if (t.order.empty()) {
+      for (const auto& r : rows) {
+        if (r.data) seq.push_back(&r);
+      }
+    } else {
+      for (const auto& k : t.order) {
+        const Row* r = find(k);
+        if (!r) failures.push_back(fmt::format("no row {}", k));
+        seq.push_back(r);
+      }
+    }
+    const char* op = t.relation == "increasing" ? " < " : " > ";
+    std::vector<std::string> labels, values;
+    double prev = 0.0;
+    bool has_prev = false;
+    for (size_t i = 0; i < seq.size(); ++i) {
+      labels.push_back(seq[i] ? seq[i]->label : t.order[i]);
+      auto v = seq[i] ? GetValue(*seq[i]->data, t.field) : std::nullopt;
+      if (seq[i] && (!v || v->complex)) failures.push_back(fmt::format("{} has no real {}", labels.back(), t.field));
+      values.push_back(v && !v->complex ? FormatNumber("%.4g", v->z.real()) : "?");
+      if (v && !v->complex) {
+        const double x = v->z.real();
+        if (has_prev && !(t.relation == "increasing" ? x > prev : x < prev)) holds = false;
+        prev = x;
+        has_prev = true;
+      } else {
+        has_prev = false;
+      }
+    }
+    if (seq.size() < 2) failures.push_back("fewer than 2 rows");
+    text = fmt::format("{} {} over {}", t.field, t.relation, fmt::join(labels, op));
+    if (!holds && failures.empty()) failures.push_back(fmt::format("values {}", fmt::join(values, ", ")));
+  } else {
+    std::vector<const Row*> targets;
+    if (!t.row.empty()) {
+      const Row* r = find(t.row);
+      if (!r) failures.push_back(fmt::format("no row {}", t.row));
+      else targets.push_back(r);
+    } else {
+      for (const auto& r : rows) targets.push_back(&r);
+    }
+    for (const Row* r : targets) {
+      if (!r->data) {
+        if (t.paper) failures.push_back(fmt::format("{}: paper value without a computed one", r->label));
+        continue;
+      }
+      auto v = GetValue(*r->data, t.field);
+      if (!v) {
+        failures.push_back(fmt::format("{}: no {}", r->label, t.field));
+        continue;
+      }
+      Value target{t.target, false, 0.0};
+      if (t.paper) {
+        auto p = PaperComplex(*r, t.field);
+        if (!p) {
+          failures.push_back(fmt::format("{}: no paper value", r->label));
+          continue;
+        }
+        target = *p;
+      }
+      bool ok;
+      if (t.relation == "within") {
+        ok = std::abs(v->z - target.z) <= t.tolerance + t.tolerance_rel * std::abs(target.z);
+      } else {
+        if (v->complex) {
+          failures.push_back(fmt::format("{}: {} is complex", r->label, t.field));
+          continue;
+        }
+        ok = t.relation == "less" ? v->z.real() < target.z.real() : v->z.real() > target.z.real();
+      }
+      if (!ok) {
+        failures.push_back(t.relation == "within"
+                               ? fmt::format("{}: {} vs {}, |Δ| {}", r->label, ValueText(*v), ValueText(target),
+                                             FormatNumber("%.3g", std::abs(v->z - target.z)))
+                               : fmt::format("{}: {}", r->label, ValueText(*v)));
+      }
+    }
+    const std::string subject = t.row.empty() ? fmt::format("every {}", t.field) : fmt::format("{} of {}", t.field, targets.empty() ? t.row : targets[0]->label);
+    if (t.relation == "within") {
+      text = t.paper ? fmt::format("{} {} of the paper", subject, TolText(t))
+                     : fmt::format("{} {} of {}", subject, TolText(t), FormatNumber("%.6g", t.target));
+    } else {
+      text = fmt::format("{} {} {}", subject, t.relation == "less" ? "<" : ">", FormatNumber("%.6g", t.target));
+    }
+  }
+  if (!failures.empty()) holds = false;
+  if (!t.label.empty()) text = t.label;
+  std::string entry = (holds ? "✓ " : "✗ ") + text;
+  if (!holds && !failures.empty()) {
+    const size_t shown = std::min<size_t>(failures.size(), 3);
+    std::vector<std::string> head(failures.begin(), failures.begin() + static_cast<long>(shown));
+    entry += fmt::format(" (fails: {}{})", fmt::join(head, "; "),
+                         failures.size() > shown ? fmt::format("; {} more", failures.size() - shown) : "");
+  }
+  return {holds, entry};
+}
+
+}  // namespace
+
+RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
+  RenderedTable out;
+  out.title = spec.title;
+  out.note = spec.note;
+  std::string error;
+  const Json* doc = results.Get(spec.results, error);
+  if (!doc) {
+    out.unavailable = error;
+    return out;
+  }
+  auto resolve = [&](const std::string& pointer, const char* what) -> const Json* {
+    try {
+      const Json::json_pointer ptr(pointer);
+      if (!doc->contains(ptr)) {
+        out.unavailable = fmt::format("{} has no {} ({})", spec.results, pointer, what);
+        return nullptr;
+      }
+      return &doc->at(ptr);
+    } catch (const Json::exception&) {
+      out.unavailable = fmt::format("bad JSON pointer {} ({})", pointer, what);
+      return nullptr;
+    }
+  };
+  const Json* rows_json = resolve(spec.rows, "rows");
+  if (!rows_json) return out;
+  const Json* paper_json = nullptr;
+  if (!spec.paper.empty()) {
+    paper_json = resolve(spec.paper, "paper values");
+    if (!paper_json) return out;
+  }
+  if (!rows_json->is_array() && !rows_json->is_object()) {
+    out.unavailable = fmt::format("{} in {} is neither an array nor an object", spec.rows, spec.results);
+    return out;
+  }
+
+  // Rows and their keys.
+  std::vector<Row> rows;
+  size_t index = 0;
+  for (auto it = rows_json->begin(); it != rows_json->end(); ++it, ++index) {
+    Row r;
+    r.data = &*it;
+    r.object = it->is_object();
+    if (r.object && !spec.key.empty() && it->contains(spec.key)) {
+      r.key = KeyText((*it)[spec.key]);
+    } else if (rows_json->is_object()) {
+      r.key = it.key();
+    } else {
+      r.key = spec.label_prefix + std::to_string(index + 1);
+    }
+    rows.push_back(r);
+  }
+
+  // Paper entries.
+  if (paper_json) {
+    const bool value_rows = !rows.empty() && !rows[0].object;
+    if (paper_json->is_object() && !value_rows) {
+      for (auto& r : rows) {
+        auto it = paper_json->find(r.key);
+        if (it != paper_json->end()) r.paper = &*it;
+      }
+    } else if (paper_json->is_array() && !value_rows && !spec.key.empty()) {
+      for (auto& r : rows) {
+        for (const auto& e : *paper_json) {
+          if (e.is_object() && e.contains(spec.key) && KeyText(e[spec.key]) == r.key) r.paper = &e;
+        }
+      }
+    } else if (paper_json->is_array()) {
+      std::vector<bool> used(paper_json->size(), false);
+      if (spec.match == "nearest") {
+        // Greedy pairing by increasing distance (exact for well separated sets such as poles).
+        std::vector<std::tuple<double, size_t, size_t>> pairs;
+        for (size_t i = 0; i < rows.size(); ++i) {
+          for (size_t k = 0; k < paper_json->size(); ++k) {
+            const double d = Distance(*rows[i].data, (*paper_json)[k]);
+            if (std::isfinite(d)) pairs.emplace_back(d, i, k);
+          }
+        }
+        std::sort(pairs.begin(), pairs.end());
+        std::vector<bool> row_done(rows.size(), false);
+        for (const auto& [d, i, k] : pairs) {
+          if (row_done[i] || used[k]) continue;
+          rows[i].paper = &(*paper_json)[k];
+          row_done[i] = true;
+          used[k] = true;
+        }
+      } else {
+        for (size_t i = 0; i < rows.size() && i < paper_json->size(); ++i) {
+          rows[i].paper = &(*paper_json)[i];
+          used[i] = true;
+        }
+      }
+      // Paper values that no computed row matches get rows of their own.
+      for (size_t k = 0; k < paper_json->size(); ++k) {
+        if (used[k]) continue;
+        Row r;
+        r.key = spec.label_prefix + std::to_string(rows.size() + 1);
+        r.paper = &(*paper_json)[k];
+        r.object = (*paper_json)[k].is_object();
+        rows.push_back(r);
+      }
+    } else {
+      out.unavailable = fmt::format("paper values {} do not fit the rows (object rows take an object keyed "
+                                    "by row or an array with the key field; value rows an array)", spec.paper);
+      return out;
+    }
+  }
+  // Printed labels, unique.
+  std::set<std::string> seen;
+  for (auto& r : rows) {
+    auto it = spec.labels.find(r.key);
+    r.label = it != spec.labels.end() ? it->second : r.key;
+    if (!r.data) r.label += " (paper only)";
+    std::string label = r.label;
+    for (int n = 2; !seen.insert(label).second; ++n) label = fmt::format("{} ({})", r.label, n);
+    r.label = label;
+  }
+
+  // Columns.
+  out.headers.push_back(spec.key_header.empty() ? "row" : spec.key_header);
+  out.column_names.push_back(out.headers[0]);
+  struct Sub { size_t column; int kind; };  // kind 0 value, 1 paper, 2 abs dev, 3 rel dev
+  std::vector<Sub> subs;
+  for (size_t c = 0; c < spec.columns.size(); ++c) {
+    const auto& col = spec.columns[c];
+    const bool paper = paper_json && col.paper;
+    out.headers.push_back(col.header);
+    out.column_names.push_back(col.header);
+    subs.push_back({c, 0});
+    if (!paper) continue;
+    out.headers.push_back("paper");
+    out.column_names.push_back(col.header + " paper");
+    subs.push_back({c, 1});
+    if (col.deviation == "both" || col.deviation == "abs") {
+      out.headers.push_back("Δ");
+      out.column_names.push_back(col.header + " Δ");
+      subs.push_back({c, 2});
+    }
+    if (col.deviation == "both" || col.deviation == "rel") {
+      out.headers.push_back("Δ %");
+      out.column_names.push_back(col.header + " Δ %");
+      subs.push_back({c, 3});
+    }
+  }
+  size_t first_paper_column = spec.columns.size();
+  for (size_t c = 0; c < spec.columns.size(); ++c) {
+    if (spec.columns[c].paper) {
+      first_paper_column = c;
+      break;
+    }
+  }
+  const std::string kNone = "—";
+  for (const auto& r : rows) {
+    out.row_labels.push_back(r.label);
+    std::vector<Cell> line;
+    for (const auto& sub : subs) {
+      const auto& col = spec.columns[sub.column];
+      double vscale = 0.0, pscale = 0.0;
+      const auto v = GetReal(r.data, col.field, &vscale);
+      const auto p = PaperValue(r, col.field, sub.column == first_paper_column, &pscale);
+      Cell cell{kNone, std::nullopt, 0.0};
+      switch (sub.kind) {
+        case 0:
+          if (v) cell = Cell{FormatNumber(col.format, *v), *v, vscale};
+          break;
+        case 1:
+          if (p) cell = Cell{FormatNumber(col.format, *p), *p, pscale};
+          break;
+        case 2:
+          if (v && p) {
+            const double d = *v - *p;
+            cell = Cell{FormatNumber(col.deviation_format, d), d, std::max({std::abs(*v), std::abs(*p), vscale, pscale})};
+          }
+          break;
+        case 3:
+          if (v && p && *p != 0.0) {
+            const double d = 100.0 * (*v - *p) / std::abs(*p);
+            const double s = 100.0 * std::max({std::abs(*v), std::abs(*p), vscale, pscale}) / std::abs(*p);
+            cell = Cell{FormatNumber(col.deviation_format, d), d, s};
+          }
+          break;
+      }
+      line.push_back(cell);
+    }
+    out.cells.push_back(line);
+  }
+
+  // Trends.
+  std::vector<std::string> entries;
+  for (const auto& t : spec.trends) {
+    auto [holds, entry] = EvaluateTrend(t, rows);
+    out.trends_hold += holds ? 1 : 0;
+    ++out.trends_total;
+    entries.push_back(entry);
+  }
+  if (out.trends_total > 0) {
+    out.verdict = fmt::format("{} of {} trends hold: {}", out.trends_hold, out.trends_total, fmt::join(entries, "; "));
+  }
+  return out;
+}
+
+namespace {
+
+// An HTML comment must not contain "--"; only JSON strings can (numbers never do).
+std::string CommentSafe(std::string s) {
+  for (size_t pos = 0; (pos = s.find("--", pos)) != std::string::npos;) s.replace(pos + 1, 1, "\\u002d");
+  return s;
+}
+
+}  // namespace
+
+std::string TableMarkdown(const RenderedTable& t) {
+  std::string md = fmt::format("### {}\n\n", t.title);
+  Json head = Json::object();
+  head["table"] = t.title;
+  if (!t.unavailable.empty()) {
+    md += fmt::format("*Not available: {}.*\n\n", t.unavailable);
+    head["unavailable"] = t.unavailable;
+    md += "<!-- spm-report-values\n" + CommentSafe(head.dump()) + "\n-->\n\n";
+    return md;
+  }
+  std::vector<std::string> escaped;
+  for (const auto& h : t.headers) escaped.push_back(Escape(h));
+  md += "| " + fmt::format("{}", fmt::join(escaped, " | ")) + " |\n";
+  md += "|:--";
+  for (size_t c = 1; c < t.headers.size(); ++c) md += "|--:";
+  md += "|\n";
+  for (size_t r = 0; r < t.row_labels.size(); ++r) {
+    md += "| " + Escape(t.row_labels[r]);
+    for (const auto& cell : t.cells[r]) md += " | " + Escape(cell.text);
+    md += " |\n";
+  }
+  md += "\n";
+  if (!t.verdict.empty()) md += fmt::format("**Verdict:** {}\n\n", t.verdict);
+  if (!t.note.empty()) md += t.note + "\n\n";
+  head["columns"] = t.column_names;
+  md += "<!-- spm-report-values (full precision, read by spm-report --check)\n" + CommentSafe(head.dump()) + "\n";
+  for (size_t r = 0; r < t.row_labels.size(); ++r) {
+    Json line = Json::array();
+    line.push_back(t.row_labels[r]);
+    for (const auto& cell : t.cells[r]) {
+      if (cell.value) line.push_back(*cell.value);
+      else line.push_back(nullptr);
+    }
+    md += CommentSafe(line.dump()) + "\n";
+  }
+  md += "-->\n\n";
+  return md;
+}
+
+}  // namespace spm::report
