@@ -7,10 +7,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# ccache, when installed, shares compiled objects between build trees (build/, build-asan/ ...).
+# ccache, when installed, shares compiled objects between build trees and clones (base_dir makes
+# the paths below the source tree relative, so a fresh clone elsewhere hits the same cache).
 find_program(SPM_CCACHE ccache)
 if(SPM_CCACHE)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${SPM_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${SPM_CCACHE})
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
