@@ -58,6 +58,8 @@ void WriteIdentResults(const IdentOutcome& o, pipeline::Json& results, pipeline:
   results["model_g2"] = pipeline::ModelToJson(o.g2);
   results["fit"] = FitJson(o.report.fit, o.fit);
   results["fit_era"] = FitJson(o.report_era.fit, o.fit);
+  // The two side by side as rows of one object (the report's fit table).
+  results["fit_table"] = {{"refined", results["fit"]}, {"era_only", results["fit_era"]}};
   results["modes"] = ModesJson(o.report.modes);
   results["modes_era"] = ModesJson(o.report_era.modes);
   Json zeros = Json::array();

@@ -1,0 +1,96 @@
+// One N = 400 constrained-LQR solve (Braker & Pao (28)) on a 12-state lightly damped G_1 at
+// 25 kHz, sparse (states as variables) vs dense (condensed (29)-(30)). Target: < 50 ms median
+// for the sparse formulation. Counters: Ipopt iterations, active slew constraints.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spm/design/clqr.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/discretize.h"
+
+namespace {
+
+using spm::sim::Complex;
+
+spm::design::ClqrProblem BenchProblem() {
+  const double w = 2 * std::numbers::pi;
+  auto pair = [&](double f, double zeta, spm::sim::ComplexVector& v) {
+    const Complex p(-zeta * w * f, w * f * std::sqrt(1 - zeta * zeta));
+    v.push_back(p);
+    v.push_back(std::conj(p));
+  };
+  spm::sim::Zpk zpk;
+  zpk.poles = {Complex(-w * 5.0, 0.0), Complex(-w * 3000.0, 0.0)};
+  pair(350.0, 0.01, zpk.poles);
+  pair(1000.0, 0.008, zpk.poles);
+  pair(2200.0, 0.01, zpk.poles);
+  pair(4000.0, 0.02, zpk.poles);
+  pair(6500.0, 0.015, zpk.poles);
+  zpk.zeros = {Complex(-w * 5.5, 0.0)};
+  pair(800.0, 0.02, zpk.zeros);
+  pair(1800.0, 0.03, zpk.zeros);
+  Complex k = 1.0;
+  for (const auto& p : zpk.poles) k *= -p;
+  for (const auto& z : zpk.zeros) k /= -z;
+  zpk.gain = k.real();
+  auto g = spm::sim::C2dZoh(spm::sim::ZpkToStateSpace(zpk), 4e-5);
+  // The ZPK cascade in rad/s carries its gain (~1e28) in C; balance the realization by a
+  // diagonal similarity (Parlett-Reinsch on [A B; C 0], radix 2) as an identified model would be.
+  const auto n = g.A.rows();
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    bool done = true;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double c = g.A.col(i).cwiseAbs().sum() - std::abs(g.A(i, i)) + std::abs(g.C(0, i));
+      const double r = g.A.row(i).cwiseAbs().sum() - std::abs(g.A(i, i)) + std::abs(g.B(i, 0));
+      if (c == 0.0 || r == 0.0) continue;
+      const double f = std::exp2(std::round(0.5 * std::log2(r / c)));
+      if (f != 1.0) {
+        done = false;
+        g.A.row(i) /= f;
+        g.B.row(i) /= f;
+        g.A.col(i) *= f;
+        g.C.col(i) *= f;
+      }
+    }
+    if (done) break;
+  }
+  spm::design::ClqrProblem pb;
+  pb.A = g.A;
+  pb.B = g.B;
+  pb.C = g.C;
+  pb.Q = 100.0 * g.C.transpose() * g.C + 1e-4 * Eigen::MatrixXd::Identity(g.NumStates(), g.NumStates());
+  pb.R = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  pb.x0 = Eigen::VectorXd::Zero(g.NumStates());
+  pb.y_ref = 7.0;
+  return pb;
+}
+
+void RunClqr(benchmark::State& state, const char* formulation) {
+  const auto pb = BenchProblem();
+  spm::design::ClqrOptions opt;
+  opt.horizon = 400;
+  opt.slew_max_v_per_sample = 0.05;
+  opt.formulation = formulation;
+  int iterations = 0, active = 0;
+  bool ok = true;
+  for (auto _ : state) {
+    const auto sol = spm::design::SolveClqr(pb, opt);
+    iterations = sol.iterations;
+    active = sol.num_slew_active;
+    ok = ok && sol.Ok();
+    benchmark::DoNotOptimize(sol.u_bar.data());
+  }
+  state.counters["ipopt_iterations"] = iterations;
+  state.counters["active_slews"] = active;
+  state.counters["ok"] = ok ? 1 : 0;
+}
+
+void BM_ClqrSparseN400(benchmark::State& state) { RunClqr(state, "sparse"); }
+void BM_ClqrDenseN400(benchmark::State& state) { RunClqr(state, "dense"); }
+
+BENCHMARK(BM_ClqrSparseN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClqrDenseN400)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
+}  // namespace

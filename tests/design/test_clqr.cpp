@@ -1,0 +1,191 @@
+// Constrained finite-horizon LQR (Braker & Pao (28)-(36)): KKT and constraint checks, the
+// unconstrained case against the backward Riccati recursion, sparse vs dense formulations,
+// condensation identity, infeasible setpoints and the setpoint trajectory on G_2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "compare_matrices.h"
+#include "spm/design/clqr.h"
+#include "spm/design/riccati.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/discretize.h"
+#include "spm/sim/errors.h"
+
+namespace spm::design {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using sim::Complex;
+
+constexpr double kTs = 4e-5;
+constexpr double kKktTol = 1e-8;        // the brief: KKT residual and constraints to 1e-8
+constexpr double kAgreementTol = 1e-6;  // sparse vs dense, constrained vs closed form (brief)
+
+// A 6-state lightly damped G_1 (two modes and two real poles), unit DC gain, ZOH at 25 kHz.
+sim::StateSpace SmallG1(int delay) {
+  const double w = 2 * std::numbers::pi;
+  auto pair = [&](double f, double zeta, sim::ComplexVector& v) {
+    const Complex p(-zeta * w * f, w * f * std::sqrt(1 - zeta * zeta));
+    v.push_back(p);
+    v.push_back(std::conj(p));
+  };
+  sim::Zpk zpk;
+  zpk.poles = {Complex(-w * 20.0, 0.0), Complex(-w * 2500.0, 0.0)};
+  pair(350.0, 0.02, zpk.poles);
+  pair(1000.0, 0.01, zpk.poles);
+  zpk.zeros = {Complex(-w * 22.0, 0.0)};
+  pair(800.0, 0.03, zpk.zeros);
+  Complex k = 1.0;
+  for (const auto& p : zpk.poles) k *= -p;
+  for (const auto& z : zpk.zeros) k /= -z;
+  zpk.gain = k.real();
+  sim::StateSpace g = sim::C2dZoh(sim::ZpkToStateSpace(zpk), kTs);
+  g.input_delay_samples = delay;
+  return g;
+}
+
+ClqrProblem MakeProblem(const sim::StateSpace& g, double y_ref) {
+  ClqrProblem p;
+  p.A = g.A;
+  p.B = g.B;
+  p.C = g.C;
+  p.Q = 100.0 * g.C.transpose() * g.C + 1e-4 * MatrixXd::Identity(g.NumStates(), g.NumStates());
+  p.R = MatrixXd::Constant(1, 1, 1.0);
+  p.x0 = VectorXd::Zero(g.NumStates());
+  p.y_ref = y_ref;
+  return p;
+}
+
+TEST(Clqr, ConstrainedSolveSatisfiesKktAndConstraintsTo1e8) {
+  const auto g = SmallG1(0);
+  ClqrOptions opt;
+  opt.slew_max_v_per_sample = 0.05;
+  const auto sol = SolveClqr(MakeProblem(g, 7.0), opt);
+  ASSERT_TRUE(sol.Ok()) << sol.message;
+  std::cout << "sparse: " << sol.iterations << " iterations, " << sol.solve_time_ms << " ms, active slews "
+            << sol.num_slew_active << ", active bounds " << sol.num_box_active << "\n";
+  EXPECT_LT(sol.kkt_residual, kKktTol);
+  EXPECT_LE(sol.max_box_violation, kKktTol);
+  EXPECT_LE(sol.max_slew_violation, kKktTol);
+  EXPECT_LT(sol.dynamics_residual, kKktTol);
+  EXPECT_GT(sol.num_slew_active, 0);  // the slew limit shapes the answer
+  EXPECT_NEAR(sol.u_ss, 7.0, 1e-9);   // unit DC gain
+  // The optimal cost does not exceed that of the feasible input u_bar = 0.
+  const CondensedQp c = CondenseClqr(g.A, g.B, MakeProblem(g, 7.0).Q, MakeProblem(g, 7.0).R, sol.Q_p,
+                                     -sol.x_ss, opt.horizon);
+  EXPECT_LE(sol.cost, c.constant);
+}
+
+TEST(Clqr, UnconstrainedCaseEqualsTheBackwardRiccatiRecursion) {
+  const auto g = SmallG1(0);
+  auto pb = MakeProblem(g, 1.0);
+  ClqrOptions opt;
+  opt.horizon = 150;
+  opt.u_max_v = 1e4;                  // inactive
+  opt.slew_max_v_per_sample = 1e4;    // inactive
+  for (int variant = 0; variant < 2; ++variant) {
+    // variant 0: Q_p from the DARE (stationary gain); variant 1: Q_p = 10 Q (time-varying gains).
+    if (variant == 1) pb.Q_p = 10.0 * pb.Q;
+    const auto sol = SolveClqr(pb, opt);
+    ASSERT_TRUE(sol.Ok()) << sol.message;
+    VectorXd u_ref;
+    MatrixXd x_ref;
+    const double cost = FiniteHorizonLqr(g.A, g.B, pb.Q, pb.R, sol.Q_p, pb.x0 - sol.x_ss, opt.horizon, &u_ref, &x_ref);
+    EXPECT_TRUE(spm::test::CompareMatrices(sol.u_bar, u_ref, kAgreementTol)) << "variant " << variant;
+    EXPECT_NEAR(sol.cost, cost, kAgreementTol * cost);
+  }
+}
+
+TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
+  const auto g = SmallG1(0);
+  auto pb = MakeProblem(g, -6.0);
+  // Start at rest at the steady state of u = 5 V (y = 5), move to -6: x^2(0) = x^1_ss (Sec. IV-B).
+  pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
+  ClqrOptions opt;
+  opt.horizon = 200;
+  opt.slew_max_v_per_sample = 0.1;
+  opt.u_max_v = 8.0;
+  const auto sparse = SolveClqr(pb, opt);
+  opt.formulation = "dense";
+  const auto dense = SolveClqr(pb, opt);
+  ASSERT_TRUE(sparse.Ok()) << sparse.message;
+  ASSERT_TRUE(dense.Ok()) << dense.message;
+  EXPECT_GT(sparse.num_slew_active + sparse.num_box_active, 0);
+  EXPECT_TRUE(spm::test::CompareMatrices(sparse.u_bar, dense.u_bar, kAgreementTol));
+  EXPECT_NEAR(sparse.cost, dense.cost, kAgreementTol * std::abs(dense.cost));
+  EXPECT_LT(dense.kkt_residual, kKktTol);
+}
+
+TEST(Clqr, CondensedCostEqualsTheStageSumOnRandomInputs) {
+  const auto g = SmallG1(0);
+  const auto pb = MakeProblem(g, 0.0);
+  const int N = 60;
+  const MatrixXd Qp = 3.0 * pb.Q;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  VectorXd x0(g.NumStates()), U(N);
+  for (auto& v : x0) v = nd(rng);
+  for (auto& v : U) v = nd(rng);
+  const CondensedQp c = CondenseClqr(g.A, g.B, pb.Q, pb.R, Qp, x0, N);
+  double direct = 0.0;
+  VectorXd x = x0;
+  for (int k = 0; k < N; ++k) {
+    direct += x.dot(pb.Q * x) + pb.R(0, 0) * U(k) * U(k);
+    x = g.A * x + g.B * U(k);
+  }
+  direct += x.dot(Qp * x);
+  const double condensed = 0.5 * U.dot(c.H * U) + c.g.dot(U) + c.constant;
+  EXPECT_NEAR(condensed, direct, 1e-10 * direct);
+}
+
+TEST(Clqr, SetpointBeyondSaturationIsReportedWithUssAndLimit) {
+  const auto g = SmallG1(0);
+  const auto sol = SolveClqr(MakeProblem(g, 12.0));
+  EXPECT_EQ(sol.status, ClqrStatus::kInfeasibleSetpoint);
+  EXPECT_NE(sol.message.find("u_ss"), std::string::npos);
+  EXPECT_NE(sol.message.find("12"), std::string::npos);
+  EXPECT_NE(sol.message.find("10"), std::string::npos);
+}
+
+TEST(Clqr, InvalidOptionsAreInputErrors) {
+  const auto g = SmallG1(0);
+  ClqrOptions opt;
+  opt.horizon = 0;
+  EXPECT_THROW(SolveClqr(MakeProblem(g, 1.0), opt), spm::InputError);
+  opt = {};
+  opt.slew_max_v_per_sample = 0.0;
+  EXPECT_THROW(SolveClqr(MakeProblem(g, 1.0), opt), spm::InputError);
+}
+
+TEST(Clqr, SetpointTrajectoryOnG2IsTheDelayedG1ResponseAndFeedforwardIsUPlusKXi) {
+  const int nd = 9;
+  const auto g1 = SmallG1(nd);
+  ClqrOptions opt;
+  opt.horizon = 400;
+  opt.slew_max_v_per_sample = 0.05;
+  const auto pb = MakeProblem(g1, 3.0);
+  const auto sol = SolveClqr(pb, opt);
+  ASSERT_TRUE(sol.Ok()) << sol.message;
+  const int n2 = g1.NumStates() + nd;
+  MatrixXd K = MatrixXd::Zero(1, n2);
+  for (int i = 0; i < n2; ++i) K(0, i) = 0.1 * (i + 1);
+  const auto t = BuildSetpointTrajectory(g1, sol, pb.x0, 0.0, K);
+  ASSERT_EQ(t.Xi.rows(), opt.horizon);
+  ASSERT_EQ(t.Xi.cols(), n2);
+  // y*(k) = C (x_e(k - n_d) + x_ss) for k >= n_d, 0 before (the delay line starts at u = 0).
+  for (int k = 0; k < opt.horizon; ++k) {
+    const double expect = k < nd ? 0.0 : g1.C.row(0).dot(sol.x_e.row(k - nd).transpose() + sol.x_ss);
+    EXPECT_NEAR(t.Y(k), expect, 1e-12 * 10) << "k = " << k;
+  }
+  for (int k = 0; k < opt.horizon; ++k) EXPECT_NEAR(t.U_ff(k), t.U(k) + K.row(0).dot(t.Xi.row(k)), 1e-12);
+  EXPECT_NEAR(t.u_ff_ss, sol.u_ss + K.row(0).dot(t.xi_ss), 1e-12);
+  // Settled at the end of the horizon (1% of the step).
+  EXPECT_NEAR(t.Y(opt.horizon - 1), 3.0, 0.03);
+}
+
+}  // namespace
+}  // namespace spm::design
