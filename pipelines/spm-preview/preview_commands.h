@@ -9,3 +9,14 @@ namespace spm::preview_stage {
 void RunModel(const pipeline::CommonOptions& options);
 
 }  // namespace spm::preview_stage
+
+namespace spm::preview_stage {
+
+/// `spm-preview analyze`: per axis of [model.<axis>] the optimal inverse (eq. (6)) at [weights],
+/// its stable/unstable split (eqs. (17)-(18)), the root locus over rho (Lemma 4, Fig. 4), the
+/// preview analysis (L_min, Remark 12, dominant pole, Lemma 7 bound), the E_i/E_o sweep over
+/// [preview].tp_ms (eq. (30), Fig. 6) checked against the frequency-domain path, the inputs and
+/// outputs of the Fig. 7 cases and trajectories.csv for spm-image (Table I).
+void RunAnalyze(const pipeline::CommonOptions& options);
+
+}  // namespace spm::preview_stage
