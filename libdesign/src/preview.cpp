@@ -269,7 +269,11 @@ int PreviewEngine::PreviewSamples(double tp_ms) const {
   if (!y_d_.periodic) {
     Require(tp_ms <= max_tp_ms_, "preview.tp_ms", tp_ms, fmt::format("tp_ms <= max_tp_ms = {}", max_tp_ms_));
   }
-  return static_cast<int>(std::lround(tp_ms / y_d_.h_ms));
+  // m = T_p / h must fit an int (a scan rate far beyond what the grid resolves makes h tiny).
+  const double m = tp_ms / y_d_.h_ms;
+  Require(m < 1e9, "preview.tp_ms", tp_ms,
+          fmt::format("tp_ms / h < 1e9 preview samples (h = {} ms)", y_d_.h_ms));
+  return static_cast<int>(std::lround(m));
 }
 
 void PreviewEngine::Corrections(int m, Eigen::VectorXd* du, Eigen::VectorXd* dy) const {
