@@ -499,6 +499,10 @@ ComplexVector TransmissionZerosQz(const StateSpace& sys) {
 ComplexVector TransmissionZeros(const StateSpace& sys) {
   Validate(sys, "TransmissionZeros(sys)");
   RequireSquare(sys, "TransmissionZeros(sys)");
+  // Discrete models go straight to QZ: after ZOH sampling the Markov parameters C A^k B of a
+  // model with a high continuous relative degree are tiny but nonzero, so the numerical relative
+  // degree (and with it the zero count of the zero-dynamics path) is ill-determined there.
+  if (sys.IsDiscrete()) return TransmissionZerosQz(sys);
   const ZeroDynamicsResult zd = ZeroDynamics(sys);
   if (zd.identically_zero) {
     throw InputError("the transfer matrix has an identically zero output row: every s is a zero",

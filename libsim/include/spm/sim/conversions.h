@@ -33,8 +33,11 @@ ComplexVector Poles(const StateSpace& sys);
 /// A - B Delta^-1 Gamma (rows c_i A^r_i) restricted (orthonormal basis) to
 /// V = {x: c_i A^k x = 0, k < r_i}: dim V = n - sum r_i zeros. This covers every SISO model and
 /// D = 0 with C B invertible, D invertible (eig(A - B D^-1 C)), etc. When Delta is singular the
-/// undeflated pencil is solved by QZ (TransmissionZerosQz). Sorted by (real, imag).
-/// Throws InputError when the system is not square or an output row of G(s) is identically 0.
+/// undeflated pencil is solved by QZ (TransmissionZerosQz). Discrete models always use QZ: after
+/// ZOH sampling their Markov parameters are tiny but nonzero, which makes the numerical relative
+/// degree ill-determined. Sorted by (real, imag).
+/// Throws InputError when the system is not square or (continuous) an output row of G(s) is
+/// identically 0.
 ComplexVector TransmissionZeros(const StateSpace& sys);
 
 /// The same zeros from the undeflated Rosenbrock pencil by QZ (Eigen::GeneralizedEigenSolver):
