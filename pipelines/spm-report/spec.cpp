@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "spm/pipeline/fields.h"
+#include "spm/pipeline/toml_fields.h"
 
 namespace spm::report {
 
@@ -18,87 +19,12 @@ namespace {
 using pipeline::FieldKind;
 using pipeline::FieldRef;
 
-std::string NodeText(const toml::node& node) {
-  if (auto v = node.value_exact<std::string>()) return *v;
-  std::ostringstream os;
-  node.visit([&](auto&& n) { os << n; });
-  std::string s = os.str();
-  for (auto& c : s) {
-    if (c == '\n') c = ' ';
-  }
-  return s.size() > 80 ? s.substr(0, 77) + "..." : s;
-}
+using pipeline::TomlNodeText;
 
 // "<file> line N, <key>".
 std::string Where(const std::string& file, const toml::node& node, const std::string& key) {
   const auto line = node.source().begin.line;
   return line > 0 ? fmt::format("{} line {}, {}", file, line, key) : fmt::format("{}, {}", file, key);
-}
-
-double AsDouble(const toml::node& node, const std::string& where) {
-  if (auto v = node.value_exact<double>()) {
-    if (!std::isfinite(*v)) throw InputError("non-finite number", where, NodeText(node));
-    return *v;
-  }
-  if (auto v = node.value_exact<int64_t>()) return static_cast<double>(*v);
-  throw InputError("wrong type, expected a number", where, NodeText(node));
-}
-
-int AsInt(const toml::node& node, const std::string& where) {
-  if (auto v = node.value_exact<int64_t>(); v && std::abs(*v) < 2000000000) return static_cast<int>(*v);
-  throw InputError("wrong type, expected an integer", where, NodeText(node));
-}
-
-const toml::array& AsArray(const toml::node& node, const std::string& where, const char* expected) {
-  if (auto* a = node.as_array()) return *a;
-  throw InputError(fmt::format("wrong type, expected {}", expected), where, NodeText(node));
-}
-
-void ReadField(const toml::node& node, const FieldRef& f, const std::string& where) {
-  switch (f.kind) {
-    case FieldKind::kDouble:
-      *static_cast<double*>(f.ptr) = AsDouble(node, where);
-      return;
-    case FieldKind::kInt:
-      *static_cast<int*>(f.ptr) = AsInt(node, where);
-      return;
-    case FieldKind::kBool:
-      if (auto v = node.value_exact<bool>()) {
-        *static_cast<bool*>(f.ptr) = *v;
-        return;
-      }
-      throw InputError("wrong type, expected true or false", where, NodeText(node));
-    case FieldKind::kString:
-      if (auto v = node.value_exact<std::string>()) {
-        *static_cast<std::string*>(f.ptr) = *v;
-        return;
-      }
-      throw InputError("wrong type, expected a string", where, NodeText(node));
-    case FieldKind::kDoubleList: {
-      auto& out = *static_cast<std::vector<double>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of numbers")) out.push_back(AsDouble(e, where));
-      return;
-    }
-    case FieldKind::kIntList: {
-      auto& out = *static_cast<std::vector<int>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of integers")) out.push_back(AsInt(e, where));
-      return;
-    }
-    case FieldKind::kStringList: {
-      auto& out = *static_cast<std::vector<std::string>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of strings")) {
-        auto v = e.value_exact<std::string>();
-        if (!v) throw InputError("wrong type, expected an array of strings", where, NodeText(e));
-        out.push_back(*v);
-      }
-      return;
-    }
-    default:
-      throw std::logic_error("spm-report spec: unsupported field kind");
-  }
 }
 
 // Binds the scalar fields of `options` from table `t` (dotted name `path`); keys in `nested` are
@@ -116,8 +42,8 @@ std::set<std::string> BindTable(const toml::table& t, Options& options, const st
       continue;
     }
     auto it = std::find_if(fields.begin(), fields.end(), [&](const FieldRef& f) { return f.name == key; });
-    if (it == fields.end()) throw InputError("unknown key", Where(file, v, dotted), NodeText(v));
-    ReadField(v, *it, Where(file, v, dotted));
+    if (it == fields.end()) throw InputError("unknown key", Where(file, v, dotted), TomlNodeText(v));
+    pipeline::ReadTomlField(v, *it, Where(file, v, dotted));
     present.insert(key);
   }
   return present;
@@ -132,12 +58,12 @@ std::vector<std::pair<const toml::table*, std::string>> TableArray(const toml::t
   if (!node) return out;
   const std::string dotted = path.empty() ? key : path + "." + key;
   const auto* a = node->as_array();
-  if (!a) throw InputError("wrong type, expected an array of tables ([[" + dotted + "]])", Where(file, *node, dotted), NodeText(*node));
+  if (!a) throw InputError("wrong type, expected an array of tables ([[" + dotted + "]])", Where(file, *node, dotted), TomlNodeText(*node));
   for (size_t i = 0; i < a->size(); ++i) {
     const auto* e = a->get(i)->as_table();
     if (!e) {
       throw InputError("wrong type, expected a table", Where(file, *a->get(i), fmt::format("{}[{}]", dotted, i + 1)),
-                       NodeText(*a->get(i)));
+                       TomlNodeText(*a->get(i)));
     }
     out.emplace_back(e, fmt::format("{}[{}]", dotted, i + 1));
   }
@@ -246,12 +172,12 @@ ReportSpec LoadReportSpec(const std::string& file, const std::string& study) {
   for (auto&& [k, v] : root) {
     const std::string key(k.str());
     if (key != "report" && key != "table" && key != "figure" && key != "settings") {
-      throw InputError("unknown key", Where(file, v, key), NodeText(v));
+      throw InputError("unknown key", Where(file, v, key), TomlNodeText(v));
     }
   }
   if (const toml::node* r = root.get("report")) {
     const auto* t = r->as_table();
-    if (!t) throw InputError("wrong type, expected a table", Where(file, *r, "report"), NodeText(*r));
+    if (!t) throw InputError("wrong type, expected a table", Where(file, *r, "report"), TomlNodeText(*r));
     BindTable(*t, spec, file, "report");
   } else {
     throw InputError("missing section", file, "[report]");
@@ -283,10 +209,10 @@ ReportSpec LoadReportSpec(const std::string& file, const std::string& study) {
     }
     if (const toml::node* l = tt->get("labels")) {
       const auto* lt = l->as_table();
-      if (!lt) throw InputError("wrong type, expected a table of strings", Where(file, *l, tpath + ".labels"), NodeText(*l));
+      if (!lt) throw InputError("wrong type, expected a table of strings", Where(file, *l, tpath + ".labels"), TomlNodeText(*l));
       for (auto&& [lk, lv] : *lt) {
         auto s = lv.value_exact<std::string>();
-        if (!s) throw InputError("wrong type, expected a string", Where(file, lv, tpath + ".labels." + std::string(lk.str())), NodeText(lv));
+        if (!s) throw InputError("wrong type, expected a string", Where(file, lv, tpath + ".labels." + std::string(lk.str())), TomlNodeText(lv));
         table.labels[std::string(lk.str())] = *s;
       }
     }

@@ -1,5 +1,7 @@
 #include "spm/pipeline/config.h"
 
+#include "spm/pipeline/toml_fields.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -20,34 +22,6 @@ std::vector<std::string> SplitDotted(const std::string& key) {
 
 std::string Join(const std::string& section, const std::string& key) {
   return section.empty() ? key : section + "." + key;
-}
-
-// TOML node -> JSON (for free-form sections and error values).
-nlohmann::ordered_json NodeToJson(const toml::node& node) {
-  if (auto* t = node.as_table()) {
-    nlohmann::ordered_json out = nlohmann::ordered_json::object();
-    for (auto&& [k, v] : *t) out[std::string(k.str())] = NodeToJson(v);
-    return out;
-  }
-  if (auto* a = node.as_array()) {
-    nlohmann::ordered_json out = nlohmann::ordered_json::array();
-    for (auto&& v : *a) out.push_back(NodeToJson(v));
-    return out;
-  }
-  if (auto v = node.value_exact<int64_t>()) return *v;
-  if (auto v = node.value_exact<double>()) return *v;
-  if (auto v = node.value_exact<bool>()) return *v;
-  if (auto v = node.value_exact<std::string>()) return *v;
-  std::ostringstream os;
-  node.visit([&](auto&& n) { os << n; });
-  return os.str();
-}
-
-std::string NodeText(const toml::node& node) {
-  std::ostringstream os;
-  if (auto v = node.value_exact<std::string>()) return *v;
-  node.visit([&](auto&& n) { os << n; });
-  return os.str();
 }
 
 }  // namespace
@@ -107,7 +81,7 @@ void ApplyOverride(toml::table& root, const std::string& text, std::set<std::str
     table = next->as_table();
     if (!table) {
       throw InputError("override descends into a value that is not a table", "--set " + key,
-                       NodeText(*next));
+                       TomlNodeText(*next));
     }
   }
   if (as_toml) {
@@ -169,7 +143,7 @@ void Config::AllowFreeform(const std::string& section) {
 nlohmann::ordered_json Config::Freeform(const std::string& section) const {
   const toml::node* node = impl_->Find(section);
   if (!node) return nlohmann::ordered_json::object();
-  return NodeToJson(*node);
+  return TomlToJson(*node);
 }
 
 bool Config::HasSection(const std::string& section) const {
@@ -179,118 +153,12 @@ bool Config::HasSection(const std::string& section) const {
 
 namespace {
 
-double AsDouble(const toml::node& node, const std::string& where, const char* expected) {
-  if (auto v = node.value_exact<double>()) return *v;
-  if (auto v = node.value_exact<int64_t>()) return static_cast<double>(*v);
-  throw InputError(fmt::format("wrong type, expected {}", expected), where, NodeText(node));
-}
-
-int AsInt(const toml::node& node, const std::string& where) {
-  if (auto v = node.value_exact<int64_t>()) {
-    if (*v < std::numeric_limits<int>::min() || *v > std::numeric_limits<int>::max()) {
-      throw InputError("integer out of range", where, NodeText(node));
-    }
-    return static_cast<int>(*v);
-  }
-  if (auto v = node.value_exact<double>(); v && std::floor(*v) == *v && std::abs(*v) < 2e9) {
-    return static_cast<int>(*v);
-  }
-  throw InputError("wrong type, expected an integer", where, NodeText(node));
-}
-
-const toml::array& AsArray(const toml::node& node, const std::string& where, const char* expected) {
-  if (auto* a = node.as_array()) return *a;
-  throw InputError(fmt::format("wrong type, expected {}", expected), where, NodeText(node));
-}
-
-void ReadField(const toml::node& node, const FieldRef& f, const std::string& where) {
-  switch (f.kind) {
-    case FieldKind::kDouble:
-      *static_cast<double*>(f.ptr) = AsDouble(node, where, "a number");
-      break;
-    case FieldKind::kInt:
-      *static_cast<int*>(f.ptr) = AsInt(node, where);
-      break;
-    case FieldKind::kBool:
-      if (auto v = node.value_exact<bool>()) {
-        *static_cast<bool*>(f.ptr) = *v;
-      } else {
-        throw InputError("wrong type, expected true or false", where, NodeText(node));
-      }
-      break;
-    case FieldKind::kString:
-      if (auto v = node.value_exact<std::string>()) {
-        *static_cast<std::string*>(f.ptr) = *v;
-      } else {
-        throw InputError("wrong type, expected a string", where, NodeText(node));
-      }
-      break;
-    case FieldKind::kDoubleList: {
-      auto& out = *static_cast<std::vector<double>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of numbers")) {
-        out.push_back(AsDouble(e, where, "an array of numbers"));
-      }
-      break;
-    }
-    case FieldKind::kIntList: {
-      auto& out = *static_cast<std::vector<int>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of integers")) out.push_back(AsInt(e, where));
-      break;
-    }
-    case FieldKind::kStringList: {
-      auto& out = *static_cast<std::vector<std::string>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of strings")) {
-        auto v = e.value_exact<std::string>();
-        if (!v) throw InputError("wrong type, expected an array of strings", where, NodeText(e));
-        out.push_back(*v);
-      }
-      break;
-    }
-    case FieldKind::kComplexList: {
-      auto& out = *static_cast<std::vector<std::complex<double>>*>(f.ptr);
-      out.clear();
-      for (auto&& e : AsArray(node, where, "an array of [re, im] pairs")) {
-        const auto& pair = AsArray(e, where, "an array of [re, im] pairs");
-        if (pair.size() != 2) {
-          throw InputError("wrong type, expected an array of [re, im] pairs", where, NodeText(e));
-        }
-        out.emplace_back(AsDouble(*pair.get(0), where, "a number"),
-                         AsDouble(*pair.get(1), where, "a number"));
-      }
-      break;
-    }
-    case FieldKind::kDoublePair: {
-      const auto& a = AsArray(node, where, "a two-element array of numbers");
-      if (a.size() != 2) {
-        throw InputError("wrong type, expected a two-element array of numbers", where, NodeText(node));
-      }
-      auto& out = *static_cast<std::array<double, 2>*>(f.ptr);
-      out = {AsDouble(*a.get(0), where, "a number"), AsDouble(*a.get(1), where, "a number")};
-      break;
-    }
-  }
-  // NaN is never valid configuration (TOML allows the nan literal); +-inf is kept where an
-  // option means it (e.g. snr_db = inf: noise-free) and rejected by the options' Validate().
-  auto check = [&](double x) {
-    if (std::isnan(x)) throw InputError("NaN is not a valid value", where, NodeText(node));
-  };
-  if (f.kind == FieldKind::kDouble) check(*static_cast<double*>(f.ptr));
-  if (f.kind == FieldKind::kDoubleList) for (double x : *static_cast<std::vector<double>*>(f.ptr)) check(x);
-  if (f.kind == FieldKind::kDoublePair) for (double x : *static_cast<std::array<double, 2>*>(f.ptr)) check(x);
-  if (f.kind == FieldKind::kComplexList) {
-    for (auto z : *static_cast<std::vector<std::complex<double>>*>(f.ptr)) { check(z.real()); check(z.imag()); }
-  }
-}
-
 }  // namespace
 
 void Config::BindFields(const std::string& section, std::vector<FieldRef>& fields) {
   const toml::node* table_node = section.empty() ? &impl_->root : impl_->Find(section);
   if (table_node && !table_node->is_table()) {
-    throw InputError("expected a table", Where(section), NodeText(*table_node));
+    throw InputError("expected a table", Where(section), TomlNodeText(*table_node));
   }
   const toml::table* table = table_node ? table_node->as_table() : nullptr;
   nlohmann::ordered_json* target = &resolved_;
@@ -304,7 +172,7 @@ void Config::BindFields(const std::string& section, std::vector<FieldRef>& field
     const std::string key = Join(section, f.name);
     if (table) {
       if (const toml::node* node = table->get(f.name)) {
-        ReadField(*node, f, Where(key));
+        ReadTomlField(*node, f, Where(key));
         impl_->consumed.insert(key);
       }
     }
@@ -335,7 +203,7 @@ void Config::CheckAllConsumed() const {
             continue;
           }
           if (!impl_->consumed.count(key)) {
-            throw InputError("unknown key", Where(key), NodeText(v));
+            throw InputError("unknown key", Where(key), TomlNodeText(v));
           }
         }
       };
