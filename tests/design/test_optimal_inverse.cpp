@@ -12,6 +12,7 @@
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
 #include "spm/sim/interconnect.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -19,14 +20,6 @@ namespace {
 using sim::Complex;
 using sim::ComplexVector;
 
-// The STM x model of eq. (26) (s in rad/ms); the OCR lost the "i" of 9.274 +- 41.659i.
-sim::Zpk ModelX() {
-  sim::Zpk z;
-  z.gain = 29.28;
-  z.zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
-  z.poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570}, {-0.857, -24.570}, {-7.263, 0}, {-3.198, 0}};
-  return z;
-}
 
 // Polynomial helpers for the independent companion-matrix path (coefficients lowest degree first).
 Eigen::VectorXd PolyMul(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
@@ -77,7 +70,7 @@ ComplexVector ChangLetovRoots(const sim::Zpk& g, double rho, double a, double b)
 class OptimalInverseX : public ::testing::Test {
  protected:
   void SetUp() override {
-    g = sim::ZpkToStateSpace(ModelX());
+    g = sim::ZpkToStateSpace(test::StmModelX());
     weights = ZouDevasiaWeights(WeightOptions{});
     inv = DesignOptimalInverse(g, weights, 1.0 / 400.0);
   }
@@ -94,7 +87,7 @@ constexpr double kPoleTol = 1e-6;
 TEST_F(OptimalInverseX, MinimalRealizationHasTheSixteenPolesOfTheChangLetovDenominator) {
   EXPECT_EQ(inv.states_before_reduction, 24);
   EXPECT_EQ(inv.g_opt.NumStates(), 16);
-  const ComplexVector companion = ChangLetovRoots(ModelX(), 1.0 / 400.0, 4.0, 80.0);
+  const ComplexVector companion = ChangLetovRoots(test::StmModelX(), 1.0 / 400.0, 4.0, 80.0);
   EXPECT_TRUE(test::CompareComplexSets(inv.poles, companion, kPoleTol));
   for (const auto& p : inv.poles) std::cout << "[ diag ] pole " << p << "\n";
 }
@@ -136,7 +129,7 @@ TEST_F(OptimalInverseX, FilterEqualsTheFrequencyDomainFormulaOfEq29) {
   // G_opt(jw) = conj(G) q / (rho r_o + |G|^2 q) evaluated pointwise from the ZPK (eq. (29)).
   const Eigen::VectorXd w = sim::LogSpace(1e-2, 1e3, 300);
   const Eigen::VectorXcd got = sim::FrequencyResponseSiso(inv.g_opt, w);
-  const sim::Zpk z = ModelX();
+  const sim::Zpk z = test::StmModelX();
   double err = 0.0, scale = 0.0;
   for (Eigen::Index k = 0; k < w.size(); ++k) {
     const Complex s(0.0, w(k));
@@ -155,7 +148,7 @@ TEST_F(OptimalInverseX, FilterEqualsTheFrequencyDomainFormulaOfEq29) {
 TEST(OptimalInverse, MinimalRealizationKeepsAllSixteenPolesOverTheRhoRange) {
   // From rho = 1e-8 (where B D^-1 ~ 1/rho makes the unbalanced realization badly scaled) to 1e4:
   // 16 poles, equal to the QZ zeros of G_rq (root-locus path) to 1e-6 and four-fold symmetric.
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   const InverseWeights w = ZouDevasiaWeights(WeightOptions{});
   for (double rho : {1e-8, 1e-6, 1e-4, 1e-2, 1.0, 1e2, 1e4}) {
     const OptimalInverse inv = DesignOptimalInverse(g, w, rho);
@@ -166,7 +159,7 @@ TEST(OptimalInverse, MinimalRealizationKeepsAllSixteenPolesOverTheRhoRange) {
 }
 
 TEST(OptimalInverse, MinimalRealizationDropsUncontrollableAndUnobservableModes) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   // G - G + G: 18 states, transfer function G (6 states).
   sim::StateSpace neg = g;
   neg.C = -neg.C;
@@ -181,7 +174,7 @@ TEST(OptimalInverse, MinimalRealizationDropsUncontrollableAndUnobservableModes) 
 }
 
 TEST(OptimalInverse, InverseSystemTimesModelIsIdentity) {
-  sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   g.D(0, 0) = 0.5;
   const sim::StateSpace gi = InverseSystem(g);
   const Eigen::VectorXd w = sim::LogSpace(1e-1, 1e3, 50);
@@ -192,7 +185,7 @@ TEST(OptimalInverse, InverseSystemTimesModelIsIdentity) {
 }
 
 TEST(OptimalInverse, PoleOnTheImaginaryAxisViolatesAssumption1) {
-  sim::Zpk z = ModelX();
+  sim::Zpk z = test::StmModelX();
   z.poles[0] = {0.0, 31.326};
   z.poles[1] = {0.0, -31.326};
   const sim::StateSpace g = sim::ZpkToStateSpace(z);
@@ -207,7 +200,7 @@ TEST(OptimalInverse, PoleOnTheImaginaryAxisViolatesAssumption1) {
 }
 
 TEST(OptimalInverse, ZeroOnTheImaginaryAxisViolatesAssumption1) {
-  sim::Zpk z = ModelX();
+  sim::Zpk z = test::StmModelX();
   z.zeros[2] = {0.0, 30.434};
   z.zeros[3] = {0.0, -30.434};
   const sim::StateSpace g = sim::ZpkToStateSpace(z);
@@ -221,7 +214,7 @@ TEST(OptimalInverse, ZeroOnTheImaginaryAxisViolatesAssumption1) {
 }
 
 TEST(OptimalInverse, NonPositiveRhoIsRejected) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   const InverseWeights w = ZouDevasiaWeights(WeightOptions{});
   EXPECT_THROW(DesignOptimalInverse(g, w, 0.0), InputError);
   EXPECT_THROW(DesignOptimalInverse(g, w, -1.0), InputError);
@@ -232,7 +225,7 @@ TEST(OptimalInverse, NonPositiveRhoIsRejected) {
 }
 
 TEST(OptimalInverse, NegativeHighFrequencyWeightViolatesAssumption2) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   InverseWeights w = ZouDevasiaWeights(WeightOptions{});
   w.R_o.C = -w.R_o.C;
   w.R_o.D = -w.R_o.D;  // R(j inf) < 0, G_rq(j inf) = R(j inf) < 0
@@ -245,7 +238,7 @@ TEST(OptimalInverse, NegativeHighFrequencyWeightViolatesAssumption2) {
 }
 
 TEST(OptimalInverse, WeightWithAPoleOnTheAxisViolatesAssumption3) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   InverseWeights w = ZouDevasiaWeights(WeightOptions{});
   sim::Zpk q;
   q.zeros = {{-1, 0}};

@@ -12,19 +12,13 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
 
 using sim::Complex;
 
-sim::Zpk ModelX() {
-  sim::Zpk z;
-  z.gain = 29.28;
-  z.zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
-  z.poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570}, {-0.857, -24.570}, {-7.263, 0}, {-3.198, 0}};
-  return z;
-}
 
 // A random matrix with eigenvalues given as real values and complex pairs, mixed in order:
 // V diag-blocks V^-1 with a random well-conditioned V.
@@ -108,7 +102,7 @@ TEST(Sylvester, CommonEigenvalueIsReported) {
 }
 
 TEST(Split, StablePlusUnstablePartsEqualTheOptimalInverseOverFrequency) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   const OptimalInverse inv = DesignOptimalInverse(g, ZouDevasiaWeights(WeightOptions{}), 1.0 / 400.0);
   const StableUnstableSplit sp = SplitStableUnstable(inv.g_opt);
   EXPECT_EQ(sp.stable.NumStates(), 8);

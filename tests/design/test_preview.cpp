@@ -9,27 +9,14 @@
 #include "compare_matrices.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
 
 using sim::Complex;
 
-sim::Zpk ModelX() {  // eq. (26)
-  sim::Zpk z;
-  z.gain = 29.28;
-  z.zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
-  z.poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570}, {-0.857, -24.570}, {-7.263, 0}, {-3.198, 0}};
-  return z;
-}
 
-sim::Zpk ModelY() {  // eq. (27)
-  sim::Zpk z;
-  z.gain = 15.26;
-  z.zeros = {{-0.7135, 26.6719}, {-0.7135, -26.6719}, {44.8250, 63.1009}, {44.8250, -63.1009}};
-  z.poles = {{-0.3722, 25.6469}, {-0.3722, -25.6469}, {-0.2239, 31.3441}, {-0.2239, -31.3441}, {-8.566, 0}, {-3.866, 0}};
-  return z;
-}
 
 struct Axis {
   sim::StateSpace g;
@@ -56,8 +43,8 @@ struct Axis {
 class PreviewTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    x_ = new Axis(ModelX(), true);
-    y_ = new Axis(ModelY(), false);
+    x_ = new Axis(test::StmModelX(), true);
+    y_ = new Axis(test::StmModelY(), false);
   }
   static void TearDownTestSuite() {
     delete x_;

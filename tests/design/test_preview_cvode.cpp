@@ -12,17 +12,11 @@
 #include "spm/design/trajectory.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/cvode_simulator.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
 
-sim::Zpk ModelX() {  // Zou & Devasia eq. (26), s in rad/ms
-  sim::Zpk z;
-  z.gain = 29.28;
-  z.zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
-  z.poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570}, {-0.857, -24.570}, {-7.263, 0}, {-3.198, 0}};
-  return z;
-}
 
 // Periods simulated before the compared one: the slowest pole of G_x has Re = -0.188 rad/ms
 // (time constant 5.3 ms); 16 periods of 4 ms leave e^{-0.188 * 60} ~ 1e-5 of the transient.
@@ -66,7 +60,7 @@ double CvodeMismatch(const sim::StateSpace& g, const Eigen::VectorXd& u, const E
 }
 
 TEST(PreviewCvodeCrossCheck, OptimalAndFinitePreviewOutputsAgreeWithCvodeIntegration) {
-  const sim::StateSpace g = sim::ZpkToStateSpace(ModelX());
+  const sim::StateSpace g = sim::ZpkToStateSpace(test::StmModelX());
   const OptimalInverse inv = DesignOptimalInverse(g, ZouDevasiaWeights(WeightOptions{}), 1.0 / 400.0);
   const StableUnstableSplit split = SplitStableUnstable(inv.g_opt);
   TrajectoryOptions t;

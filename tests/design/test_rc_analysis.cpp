@@ -18,6 +18,7 @@
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
 #include "spm/sim/interconnect.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -26,22 +27,8 @@ using Complex = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 constexpr double kTs = 1e-4;
 
-// Stand-in plant: lightly damped 1 kHz resonance, unit DC gain, ZOH at 10 kHz (see
-// test_repetitive.cpp).
-sim::StateSpace StandInPlant(double f_hz = 1000.0, double zeta = 0.1) {
-  const double w = 2 * kPi * f_hz;
-  sim::StateSpace c;
-  c.A.resize(2, 2);
-  c.A << 0.0, w, -w, -2.0 * zeta * w;
-  c.B.resize(2, 1);
-  c.B << 0.0, w;
-  c.C.resize(1, 2);
-  c.C << 1.0, 0.0;
-  c.D = Eigen::MatrixXd::Zero(1, 1);
-  return sim::C2dZoh(c, kTs);
-}
 
-sim::StateSpace StandInT() { return PidLoopStateSpace(StandInPlant(), PidOptions{}); }
+sim::StateSpace StandInT() { return PidLoopStateSpace(test::RcStandInPlant(), PidOptions{}); }
 
 // A static T (no states) or T = t0 / z as discrete models.
 sim::StateSpace StaticT(double t0) { return sim::StaticGain(Eigen::MatrixXd::Constant(1, 1, t0), kTs); }
@@ -81,7 +68,7 @@ double DenseSpectralRadius(const Eigen::MatrixXd& A, int* outside) {
 constexpr double kRadiusTol = 1e-9;
 
 TEST(RcSensitivity, Eq4EqualsTheFrequencyResponseOfTheStateSpaceLoopFromRToE) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   RcOptions o;
   o.krc = 0.5;
@@ -181,7 +168,7 @@ TEST(KrcBound, SmallGainBoundWithQIsTheEdgeOfTheMarginAndAtLeastEq9) {
 }
 
 TEST(ExactStability, StructuredSpectralRadiusEqualsDenseEigenvaluesForSmallN) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   const sim::StateSpace T = PidLoopStateSpace(plant, pid);
   struct Case {

@@ -11,6 +11,7 @@
 #include "spm/design/repetitive.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -18,18 +19,6 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kTs = 1e-4;
 
-sim::StateSpace StandInPlant(double f_hz = 1000.0, double zeta = 0.1) {
-  const double w = 2 * kPi * f_hz;
-  sim::StateSpace c;
-  c.A.resize(2, 2);
-  c.A << 0.0, w, -w, -2.0 * zeta * w;
-  c.B.resize(2, 1);
-  c.B << 0.0, w;
-  c.C.resize(1, 2);
-  c.C << 1.0, 0.0;
-  c.D = Eigen::MatrixXd::Zero(1, 1);
-  return sim::C2dZoh(c, kTs);
-}
 
 std::vector<RcOptions> SomePoints() {
   std::vector<RcOptions> pts;
@@ -49,7 +38,7 @@ std::vector<RcOptions> SomePoints() {
 }
 
 TEST(SweepRcLoops, EachPointEqualsTheDirectSimulationAndItsErrors) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   const int N = 400;
   const Eigen::VectorXd r =
@@ -72,7 +61,7 @@ TEST(SweepRcLoops, EachPointEqualsTheDirectSimulationAndItsErrors) {
 }
 
 TEST(SweepRcLoops, ResultsDoNotDependOnTheThreadCount) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   const int N = 200;
   const Eigen::VectorXd r = TriangleReference(25.0, 50.0, kTs, 6 * N);
@@ -99,7 +88,7 @@ TEST(SweepRcLoops, ResultsDoNotDependOnTheThreadCount) {
 TEST(SweepRcLoops, DivergenceAgreesWithTheExactStabilityVerdict) {
   // An unstable point (the exact analysis says so) diverges within 20 periods; a point with a
   // spectral radius well below 1 converges.
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   const int N = 100;
   const sim::StateSpace T = PidLoopStateSpace(plant, pid);
@@ -124,7 +113,7 @@ TEST(SweepRcLoops, DivergenceAgreesWithTheExactStabilityVerdict) {
 }
 
 TEST(SweepRcLoops, InvalidPointsAreReportedWithTheirIndex) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   auto pts = SomePoints();
   pts[3].m1 = 500;
   const Eigen::VectorXd r = TriangleReference(1.0, 25.0, kTs, 4000);

@@ -16,6 +16,7 @@
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
 #include "spm/sim/simulate.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -24,20 +25,6 @@ using Complex = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 constexpr double kTs = 1e-4;  // 10 kHz, the paper's sampling
 
-// Stand-in plant (the study's 12th-order surrogate does not exist yet): a lightly damped
-// resonance at 1 kHz with unit DC gain, G(s) = w^2 / (s^2 + 2 zeta w s + w^2), ZOH at 10 kHz.
-sim::StateSpace StandInPlant(double f_hz = 1000.0, double zeta = 0.1) {
-  const double w = 2 * kPi * f_hz;
-  sim::StateSpace c;
-  c.A.resize(2, 2);
-  c.A << 0.0, w, -w, -2.0 * zeta * w;
-  c.B.resize(2, 1);
-  c.B << 0.0, w;
-  c.C.resize(1, 2);
-  c.C << 1.0, 0.0;
-  c.D = Eigen::MatrixXd::Zero(1, 1);
-  return sim::C2dZoh(c, kTs);
-}
 
 // Closed-form evaluation (|z| = 1) of a few rational terms: rounding only.
 constexpr double kClosedFormTol = 1e-13;
@@ -157,7 +144,7 @@ TEST(RepetitiveController, StateSpaceBlockHasTheTransferFunctionOfEq2) {
 }
 
 TEST(RcLoop, CircularBufferLoopEqualsTheStateSpaceLoopOnATriangleScan) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   RcOptions rc;
   rc.krc = 0.4;
@@ -176,7 +163,7 @@ TEST(RcLoop, CircularBufferLoopEqualsTheStateSpaceLoopOnATriangleScan) {
 }
 
 TEST(RcLoop, PlantWithFeedthroughAndInputDelayMatchesTheStateSpaceLoop) {
-  sim::StateSpace plant = StandInPlant(800.0, 0.2);
+  sim::StateSpace plant = test::RcStandInPlant(800.0, 0.2, kTs);
   plant.D(0, 0) = 0.05;
   plant.input_delay_samples = 2;
   const PidOptions pid;
@@ -193,7 +180,7 @@ TEST(RcLoop, PlantWithFeedthroughAndInputDelayMatchesTheStateSpaceLoop) {
 }
 
 TEST(RcLoop, PidLoopWithoutRcEqualsItsStateSpaceModel) {
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   const int N = 400;
   const Eigen::VectorXd r = TriangleReference(25.0, 25.0, kTs, 5 * N);
@@ -205,7 +192,7 @@ TEST(RcLoop, PidLoopWithoutRcEqualsItsStateSpaceModel) {
 
 TEST(RcLoop, RcAgreesWithPidDuringTheFirstPeriodAndThenReducesTheError) {
   // Section 5: "the action of the repetitive controller is delayed by one scan period".
-  const sim::StateSpace plant = StandInPlant();
+  const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
   RcOptions rc;
   rc.krc = 0.4;

@@ -8,6 +8,7 @@
 #include "compare_matrices.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -15,18 +16,11 @@ namespace {
 using sim::Complex;
 using sim::ComplexVector;
 
-sim::Zpk ModelX() {
-  sim::Zpk z;
-  z.gain = 29.28;
-  z.zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
-  z.poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570}, {-0.857, -24.570}, {-7.263, 0}, {-3.198, 0}};
-  return z;
-}
 
 class RootLocusX : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    g_ = new sim::StateSpace(sim::ZpkToStateSpace(ModelX()));
+    g_ = new sim::StateSpace(sim::ZpkToStateSpace(test::StmModelX()));
     w_ = new InverseWeights(ZouDevasiaWeights(WeightOptions{}));
     locus_ = new RootLocus(ComputeRootLocus(*g_, *w_));
   }
