@@ -9,33 +9,14 @@
 #include "spm/design/clqr.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
+#include "test_plants.h"
 
 namespace {
 
 using spm::sim::Complex;
 
 spm::design::ClqrProblem BenchProblem() {
-  const double w = 2 * std::numbers::pi;
-  auto pair = [&](double f, double zeta, spm::sim::ComplexVector& v) {
-    const Complex p(-zeta * w * f, w * f * std::sqrt(1 - zeta * zeta));
-    v.push_back(p);
-    v.push_back(std::conj(p));
-  };
-  spm::sim::Zpk zpk;
-  zpk.poles = {Complex(-w * 5.0, 0.0), Complex(-w * 3000.0, 0.0)};
-  pair(350.0, 0.01, zpk.poles);
-  pair(1000.0, 0.008, zpk.poles);
-  pair(2200.0, 0.01, zpk.poles);
-  pair(4000.0, 0.02, zpk.poles);
-  pair(6500.0, 0.015, zpk.poles);
-  zpk.zeros = {Complex(-w * 5.5, 0.0)};
-  pair(800.0, 0.02, zpk.zeros);
-  pair(1800.0, 0.03, zpk.zeros);
-  Complex k = 1.0;
-  for (const auto& p : zpk.poles) k *= -p;
-  for (const auto& z : zpk.zeros) k /= -z;
-  zpk.gain = k.real();
-  auto g = spm::sim::C2dZoh(spm::sim::ZpkToStateSpace(zpk), 4e-5);
+  auto g = spm::test::PiezoLikeG1(4e-5, 0);
   // The ZPK cascade in rad/s carries its gain (~1e28) in C; balance the realization by a
   // diagonal similarity (Parlett-Reinsch on [A B; C 0], radix 2) as an identified model would be.
   const auto n = g.A.rows();

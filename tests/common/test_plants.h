@@ -1,7 +1,11 @@
 #pragma once
 // Plants that several tests and benchmarks share: the STM scanner models of Zou & Devasia and the
 // stand-in resonance of the repetitive-control tests.
+#include <complex>
 #include <numbers>
+#include <vector>
+
+#include "spm/sim/conversions.h"
 
 #include "spm/sim/discretize.h"
 #include "spm/sim/state_space.h"
@@ -41,6 +45,46 @@ inline sim::StateSpace RcStandInPlant(double f_hz = 1000.0, double zeta = 0.1, d
   c.C << 1.0, 0.0;
   c.D = Eigen::MatrixXd::Zero(1, 1);
   return sim::C2dZoh(c, ts_s);
+}
+
+/// A lightly damped mode: natural frequency (Hz) and damping ratio.
+struct ModeSpec {
+  double freq_hz;
+  double zeta;
+};
+
+/// Continuous ZPK (s in rad/s) with real poles at -2 pi f (real_poles_hz), complex pole pairs
+/// of the given modes, likewise for the zeros, and the gain that makes G(0) = 1.
+inline sim::Zpk UnitDcGainZpk(const std::vector<double>& real_poles_hz, const std::vector<ModeSpec>& pole_pairs,
+                              const std::vector<double>& real_zeros_hz, const std::vector<ModeSpec>& zero_pairs) {
+  const double w = 2 * std::numbers::pi;
+  auto add = [&](const std::vector<double>& reals, const std::vector<ModeSpec>& pairs, sim::ComplexVector& v) {
+    for (double f : reals) v.emplace_back(-w * f, 0.0);
+    for (const auto& m : pairs) {
+      const std::complex<double> p(-m.zeta * w * m.freq_hz, w * m.freq_hz * std::sqrt(1 - m.zeta * m.zeta));
+      v.push_back(p);
+      v.push_back(std::conj(p));
+    }
+  };
+  sim::Zpk zpk;
+  add(real_poles_hz, pole_pairs, zpk.poles);
+  add(real_zeros_hz, zero_pairs, zpk.zeros);
+  std::complex<double> k = 1.0;
+  for (const auto& p : zpk.poles) k *= -p;
+  for (const auto& z : zpk.zeros) k /= -z;
+  zpk.gain = k.real();
+  return zpk;
+}
+
+/// The 12-state piezo-like G_1 of the LQR tests (modes at 350, 1000, 2200, 4000, 6500 Hz, real
+/// poles at 5 Hz and 3 kHz, a real zero at 5.5 Hz, zero pairs at 800 and 1800 Hz), unit DC gain,
+/// ZOH at ts_s (25 kHz) with `delay` samples of input delay (Braker & Pao: 9).
+inline sim::StateSpace PiezoLikeG1(double ts_s = 4e-5, int delay = 9) {
+  const sim::Zpk zpk = UnitDcGainZpk({5.0, 3000.0}, {{350.0, 0.01}, {1000.0, 0.008}, {2200.0, 0.01}, {4000.0, 0.02}, {6500.0, 0.015}},
+                                     {5.5}, {{800.0, 0.02}, {1800.0, 0.03}});
+  sim::StateSpace g = sim::C2dZoh(sim::ZpkToStateSpace(zpk), ts_s);
+  g.input_delay_samples = delay;
+  return g;
 }
 
 }  // namespace spm::test

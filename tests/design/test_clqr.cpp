@@ -13,6 +13,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -27,23 +28,8 @@ constexpr double kAgreementTol = 1e-6;  // sparse vs dense, constrained vs close
 
 // A 6-state lightly damped G_1 (two modes and two real poles), unit DC gain, ZOH at 25 kHz.
 sim::StateSpace SmallG1(int delay) {
-  const double w = 2 * std::numbers::pi;
-  auto pair = [&](double f, double zeta, sim::ComplexVector& v) {
-    const Complex p(-zeta * w * f, w * f * std::sqrt(1 - zeta * zeta));
-    v.push_back(p);
-    v.push_back(std::conj(p));
-  };
-  sim::Zpk zpk;
-  zpk.poles = {Complex(-w * 20.0, 0.0), Complex(-w * 2500.0, 0.0)};
-  pair(350.0, 0.02, zpk.poles);
-  pair(1000.0, 0.01, zpk.poles);
-  zpk.zeros = {Complex(-w * 22.0, 0.0)};
-  pair(800.0, 0.03, zpk.zeros);
-  Complex k = 1.0;
-  for (const auto& p : zpk.poles) k *= -p;
-  for (const auto& z : zpk.zeros) k /= -z;
-  zpk.gain = k.real();
-  sim::StateSpace g = sim::C2dZoh(sim::ZpkToStateSpace(zpk), kTs);
+  sim::StateSpace g = sim::C2dZoh(
+      sim::ZpkToStateSpace(test::UnitDcGainZpk({20.0, 2500.0}, {{350.0, 0.02}, {1000.0, 0.01}}, {22.0}, {{800.0, 0.03}})), kTs);
   g.input_delay_samples = delay;
   return g;
 }

@@ -13,6 +13,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -28,29 +29,7 @@ constexpr int kDelay = 9;
 constexpr double kEquivalenceTol = 1e-12;
 
 sim::StateSpace G1() {
-  const double w = 2 * std::numbers::pi;
-  auto pair = [&](double f, double zeta, sim::ComplexVector& v) {
-    const Complex p(-zeta * w * f, w * f * std::sqrt(1 - zeta * zeta));
-    v.push_back(p);
-    v.push_back(std::conj(p));
-  };
-  sim::Zpk zpk;
-  zpk.poles = {Complex(-w * 5.0, 0.0), Complex(-w * 3000.0, 0.0)};
-  pair(350.0, 0.01, zpk.poles);
-  pair(1000.0, 0.008, zpk.poles);
-  pair(2200.0, 0.01, zpk.poles);
-  pair(4000.0, 0.02, zpk.poles);
-  pair(6500.0, 0.015, zpk.poles);
-  zpk.zeros = {Complex(-w * 5.5, 0.0)};
-  pair(800.0, 0.02, zpk.zeros);
-  pair(1800.0, 0.03, zpk.zeros);
-  Complex k = 1.0;
-  for (const auto& p : zpk.poles) k *= -p;
-  for (const auto& z : zpk.zeros) k /= -z;
-  zpk.gain = k.real();
-  sim::StateSpace g = sim::C2dZoh(sim::ZpkToStateSpace(zpk), kTs);
-  g.input_delay_samples = kDelay;
-  return g;
+  return test::PiezoLikeG1(kTs, kDelay);
 }
 
 TEST(Observer, GainIsTheDualLqrAndPlacesStableEstimatorPoles) {

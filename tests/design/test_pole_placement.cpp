@@ -12,6 +12,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "test_plants.h"
 
 namespace spm::design {
 namespace {
@@ -95,31 +96,7 @@ TEST(PlacePoles, UnpairedComplexPoleIsAnInputError) {
 
 // A 12-state lightly damped piezo-like G_1 (continuous ZPK, s in rad/s), ZOH at 25 kHz, n_d = 9.
 sim::StateSpace LightlyDampedG1() {
-  const double w = 2 * std::numbers::pi;
-  auto pair = [](double f_hz, double zeta, ComplexVector& v) {
-    const double wn = 2 * std::numbers::pi * f_hz;
-    const Complex p(-zeta * wn, wn * std::sqrt(1 - zeta * zeta));
-    v.push_back(p);
-    v.push_back(std::conj(p));
-  };
-  sim::Zpk zpk;
-  zpk.poles = {Complex(-w * 5.0, 0.0), Complex(-w * 3000.0, 0.0)};
-  pair(350.0, 0.01, zpk.poles);
-  pair(1000.0, 0.008, zpk.poles);
-  pair(2200.0, 0.01, zpk.poles);
-  pair(4000.0, 0.02, zpk.poles);
-  pair(6500.0, 0.015, zpk.poles);
-  zpk.zeros = {Complex(-w * 5.5, 0.0)};
-  pair(800.0, 0.02, zpk.zeros);
-  pair(1800.0, 0.03, zpk.zeros);
-  // Unit DC gain.
-  Complex k = 1.0;
-  for (const auto& p : zpk.poles) k *= -p;
-  for (const auto& z : zpk.zeros) k /= -z;
-  zpk.gain = k.real();
-  sim::StateSpace g1 = sim::C2dZoh(sim::ZpkToStateSpace(zpk), kTs);
-  g1.input_delay_samples = 9;
-  return g1;
+  return test::PiezoLikeG1(kTs, 9);
 }
 
 TEST(PlacePoles, LightlyDamped22StateModelReachesTheRecipePolesTo1e6) {
