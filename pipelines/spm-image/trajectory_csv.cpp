@@ -10,17 +10,13 @@
 #include <sstream>
 
 #include "spm/sim/errors.h"
+#include "spm/pipeline/text.h"
 
 namespace spm::image_stage {
 
 namespace {
 
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
+using pipeline::Trim;
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;

@@ -17,14 +17,7 @@ void RunModel(const pipeline::CommonOptions& options) {
   config.AllowFreeform("study");
   pipeline::FrequencyGridSpec grid;
   config.Bind("bode", grid);
-  std::vector<std::pair<std::string, pipeline::ZpkSpec>> axes;
-  for (const char* axis : {"x", "y"}) {
-    const std::string section = std::string("model.") + axis;
-    if (!config.HasSection(section)) continue;
-    pipeline::ZpkSpec spec;
-    config.Bind(section, spec);
-    axes.emplace_back(axis, spec);
-  }
+  const auto axes = BindAxisModels(config);
   config.CheckAllConsumed();
   if (axes.empty()) throw InputError("no model given", "[model.x] or [model.y]", "none");
 

@@ -1,8 +1,16 @@
 #pragma once
 // Subcommands of spm-preview.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "spm/pipeline/model_spec.h"
 #include "spm/pipeline/stage.h"
 
 namespace spm::preview_stage {
+
+/// Binds the SISO models of [model.x] and [model.y] (each optional) as ZPK specs, in axis order.
+std::vector<std::pair<std::string, pipeline::ZpkSpec>> BindAxisModels(pipeline::Config& config);
 
 /// `spm-preview model`: for each [model.<axis>] ZPK table, the minimal realization, its poles,
 /// transmission zeros, DC gain and Bode data (bode_<axis>.csv) over [bode].

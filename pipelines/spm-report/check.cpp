@@ -7,17 +7,13 @@
 #include <sstream>
 
 #include "report.h"
+#include "spm/pipeline/text.h"
 
 namespace spm::report {
 
 namespace {
 
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
+using pipeline::Trim;
 
 // Cells of a pipe-table line "| a | b \| c |" (escaped pipes kept as "|").
 std::vector<std::string> SplitCells(const std::string& line) {

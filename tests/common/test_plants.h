@@ -3,6 +3,7 @@
 // stand-in resonance of the repetitive-control tests.
 #include <complex>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "spm/sim/conversions.h"
@@ -11,6 +12,19 @@
 #include "spm/sim/state_space.h"
 
 namespace spm::test {
+
+/// A state-space model from its matrices (tests spell models out this way).
+inline sim::StateSpace MakeStateSpace(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D,
+                                      double ts = 0.0, int delay = 0) {
+  sim::StateSpace s;
+  s.A = std::move(A);
+  s.B = std::move(B);
+  s.C = std::move(C);
+  s.D = std::move(D);
+  s.ts_s = ts;
+  s.input_delay_samples = delay;
+  return s;
+}
 
 /// G_x of Zou & Devasia eq. (26): s in rad/ms, angstrom per volt. The OCR lost the "i" of the
 /// first zero pair: 9.274 +- 41.659i.

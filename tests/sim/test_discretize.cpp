@@ -10,6 +10,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "test_plants.h"
 
 namespace {
 
@@ -26,20 +27,14 @@ constexpr double kStepTol = 1e-12;
 // Markov parameters and FRFs: exact shifts and a few products of O(1) numbers.
 constexpr double kExactTol = 1e-14;
 
-StateSpace Make(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D, double ts = 0.0,
-                int delay = 0) {
-  StateSpace s;
-  s.A = std::move(A); s.B = std::move(B); s.C = std::move(C); s.D = std::move(D);
-  s.ts_s = ts; s.input_delay_samples = delay;
-  return s;
-}
+using spm::test::MakeStateSpace;
 
 StateSpace RandomDiscrete(std::mt19937& rng, int n, int m, int p, double ts, int delay) {
   std::normal_distribution<double> N01;
   Eigen::MatrixXd A(n, n), B(n, m), C(p, n), D(p, m);
   for (auto* M : {&A, &B, &C, &D}) for (Eigen::Index i = 0; i < M->size(); ++i) M->data()[i] = N01(rng);
   A *= 0.9 / std::sqrt(static_cast<double>(n));  // spectral radius below ~1
-  return Make(A, B, C, D, ts, delay);
+  return MakeStateSpace(A, B, C, D, ts, delay);
 }
 
 // Markov parameters h_0 = D, h_k = C A^(k-1) B of a discrete model without delay semantics.
@@ -56,7 +51,7 @@ std::vector<Eigen::MatrixXd> Markov(const StateSpace& s, int count) {
 TEST(C2dZoh, FirstOrderLagGivesPoleExpMinusATAndGainOneMinusIt) {
   // a / (s + a): Ad = e^{-aT}, Bd = (1 - e^{-aT}) for B = a, C = 1.
   const double a = 3.0, T = 0.05;
-  const StateSpace c = Make(Eigen::MatrixXd::Constant(1, 1, -a), Eigen::MatrixXd::Constant(1, 1, a),
+  const StateSpace c = MakeStateSpace(Eigen::MatrixXd::Constant(1, 1, -a), Eigen::MatrixXd::Constant(1, 1, a),
                             Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1));
   const StateSpace d = spm::sim::C2dZoh(c, T);
   EXPECT_EQ(d.ts_s, T);
@@ -70,7 +65,7 @@ TEST(C2dZoh, DoubleIntegratorGivesTheKinematicFormulas) {
   const double T = 0.1;
   Eigen::Matrix2d A;
   A << 0, 1, 0, 0;
-  const StateSpace c = Make(A, Eigen::Vector2d(0, 1), Eigen::RowVector2d(1, 0), Eigen::MatrixXd::Zero(1, 1));
+  const StateSpace c = MakeStateSpace(A, Eigen::Vector2d(0, 1), Eigen::RowVector2d(1, 0), Eigen::MatrixXd::Zero(1, 1));
   const StateSpace d = spm::sim::C2dZoh(c, T);
   Eigen::Matrix2d Ad;
   Ad << 1, T, 0, 1;
@@ -85,7 +80,7 @@ TEST(C2dZoh, SampledStepResponseOfUnderdampedSecondOrderMatchesTheClosedForm) {
   const double wd = w * std::sqrt(1 - zeta * zeta);
   Eigen::Matrix2d A;
   A << 0, 1, -w * w, -2 * zeta * w;
-  const StateSpace c = Make(A, Eigen::Vector2d(0, w * w), Eigen::RowVector2d(1, 0), Eigen::MatrixXd::Zero(1, 1));
+  const StateSpace c = MakeStateSpace(A, Eigen::Vector2d(0, w * w), Eigen::RowVector2d(1, 0), Eigen::MatrixXd::Zero(1, 1));
   const StateSpace d = spm::sim::C2dZoh(c, T);
   Eigen::Vector2d x = Eigen::Vector2d::Zero();
   for (int k = 0; k <= 200; ++k) {
@@ -110,7 +105,7 @@ TEST(C2dZoh, AgreesWithFineRungeKuttaIntegrationOverOneSample) {
   for (auto* M : {&A, &B}) for (Eigen::Index i = 0; i < M->size(); ++i) M->data()[i] = N01(rng);
   A -= Eigen::MatrixXd::Identity(n, n);
   const double T = 0.3;
-  const StateSpace d = spm::sim::C2dZoh(Make(A, B, Eigen::MatrixXd::Identity(n, n), Eigen::MatrixXd::Zero(n, m)), T);
+  const StateSpace d = spm::sim::C2dZoh(MakeStateSpace(A, B, Eigen::MatrixXd::Identity(n, n), Eigen::MatrixXd::Zero(n, m)), T);
   Eigen::VectorXd x0(n), u(m);
   for (int i = 0; i < n; ++i) x0(i) = N01(rng);
   for (int i = 0; i < m; ++i) u(i) = N01(rng);
@@ -126,14 +121,14 @@ TEST(C2dZoh, AgreesWithFineRungeKuttaIntegrationOverOneSample) {
 }
 
 TEST(C2dZoh, StaticGainStaysStatic) {
-  const StateSpace c = Make(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 2), Eigen::MatrixXd(1, 0), Eigen::MatrixXd::Ones(1, 2));
+  const StateSpace c = MakeStateSpace(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 2), Eigen::MatrixXd(1, 0), Eigen::MatrixXd::Ones(1, 2));
   const StateSpace d = spm::sim::C2dZoh(c, 1e-3);
   EXPECT_EQ(d.NumStates(), 0);
   EXPECT_TRUE(CompareMatrices(d.D, Eigen::MatrixXd::Ones(1, 2), 0.0));
 }
 
 TEST(C2dZoh, RejectsDiscreteModelsBadSampleTimesAndNaN) {
-  const StateSpace c = Make(-Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
+  const StateSpace c = MakeStateSpace(-Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
                             Eigen::MatrixXd::Zero(1, 1));
   EXPECT_THROW(spm::sim::C2dZoh(c, 0.0), InputError);
   EXPECT_THROW(spm::sim::C2dZoh(c, -1e-3), InputError);
@@ -153,7 +148,7 @@ TEST(AppendDelayStates, BuildsThePhiGammaHOfBrakerAndPaoEquationsTwoToSix) {
   // SISO, n_s = 2, n_d = 3: Phi = [A Psi; 0 S], Psi = [B 0 0], S left shift, Gamma = e_3, H = [C 0].
   Eigen::Matrix2d A;
   A << 0.5, 0.1, -0.2, 0.7;
-  const StateSpace g1 = Make(A, Eigen::Vector2d(1.0, 2.0), Eigen::RowVector2d(3.0, 4.0), Eigen::MatrixXd::Zero(1, 1),
+  const StateSpace g1 = MakeStateSpace(A, Eigen::Vector2d(1.0, 2.0), Eigen::RowVector2d(3.0, 4.0), Eigen::MatrixXd::Zero(1, 1),
                              4e-5, 3);
   const StateSpace g2 = spm::sim::AppendDelayStates(g1);
   Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(5, 5);

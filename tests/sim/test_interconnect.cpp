@@ -10,6 +10,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "test_plants.h"
 
 namespace {
 
@@ -24,13 +25,7 @@ constexpr double kAlgebraTol = 1e-11;
 // Poles/DC gains of first-order closed forms.
 constexpr double kClosedFormTol = 1e-13;
 
-StateSpace Make(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, Eigen::MatrixXd D, double ts = 0.0,
-                int delay = 0) {
-  StateSpace s;
-  s.A = std::move(A); s.B = std::move(B); s.C = std::move(C); s.D = std::move(D);
-  s.ts_s = ts; s.input_delay_samples = delay;
-  return s;
-}
+using spm::test::MakeStateSpace;
 
 StateSpace Random(std::mt19937& rng, int n, int m, int p, double ts = 0.0, int delay = 0) {
   std::normal_distribution<double> N01;
@@ -38,11 +33,11 @@ StateSpace Random(std::mt19937& rng, int n, int m, int p, double ts = 0.0, int d
   for (auto* M : {&A, &B, &C, &D}) for (Eigen::Index i = 0; i < M->size(); ++i) M->data()[i] = N01(rng);
   if (ts > 0) A *= 0.8 / std::sqrt(static_cast<double>(n)); else A -= 3.0 * Eigen::MatrixXd::Identity(n, n);
   D *= 0.3;
-  return Make(A, B, C, D, ts, delay);
+  return MakeStateSpace(A, B, C, D, ts, delay);
 }
 
 StateSpace Lag(double a, double ts = 0.0) {  // 1 / (s + a), continuous
-  return Make(Eigen::MatrixXd::Constant(1, 1, -a), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
+  return MakeStateSpace(Eigen::MatrixXd::Constant(1, 1, -a), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
               Eigen::MatrixXd::Zero(1, 1), ts);
 }
 
