@@ -25,10 +25,15 @@ $(BUILD_DIR)/CMakeCache.txt: | setup
 build: setup $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# Stage executables come from the build; studies depend on them (rebuilt only when sources change).
+# Stage executables come from the build; studies depend on them. All of them are made by ONE
+# cmake invocation (a grouped target), so `make -j` never runs two builds in one build tree.
+# cmake relinks only what changed; an executable whose mtime stays the same does not rerun the
+# studies that depend on it (GNU make compares the mtime after the recipe).
 SOURCES := $(shell find libsim libident libdesign pipelines cmake -name '*.cpp' -o -name '*.h' -o -name '*.cmake' -o -name CMakeLists.txt 2>/dev/null) CMakeLists.txt
-$(BIN)/spm-%: $(SOURCES) | setup $(BUILD_DIR)/CMakeCache.txt
-	cmake --build $(BUILD_DIR) -j $(JOBS) --target spm-$*
+STAGES := $(notdir $(wildcard pipelines/spm-*))
+STAGE_BINS := $(addprefix $(BIN)/,$(STAGES))
+$(STAGE_BINS) &: $(SOURCES) | setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target $(STAGES)
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
@@ -49,4 +54,8 @@ clean-results:
 
 include studies/studies.mk
 
-reproduce: build studies reports
+# build first, then studies and reports (a recursive make, so that `make -j reproduce` does not
+# run the build and the studies' executables rule at the same time).
+reproduce:
+	@$(MAKE) --no-print-directory build
+	@$(MAKE) --no-print-directory studies reports

@@ -1,7 +1,5 @@
-# The git revision is read at configure time and refreshed on every build by a small script,
-# so that results.json carries the revision it was computed with.
-set(SPM_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/spm_version.h)
-add_custom_target(spm_version_header
-  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${SPM_VERSION_HEADER}
-          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/WriteVersion.cmake
-  BYPRODUCTS ${SPM_VERSION_HEADER})
+# The project version is a compile definition; the git revision is read when a stage runs
+# (pipelines/common/src/output.cpp, GitRevision), so that a commit relinks nothing and a second
+# `make reproduce` does no work. Only output.cpp sees these definitions (one object per clone
+# misses the ccache, not every file).
+set(SPM_VERSION_DEFINITIONS SPM_VERSION="${PROJECT_VERSION}" SPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

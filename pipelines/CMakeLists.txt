@@ -1,9 +1,9 @@
 # pipelines/common: argument parsing, config binding, results writing shared by every stage.
 file(GLOB SPM_PIPELINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/src/*.cpp)
 add_library(spm_pipeline STATIC ${SPM_PIPELINE_SOURCES})
-add_dependencies(spm_pipeline spm_version_header)
-target_include_directories(spm_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include
-  PRIVATE ${CMAKE_BINARY_DIR}/generated)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/common/src/output.cpp
+  PROPERTIES COMPILE_DEFINITIONS "${SPM_VERSION_DEFINITIONS}")
+target_include_directories(spm_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
 target_link_libraries(spm_pipeline PUBLIC spm_sim tomlplusplus::tomlplusplus
   nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt Threads::Threads)
 

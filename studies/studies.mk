@@ -9,14 +9,19 @@ define run_stage
   echo "study $(1): $(2) $$(( ($$(date +%s%N) - start) / 1000000 )) ms"
 endef
 
--include $(wildcard studies/*/study.mk)
+-include $(wildcard studies/*/*.mk)
 
 studies: $(STUDY_TARGETS)
 
 # reports/<study>.md, reports/<study>/*.png and reports/index.md from the results of every study
 # with a studies/<study>/report.toml (pipelines/spm-report/README.md); one line with its time.
-reports: $(STUDY_TARGETS) $(BIN)/spm-report
+# A file target (reports/index.md is rewritten on every run), so a second `make reports` with no
+# newer results, report.toml or spm-report does nothing.
+REPORT_SPECS := $(wildcard studies/*/report.toml)
+reports: reports/index.md
+reports/index.md: $(STUDY_TARGETS) $(REPORT_SPECS) $(BIN)/spm-report
 	@start=$$(date +%s%N); $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports --quiet && \
+	  touch reports/index.md && \
 	  echo "reports: spm-report $$(( ($$(date +%s%N) - start) / 1000000 )) ms"
 
 # Regenerates the tables of every report in memory (after the studies) and fails when a number

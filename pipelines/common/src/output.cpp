@@ -6,11 +6,11 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
 #include "spm/sim/errors.h"
-#include "spm_version.h"
 
 namespace spm::pipeline {
 
@@ -79,8 +79,39 @@ void OutputDir::Commit(const nlohmann::ordered_json& results) {
   WriteFileAtomically(dir_ + "/results.json", results.dump(2) + "\n");
 }
 
+namespace {
+
+// Runs `git -C <source dir> <args>` and returns its first output line ("" on any failure).
+std::string GitLine(const std::string& args) {
+  const std::string cmd = fmt::format("git -C '{}' {} 2>/dev/null", SPM_SOURCE_DIR, args);
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return "";
+  std::string out;
+  char buf[256];
+  while (std::fgets(buf, sizeof buf, pipe)) out += buf;
+  const int rc = ::pclose(pipe);
+  if (rc != 0) return "";
+  return out.substr(0, out.find('\n'));
+}
+
+}  // namespace
+
+// The revision is read when a stage runs, not baked in at build time: a commit then relinks
+// nothing, so a second `make reproduce` after a commit does no work (the results of the first
+// carry the revision they were computed with). Outside a git checkout: "unknown".
+std::string GitRevision() {
+  static const std::string revision = [] {
+    std::string rev = GitLine("rev-parse --short=12 HEAD");
+    if (rev.empty()) return std::string("unknown");
+    // Any output line of `git status --porcelain` (tracked files only) means uncommitted edits.
+    if (!GitLine("status --porcelain --untracked-files=no").empty()) rev += "-dirty";
+    return rev;
+  }();
+  return revision;
+}
+
 nlohmann::ordered_json VersionJson() {
-  return nlohmann::ordered_json{{"project", SPM_VERSION}, {"git", SPM_GIT_REVISION}};
+  return nlohmann::ordered_json{{"project", SPM_VERSION}, {"git", GitRevision()}};
 }
 
 nlohmann::ordered_json StartResults(const std::string& stage, const nlohmann::ordered_json& config) {

@@ -39,6 +39,10 @@ class OutputDir {
 /// Writes `content` to `path` atomically: `path.tmp.<pid>`, fsync, rename.
 void WriteFileAtomically(const std::string& path, const std::string& content);
 
+/// The git revision of the source tree this binary was built from, read once per run with
+/// `git -C <source dir>` (suffix "-dirty" for uncommitted tracked edits; "unknown" outside git).
+std::string GitRevision();
+
 /// The results' "version" object: {"project": "0.1.0", "git": "<rev>"}.
 nlohmann::ordered_json VersionJson();
 
