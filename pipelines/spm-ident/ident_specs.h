@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "spm/ident/frf.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/sim/errors.h"
 
@@ -32,6 +33,13 @@ struct FrfSourceSpec {
   }
   void Validate() const {
     Require(ts_s > 0.0 && std::isfinite(ts_s), "FrfSourceSpec::ts_s", ts_s, "ts_s > 0");
+    ident::FrfReadOptions read;  // the reader's own check of the policy, named by this key
+    read.duplicates = duplicates;
+    try {
+      read.Validate();
+    } catch (const InputError& e) {
+      throw e.WithWhere("FrfSourceSpec::duplicates");
+    }
   }
 };
 

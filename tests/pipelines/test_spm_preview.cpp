@@ -6,7 +6,6 @@
 #include <cmath>
 #include <complex>
 #include <nlohmann/json.hpp>
-#include <regex>
 
 #include "run_command.h"
 
@@ -14,7 +13,6 @@ namespace spm::test {
 namespace {
 
 const std::string kToml = std::string(SPM_SOURCE_DIR) + "/studies/stm_preview/preview.toml";
-const std::regex kErrorLine(R"(^spm-preview: error: .+, .+, .*$)");
 
 // Sec. IV-B prints the unstable poles to 3 decimals (0.202 +- 31.327i, 1.0488 +- 24.645i) from a
 // model printed to 3-4 decimals: agreement to 1e-3 is what the printed digits allow.
@@ -34,14 +32,6 @@ class SpmPreview : public ::testing::Test {
     return RunCommand(StageBinary("spm-preview") + " analyze --config " + kToml + " --quiet " + args +
                           " --out " + (scratch_ / "out").string(),
                       scratch_);
-  }
-  void ExpectBadInput(const CommandResult& r, const std::string& needle) {
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
-    EXPECT_EQ(r.ErrLines()[0].rfind("spm-preview: error: ", 0), 0u) << r.err;
-    EXPECT_TRUE(std::regex_match(r.ErrLines()[0], kErrorLine)) << r.err;
-    EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
-    EXPECT_FALSE(std::filesystem::exists(scratch_ / "out"));
   }
   std::filesystem::path scratch_;
 };
@@ -105,38 +95,6 @@ TEST_F(SpmPreview, AnalyzeReproducesThePaperPolesPreviewErrorsAndWritesTheFigure
             "x_preview_0.26ms_angstrom,y_preview_0.26ms_angstrom,x_preview_0.24ms_angstrom,"
             "y_preview_0.24ms_angstrom");
 }
-
-TEST_F(SpmPreview, ZeroRhoIsBadInput) { ExpectBadInput(Run("--set weights.rho=0"), "rho"); }
-
-TEST_F(SpmPreview, NegativeRhoIsBadInput) { ExpectBadInput(Run("--set weights.rho=-1"), "rho"); }
-
-TEST_F(SpmPreview, APoleOnTheImaginaryAxisViolatesAssumptionOne) {
-  // G_x with its lightly damped pair moved onto the axis (Assumption 1: G hyperbolic).
-  ExpectBadInput(Run("--set 'model.x.poles=[[0,31.326],[0,-31.326],[-0.857,24.570],[-0.857,-24.570],"
-                     "[-7.263,0],[-3.198,0]]'"),
-                 "Assumption 1");
-}
-
-TEST_F(SpmPreview, AZeroOnTheImaginaryAxisViolatesAssumptionOne) {
-  ExpectBadInput(Run("--set 'model.y.zeros=[[0,26.6719],[0,-26.6719],[44.825,63.1009],[44.825,-63.1009]]'"),
-                 "Assumption 1");
-}
-
-TEST_F(SpmPreview, AnImproperModelIsBadInput) {
-  ExpectBadInput(Run("--set 'model.x.poles=[[0,1],[0,-1],[-1,0]]'"), "model.x");
-}
-
-TEST_F(SpmPreview, NegativePreviewTimeIsBadInput) { ExpectBadInput(Run("--set 'preview.tp_ms=[-1]'"), "tp_ms"); }
-
-TEST_F(SpmPreview, NegativeCasePreviewTimeIsBadInput) {
-  ExpectBadInput(Run("--set 'preview.cases_ms=[4.0,-0.26]'"), "cases_ms");
-}
-
-TEST_F(SpmPreview, AScanRateTheSampleGridCannotResolveIsBadInput) {
-  ExpectBadInput(Run("--set trajectory.scan_rate_hz=1e9"), "scan_rate_hz");
-}
-
-TEST_F(SpmPreview, UnknownKeyIsBadInput) { ExpectBadInput(Run("--set preview.tp_mss=1"), "unknown key"); }
 
 }  // namespace
 }  // namespace spm::test

@@ -25,7 +25,15 @@ void AddCommonOptions(CLI::App& app, CommonOptions& o, bool out_required) {
   if (out_required) out->required();
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
   app.add_option("--threads", o.threads, "worker threads where work is parallel (default: all cores)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            try {
+              return std::stoi(v) >= 1 ? std::string() : std::string("Violated constraint: threads >= 1, value ") + v;
+            } catch (const std::exception&) {
+              return std::string("not an integer, value ") + v;
+            }
+          },
+          "N >= 1"));
 }
 
 void PrintError(const std::string& stage, const std::string& what, const std::string& where,

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/state_space.h"
 
@@ -28,6 +29,14 @@ struct ZpkSpec {
     Require(gain != 0.0, "ZpkSpec::gain", gain, "gain != 0");
     Require(zeros.size() <= poles.size(), "ZpkSpec::zeros", zeros.size(), "#zeros <= #poles (proper model)");
     Require(ts_s >= 0.0, "ZpkSpec::ts_s", ts_s, "ts_s >= 0");
+    // Realizability (conjugates complete, finite values) is checked here, at binding time, so
+    // that the error names the config key ("zpk.zeros" of the library -> "ZpkSpec::zeros").
+    try {
+      (void)sim::ZpkToStateSpace(ToZpk());
+    } catch (const InputError& e) {
+      const std::string field = e.Where().rfind("zpk.", 0) == 0 ? e.Where().substr(4) : "gain";
+      throw e.WithWhere("ZpkSpec::" + field);
+    }
   }
   sim::Zpk ToZpk() const { return sim::Zpk{zeros, poles, gain, ts_s}; }
 };

@@ -1,0 +1,233 @@
+// The bad-input catalogue (issue "Reliability", part 1): every stage executable run on what a
+// user can get wrong. Each row says what the user did, the command, the exit code the
+// conventions prescribe (2 bad input, 1 numerical/feasibility failure) and a fragment of the
+// one stderr line `spm-<stage>: error: <what>, <where>, <value>`. For every row the test also
+// asserts that --out holds no new or partial file. README "Troubleshooting" lists the messages.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "run_command.h"
+
+namespace spm::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Fixture {
+  std::string path;  ///< relative to the row's scratch folder
+  std::string text;
+};
+
+struct BadInput {
+  std::string name;                ///< test name (a sentence in CamelCase)
+  std::string user_error;          ///< what the user did wrong
+  std::string command;             ///< {bin} {src} {shared} {dir} are substituted; --out is appended
+  std::vector<Fixture> fixtures;   ///< files written before the run
+  int exit_code;                   ///< 2 bad input, 1 numerical or feasibility failure
+  std::string needle;              ///< must appear in the one error line
+};
+
+// Study configs the rows start from (each row changes one thing with --set or a fixture).
+#define MODEL "{bin}/spm-preview model --config {src}/studies/stm_model/model.toml --quiet"
+#define ANALYZE "{bin}/spm-preview analyze --config {src}/studies/stm_preview/preview.toml --quiet"
+#define IDENT "{bin}/spm-ident --config {src}/studies/afm_z_frf/ident.toml --quiet"
+#define IMAGE "{bin}/spm-image --config {src}/studies/stm_preview/image.toml --quiet"
+#define FRF_HEADER "freq_hz,re,im,coherence\n"
+#define REAL_MAT "{shared}/data/real/afm_z_axis_frf_long.mat"
+
+const std::vector<BadInput>& Catalogue() {
+  static const std::vector<BadInput> rows = {
+      // ---- the common command line and config (any stage) ----
+      {"MalformedTomlNamesItsLine", "wrote a TOML table header without its closing bracket",
+       "{bin}/spm-preview model --config {dir}/bad.toml", {{"bad.toml", "[bode\npoints = 3\n"}}, 2,
+       "malformed TOML"},
+      {"AMissingConfigFile", "gave a --config path that does not exist",
+       "{bin}/spm-preview model --config {dir}/nope.toml", {}, 2, "cannot read config file"},
+      {"AnEmptyConfigHasNoModel", "gave an empty TOML file", "{bin}/spm-preview model --config {dir}/empty.toml",
+       {{"empty.toml", ""}}, 2, "no model given"},
+      {"AnUnknownKeyInTheFile", "misspelled a key in the TOML file",
+       "{bin}/spm-preview model --config {dir}/typo.toml",
+       {{"typo.toml", "[model.x]\ngain = 1.0\npoles = [[-1.0, 0.0]]\n[bode]\npoints = 10\npoinst = 3\n"}}, 2,
+       "unknown key"},
+      {"AnUnknownKeyInSet", "misspelled a key in --set", MODEL " --set bode.pionts=3", {}, 2, "unknown key"},
+      {"ASetWithoutEquals", "wrote --set KEY without =VALUE", MODEL " --set bode.points", {}, 2,
+       "malformed override"},
+      {"AStringWhereANumberBelongs", "set an integer key to a word", MODEL " --set bode.points='\"many\"'", {}, 2,
+       "wrong type"},
+      {"AValueOutOfRange", "asked for fewer than two frequency points", MODEL " --set bode.points=0", {}, 2,
+       "Violated constraint: points >= 2"},
+      {"ANaNValue", "set a frequency to nan", MODEL " --set bode.w_min=nan", {}, 2, "NaN is not a valid value"},
+      {"AnEmptyFrequencyRange", "gave w_max below w_min", MODEL " --set bode.w_min=10 --set bode.w_max=1", {}, 2,
+       "w_max > w_min"},
+      {"AnUnknownOption", "used an option no stage has", MODEL " --frobnicate", {}, 2, "bad command line"},
+      {"NoOutDirectory", "forgot --out", "{bin}/spm-preview model --config {src}/studies/stm_model/model.toml --out",
+       {}, 2, "bad command line"},
+      {"NoSubcommand", "ran spm-preview without model or analyze",
+       "{bin}/spm-preview --config {src}/studies/stm_model/model.toml", {}, 2, "subcommand is required"},
+      {"ZeroThreads", "asked for zero worker threads", MODEL " --threads 0", {}, 2, "threads >= 1"},
+      // ---- models given as ZPK (spm-preview) ----
+      {"AZeroGain", "gave a model gain of 0", MODEL " --set model.x.gain=0", {}, 2, "gain != 0"},
+      {"AComplexZeroWithoutItsConjugate", "listed 1+2i as a zero but not 1-2i",
+       MODEL " --set 'model.x.zeros=[[1.0,2.0]]'", {}, 2, "--set model.x.zeros"},
+      {"AZpkPairWithOneNumber", "wrote a pole as [re] instead of [re, im]", MODEL " --set 'model.x.poles=[[1.0]]'",
+       {}, 2, "expected an array of [re, im] pairs"},
+      {"AnImproperModel", "gave more zeros than poles",
+       MODEL " --set 'model.x.zeros=[[1,1],[1,-1],[2,0],[3,0],[4,0],[5,0],[6,0]]'", {}, 2, "proper model"},
+      // ---- spm-preview analyze ----
+      {"ZeroRho", "set the input weight rho to 0", ANALYZE " --set weights.rho=0", {}, 2, "rho"},
+      {"NegativeRho", "set rho negative", ANALYZE " --set weights.rho=-1", {}, 2, "rho"},
+      {"AnIntegratorInThePlant", "gave the plant a pole at s = 0 (Assumption 1: G hyperbolic)",
+       ANALYZE " --set 'model.x.poles=[[0,0],[-1,0],[-2,0],[-3,0],[-4,0],[-5,0]]'", {}, 2, "Assumption 1"},
+      {"AnUndampedResonance", "moved the lightly damped pair of G_x onto the imaginary axis (Assumption 1)",
+       ANALYZE " --set 'model.x.poles=[[0,31.326],[0,-31.326],[-0.857,24.570],[-0.857,-24.570],"
+       "[-7.263,0],[-3.198,0]]'", {}, 2, "Assumption 1"},
+      {"AZeroOnTheImaginaryAxis", "moved a zero pair of G_y onto the imaginary axis (Assumption 1)",
+       ANALYZE " --set 'model.y.zeros=[[0,26.6719],[0,-26.6719],[44.825,63.1009],[44.825,-63.1009]]'", {}, 2,
+       "Assumption 1"},
+      {"ANegativeCasePreviewTime", "listed a negative preview time among the Fig. 7 cases",
+       ANALYZE " --set 'preview.cases_ms=[4.0,-0.26]'", {}, 2, "cases_ms"},
+      {"AScanRateTheSampleGridCannotResolve", "asked for a 1 GHz raster", ANALYZE " --set trajectory.scan_rate_hz=1e9",
+       {}, 2, "scan_rate_hz"},
+      {"ANegativePreviewTime", "asked for a preview time of -1 ms", ANALYZE " --set 'preview.tp_ms=[-1]'", {}, 2,
+       "tp_ms"},
+      {"AnInvertedRhoRange", "gave the root locus rho_min above rho_max",
+       ANALYZE " --set root_locus.rho_min=10 --set root_locus.rho_max=1", {}, 2, "rho_max > rho_min"},
+      {"AForwardFractionAboveOne", "gave the raster a forward fraction of 1.5",
+       ANALYZE " --set trajectory.forward_fraction=1.5", {}, 2, "forward_fraction"},
+      {"ANegativeLemma7Epsilon", "gave a negative accuracy epsilon", ANALYZE " --set preview.epsilon=-1", {}, 2,
+       "epsilon > 0"},
+      // ---- spm-ident: FRF files ----
+      {"NaNInTheFrf", "left a NaN in the FRF CSV", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3.08,0.12,0.99\n20,nan,0.17,0.99\n"}}, 2, "line 3"},
+      {"InfInTheFrf", "left an Inf in the FRF CSV", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3.08,0.12,0.99\n20,-3.0,inf,0.99\n"}}, 2, "f.csv"},
+      {"NonIncreasingFrequencies", "sorted the FRF rows wrongly", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3.08,0.12,0.99\n40,-3.0,0.3,0.99\n20,-3.05,0.17,0.99\n"}}, 2, "f.csv"},
+      {"RepeatedFrequencyUnderTheStrictPolicy", "measured 10 Hz twice with frf.duplicates = error",
+       IDENT " --set frf.duplicates=error --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3.08,0.12,0.99\n10,-3.0,0.3,0.99\n20,-3.05,0.17,0.99\n"}}, 2, "f.csv"},
+      {"AnUnknownDuplicatesPolicy", "set frf.duplicates to a word it does not know", IDENT " --set frf.duplicates=maybe",
+       {}, 2, "--set frf.duplicates"},
+      {"AMissingImColumn", "exported only freq_hz and re", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", "freq_hz,re\n10,-3.08\n20,-3.05\n"}}, 2, "im"},
+      {"AnEmptyCsv", "gave an empty CSV file", IDENT " --set frf.file={dir}/f.csv", {{"f.csv", ""}}, 2, "f.csv"},
+      {"AHeaderOnlyCsv", "gave a CSV with the header and no rows", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER}}, 2, "no data rows"},
+      {"AGarbledCsv", "gave a binary file as the CSV", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", "\x01\x02\xff\xfe garbage\n\x03"}}, 2, "missing column freq_hz"},
+      {"ATruncatedCsvRow", "gave a CSV whose last row was cut off", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3,0.1,0.9\n20,-3\n"}}, 2, "expected 4 fields"},
+      {"ANonNumericCell", "left a word in a number column", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3,0.1,0.9\n20,abc,0.1,0.9\n"}}, 2, "not a number"},
+      {"ANegativeFrequency", "gave a negative frequency", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "-10,-3,0.1,0.9\n20,-3,0.1,0.9\n"}}, 2, "negative frequency"},
+      {"ACoherenceAboveOne", "gave a coherence of 1.5", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3,0.1,1.5\n20,-3,0.1,0.9\n"}}, 2, "coherence outside [0, 1]"},
+      {"AMissingFrfFile", "named an FRF file that does not exist", IDENT " --set frf.file=/nonexistent/frf.csv", {},
+       2, "/nonexistent/frf.csv"},
+      {"AFrequencyAboveNyquist", "gave the wrong sample time (1 ms for 25 kHz data)", IDENT " --set frf.ts_s=1e-3",
+       {}, 2, "above Nyquist"},
+      // ---- spm-ident: .mat files ----
+      {"AMatFileThatIsNotMat", "gave a text file renamed to .mat", IDENT " --set frf.file={dir}/f.mat",
+       {{"f.mat", "\x01\x02\xff\xfe garbage\n"}}, 2, "cannot open .mat file"},
+      {"AMissingMatField", "named a .mat field that is not there",
+       IDENT " --set frf.file=" REAL_MAT " --set frf.frf_field=G_missing", {}, 2, "G_missing"},
+      {"AMissingMatStruct", "named a struct path that is not in the .mat",
+       IDENT " --set frf.file=" REAL_MAT " --set frf.mat_path=modelFit.nothere", {}, 2, "fields present"},
+      {"AMatFieldOfTheWrongKind", "swapped the frequency and FRF field names",
+       IDENT " --set frf.file=" REAL_MAT " --set frf.frf_field=freq_s --set frf.freq_field=G_frf", {}, 2,
+       "field is complex, expected real"},
+      // ---- spm-ident: identification settings ----
+      {"TooFewPointsForTheOrder", "asked for 16 states from 4 FRF points", IDENT " --set frf.file={dir}/f.csv",
+       {{"f.csv", FRF_HEADER "10,-3.08,0.12,0.99\n20,-3.05,0.17,0.99\n40,-3.0,0.3,0.99\n80,-2.9,0.5,0.99\n"}}, 2,
+       "fewer FRF values"},
+      {"AHankelTheDataCannotFill", "asked for a 100000 x 100000 Hankel matrix from 4096 Markov parameters",
+       IDENT " --set ident.hankel_rows=100000 --set ident.hankel_cols=100000 --set ident.fft_length=4096", {}, 2,
+       "ident."},
+      {"AnOrderAboveTheHankelRank", "asked for 400 states from a 100 x 100 Hankel matrix",
+       IDENT " --set ident.order=400 --set ident.hankel_rows=100 --set ident.hankel_cols=100", {}, 2, "order"},
+      {"ANegativeDelay", "gave a delay of -1 sample", IDENT " --set ident.delay_samples=-1", {}, 2,
+       "ident.delay_samples"},
+      {"ANegativeSampleTime", "gave a negative sample time", IDENT " --set frf.ts_s=-4e-5", {}, 2, "frf.ts_s"},
+      {"AnUnknownDelayMode", "set ident.mode to a word it does not know", IDENT " --set ident.mode=guess", {}, 2,
+       "\"known\" or \"estimate\""},
+      {"AnInvertedFitBand", "gave the fit band high edge first", IDENT " --set 'fit.band_hz=[5000.0,10.0]'", {}, 2,
+       "band_hz"},
+      // ---- spm-image ----
+      {"AMissingTrajectoryFile", "ran spm-image before the preview stage",
+       IMAGE " --set image.trajectories=/nonexistent.csv", {}, 2, "cannot read trajectory file"},
+      {"ATrajectoryWithoutTime", "gave a trajectory CSV without the t_ms column",
+       IMAGE " --set image.trajectories={dir}/t.csv", {{"t.csv", "a,b\n1,2\n"}}, 2, "missing column"},
+      {"AMethodNotInTheTrajectories", "asked for a method the preview run did not write",
+       IMAGE " --set 'image.methods=[\"nope\"]'", {}, 2, "x_nope_angstrom"},
+      {"AnUnknownSurfaceModel", "asked for a surface model that does not exist",
+       IMAGE " --set image.surface.model=cone", {}, 2, "gaussian or tunneling"},
+      {"ANegativeLatticeSpacing", "gave a negative lattice spacing",
+       IMAGE " --set image.surface.lattice_spacing_angstrom=-1", {}, 2, "lattice_spacing_angstrom > 0"},
+      {"TooFewPixels", "asked for a 0-pixel image", IMAGE " --set image.grid.pixels_x=0", {}, 2, "pixels_x >= 8"},
+      // ---- spm-report ----
+      {"AMalformedReportSpec", "broke the TOML of a report.toml",
+       "{bin}/spm-report --results {dir}/results --studies {dir}/studies",
+       {{"studies/s/report.toml", "[[table\n"}}, 2, "malformed TOML"},
+      {"AnUnknownStudyToReport", "asked spm-report for a study that has no report.toml",
+       "{bin}/spm-report --results {dir}/results --studies {src}/studies --study nosuch", {}, 2, "no such study"},
+  };
+  return rows;
+}
+
+std::string Substitute(std::string s, const fs::path& dir) {
+  const std::pair<std::string, std::string> keys[] = {
+      {"{bin}", SPM_BIN_DIR}, {"{src}", SPM_SOURCE_DIR}, {"{shared}", SPM_SHARED_DIR}, {"{dir}", dir.string()}};
+  for (const auto& [key, value] : keys) {
+    for (size_t at = s.find(key); at != std::string::npos; at = s.find(key, at + value.size())) {
+      s.replace(at, key.size(), value);
+    }
+  }
+  return s;
+}
+
+// gtest prints a failing row by its name and what the user did (not as bytes).
+void PrintTo(const BadInput& row, std::ostream* os) { *os << row.name << " (" << row.user_error << ")"; }
+
+class BadInputCatalogue : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(BadInputCatalogue, ExitsWithOneConventionLineAndWritesNothing) {
+  const BadInput& row = GetParam();
+  const auto dir = FreshTempDir("bad_" + row.name);
+  for (const auto& f : row.fixtures) {
+    fs::create_directories((dir / f.path).parent_path());
+    std::ofstream(dir / f.path, std::ios::binary) << f.text;
+  }
+  const fs::path out = dir / "out";
+  const std::string stage = row.command.substr(6, row.command.find(' ') - 6);  // after "{bin}/"
+  const auto r = RunCommand(Substitute(row.command, dir) + " --out " + out.string(), dir);
+  SCOPED_TRACE(row.user_error);
+  EXPECT_EQ(r.exit_code, row.exit_code) << r.err;
+  ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
+  const std::regex line("^" + stage + R"(: error: .+, .+, .*$)");
+  EXPECT_TRUE(std::regex_match(r.ErrLines()[0], line)) << r.err;
+  EXPECT_NE(r.err.find(row.needle), std::string::npos) << "expected '" << row.needle << "' in: " << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  // Nothing written: no --out folder, or an empty one (no partial or temporary file).
+  EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << "files were written to " << out;
+  fs::remove_all(dir);
+}
+
+TEST(BadInputCatalogueSize, HasAtLeastFortyRowsWithUniqueNames) {
+  std::set<std::string> names;
+  for (const auto& row : Catalogue()) names.insert(row.name);
+  EXPECT_EQ(names.size(), Catalogue().size());
+  EXPECT_GE(Catalogue().size(), 40u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Rows, BadInputCatalogue, ::testing::ValuesIn(Catalogue()),
+                         [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace spm::test
