@@ -10,9 +10,9 @@ CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 # Debian packages the build needs (GoogleTest and Google Benchmark included for fresh machines).
 APT_PACKAGES := cmake g++ make pkg-config git libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev \
   libsundials-dev libopencv-dev libfftw3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev \
-  libfmt-dev libmatio-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
+  libfmt-dev libmatio-dev zlib1g-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
 
-.PHONY: all reproduce setup build test bench reports studies clean clean-results test-asan
+.PHONY: all reproduce setup build test bench reports studies clean clean-results test-asan fuzz
 
 all: reproduce
 
@@ -46,8 +46,18 @@ test-asan: setup
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ctest --output-on-failure -j $(JOBS)
 
+# libFuzzer (clang) on the input readers: FUZZ_SECONDS per target (default 60); crashers are
+# copied into tests/fuzz/corpus/<target>/ and replayed by ctest from then on. tests/fuzz/README.md.
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS := frf_csv frf_mat config model_json
+fuzz: setup
+	@bash scripts/setup.sh clang libclang-rt-14-dev
+	cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSPM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build build-fuzz -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_TARGETS))
+	bash scripts/fuzz.sh build-fuzz/bin $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
 clean:
-	rm -rf $(BUILD_DIR) build-asan
+	rm -rf $(BUILD_DIR) build-asan build-fuzz
 
 clean-results:
 	rm -rf $(RESULTS)

@@ -40,3 +40,4 @@ foreach(suite sim ident design pipelines)
 endforeach()
 
 add_subdirectory(bench)
+add_subdirectory(fuzz)

@@ -1,4 +1,5 @@
 #include "spm/ident/frf_mat.h"
+#include "spm/ident/mat_file_check.h"
 
 #include <matio.h>
 
@@ -102,6 +103,19 @@ matvar_t* Field(matvar_t* s, const std::string& name, const std::string& path, c
     throw InputError("struct array, expected a 1x1 struct", fmt::format("{} field {}", path, at),
                      fmt::format("{} elements", NumElements(s)));
   }
+  // matio trusts the struct header of the file: a corrupt file can declare fields without field
+  // names or data, and Mat_VarGetStructFieldByName then dereferences null (found by
+  // tests/fuzz fuzz_frf_mat; the input is kept in tests/fuzz/corpus/frf_mat/).
+  {
+    const unsigned nf = Mat_VarGetNumberOfFields(s);
+    char* const* fn = Mat_VarGetStructFieldnames(s);
+    bool intact = nf == 0 || (s->data != nullptr && fn != nullptr);
+    for (unsigned k = 0; intact && k < nf; ++k) intact = fn[k] != nullptr;
+    if (!intact) {
+      throw InputError("corrupt struct in .mat file (fields without names or data)",
+                       fmt::format("{} field {}", path, at), fmt::format("{} fields", nf));
+    }
+  }
   matvar_t* f = Mat_VarGetStructFieldByName(s, name.c_str(), 0);
   if (f == nullptr) {
     std::string names;
@@ -126,6 +140,7 @@ matvar_t* Field(matvar_t* s, const std::string& name, const std::string& path, c
 FrfData ReadFrfMat(const std::string& path, const MatFields& fields, const FrfReadOptions& options) {
   fields.Validate();
   options.Validate();
+  (void)CheckMatFile(path);  // matio trusts the file's headers (see mat_file_check.h)
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw InputError("cannot open .mat file", path, "(unreadable or not a MAT file)");
   const auto parts = SplitPath(fields.struct_path);
