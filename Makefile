@@ -24,16 +24,21 @@ $(BUILD_DIR)/CMakeCache.txt: | setup
 
 build: setup $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j $(JOBS)
+	@touch $(STAGES_STAMP)
 
-# Stage executables come from the build; studies depend on them. All of them are made by ONE
-# cmake invocation (a grouped target), so `make -j` never runs two builds in one build tree.
-# cmake relinks only what changed; an executable whose mtime stays the same does not rerun the
-# studies that depend on it (GNU make compares the mtime after the recipe).
+# Stage executables come from the build; studies depend on them. One cmake invocation makes all
+# of them when a source is newer than the stamp (so `make -j` never runs two builds in one tree);
+# the executables themselves then "remake" with an empty recipe: cmake relinks only what changed,
+# and an executable whose mtime stays the same does not rerun the studies that depend on it (GNU
+# make compares mtimes after the recipe). A second run with nothing changed does nothing.
 SOURCES := $(shell find libsim libident libdesign pipelines cmake -name '*.cpp' -o -name '*.h' -o -name '*.cmake' -o -name CMakeLists.txt 2>/dev/null) CMakeLists.txt
 STAGES := $(notdir $(wildcard pipelines/spm-*))
 STAGE_BINS := $(addprefix $(BIN)/,$(STAGES))
-$(STAGE_BINS) &: $(SOURCES) | setup $(BUILD_DIR)/CMakeCache.txt
+STAGES_STAMP := $(BUILD_DIR)/stages.stamp
+$(STAGES_STAMP): $(SOURCES) | setup $(BUILD_DIR)/CMakeCache.txt
 	cmake --build $(BUILD_DIR) -j $(JOBS) --target $(STAGES)
+	@touch $@
+$(STAGE_BINS): $(STAGES_STAMP) ;
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
@@ -42,7 +47,7 @@ bench: build
 	$(BIN)/spm_bench
 
 test-asan: setup
-	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSPM_SANITIZE=ON
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DSPM_SANITIZE=ON
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ctest --output-on-failure -j $(JOBS)
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "clqr_riccati_ipm.h"
 #include "spm/design/riccati.h"
 #include "spm/sim/errors.h"
 
@@ -201,8 +202,8 @@ void ClqrOptions::Validate() const {
   Require(u_max_v > 0.0 && std::isfinite(u_max_v), "ClqrOptions::u_max_v", u_max_v, "u_max_v > 0");
   Require(slew_max_v_per_sample > 0.0 && std::isfinite(slew_max_v_per_sample), "ClqrOptions::slew_max_v_per_sample",
           slew_max_v_per_sample, "slew_max_v_per_sample > 0");
-  Require(formulation == "sparse" || formulation == "dense", "ClqrOptions::formulation", formulation,
-          "formulation in {sparse, dense}");
+  Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrOptions::formulation",
+          formulation, "formulation in {sparse, dense, riccati}");
   Require(tol > 0.0 && tol <= 1e-4, "ClqrOptions::tol", tol, "0 < tol <= 1e-4");
   Require(max_iterations >= 1, "ClqrOptions::max_iterations", max_iterations, "max_iterations >= 1");
   Require(kkt_tol > 0.0, "ClqrOptions::kkt_tol", kkt_tol, "kkt_tol > 0");
@@ -272,6 +273,48 @@ CondensedQp CondenseClqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q
   return qp;
 }
 
+namespace {
+
+/// The checks of every formulation on (u_bar, x_e): dynamics residual, cost, box and slew
+/// violations and active counts, and the status from the tolerances.
+void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, double lo, double hi,
+                        double du, double objective, ClqrSolution& s) {
+  const int N = opt.horizon;
+  for (int k = 0; k < N; ++k) {
+    const VectorXd res = s.x_e.row(k + 1).transpose() - pb.A * s.x_e.row(k).transpose() - pb.B * s.u_bar(k);
+    s.dynamics_residual = std::max(s.dynamics_residual, res.lpNorm<Eigen::Infinity>());
+  }
+  s.cost = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const VectorXd x = s.x_e.row(k).transpose();
+    s.cost += x.dot(pb.Q * x) + pb.R(0, 0) * s.u_bar(k) * s.u_bar(k);
+  }
+  const VectorXd xN = s.x_e.row(N).transpose();
+  s.cost += xN.dot(s.Q_p * xN);
+  constexpr double kActive = 1e-6;  // V: an input / slew this close to its limit counts as active
+  for (int k = 0; k < N; ++k) {
+    s.max_box_violation = std::max({s.max_box_violation, lo - s.u_bar(k), s.u_bar(k) - hi});
+    if (s.u_bar(k) - lo < kActive || hi - s.u_bar(k) < kActive) ++s.num_box_active;
+    if (k > 0) {
+      const double slew = std::abs(s.u_bar(k) - s.u_bar(k - 1));
+      s.max_slew_violation = std::max(s.max_slew_violation, slew - du);
+      if (du - slew < kActive) ++s.num_slew_active;
+    }
+  }
+  if (s.status == ClqrStatus::kSuccess) {
+    const double scale = std::max(1.0, xe0.lpNorm<Eigen::Infinity>());
+    if (!(s.kkt_residual <= opt.kkt_tol) || !(s.max_box_violation <= opt.feasibility_tol) ||
+        !(s.max_slew_violation <= opt.feasibility_tol) || !(s.dynamics_residual <= opt.feasibility_tol * scale) ||
+        !(s.complementarity <= opt.feasibility_tol * std::max(1.0, std::abs(objective)))) {
+      s.status = ClqrStatus::kCheckFailed;
+      s.message = fmt::format("KKT residual {:.3e}, box violation {:.3e} V, slew violation {:.3e} V, dynamics residual {:.3e}, complementarity {:.3e}",
+                              s.kkt_residual, s.max_box_violation, s.max_slew_violation, s.dynamics_residual, s.complementarity);
+    }
+  }
+}
+
+}  // namespace
+
 ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   opt.Validate();
   const auto n = pb.A.rows();
@@ -315,6 +358,25 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   }
   const VectorXd xe0 = pb.x0 - s.x_ss;
   const double lo = -opt.u_max_v - s.u_ss, hi = opt.u_max_v - s.u_ss, du = opt.slew_max_v_per_sample;
+  if (opt.formulation == "riccati") {
+    const detail::RiccatiIpmResult ipm =
+        detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, 0.1 * opt.kkt_tol,
+                                    0.01 * opt.feasibility_tol, opt.max_iterations);
+    s.solver_return_code = ipm.status;
+    s.iterations = ipm.iterations;
+    s.solve_time_ms = ipm.time_ms;
+    s.kkt_residual = ipm.kkt;
+    s.complementarity = ipm.complementarity;
+    if (ipm.status != 0) {
+      s.status = ClqrStatus::kSolverFailed;
+      s.message = fmt::format("Riccati interior-point method returned {} after {} iterations", ipm.status, ipm.iterations);
+    }
+    s.u_bar = ipm.u;
+    s.u = s.u_bar.array() + s.u_ss;
+    s.x_e = ipm.x;
+    FinishClqrSolution(pb, opt, xe0, lo, hi, du, ipm.objective, s);
+    return s;
+  }
   QpData d;
   double kkt = 0.0, compl_ = 0.0;
   if (opt.formulation == "sparse") {
@@ -405,37 +467,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
       s.x_e.row(k + 1) = (pb.A * s.x_e.row(k).transpose() + pb.B * s.u_bar(k)).transpose();
     }
   }
-  for (int k = 0; k < N; ++k) {
-    const VectorXd res = s.x_e.row(k + 1).transpose() - pb.A * s.x_e.row(k).transpose() - pb.B * s.u_bar(k);
-    s.dynamics_residual = std::max(s.dynamics_residual, res.lpNorm<Eigen::Infinity>());
-  }
-  s.cost = 0.0;
-  for (int k = 0; k < N; ++k) {
-    const VectorXd x = s.x_e.row(k).transpose();
-    s.cost += x.dot(pb.Q * x) + pb.R(0, 0) * s.u_bar(k) * s.u_bar(k);
-  }
-  const VectorXd xN = s.x_e.row(N).transpose();
-  s.cost += xN.dot(s.Q_p * xN);
-  constexpr double kActive = 1e-6;  // V: an input / slew this close to its limit counts as active
-  for (int k = 0; k < N; ++k) {
-    s.max_box_violation = std::max({s.max_box_violation, lo - s.u_bar(k), s.u_bar(k) - hi});
-    if (s.u_bar(k) - lo < kActive || hi - s.u_bar(k) < kActive) ++s.num_box_active;
-    if (k > 0) {
-      const double slew = std::abs(s.u_bar(k) - s.u_bar(k - 1));
-      s.max_slew_violation = std::max(s.max_slew_violation, slew - du);
-      if (du - slew < kActive) ++s.num_slew_active;
-    }
-  }
-  if (s.status == ClqrStatus::kSuccess) {
-    const double scale = std::max(1.0, xe0.lpNorm<Eigen::Infinity>());
-    if (!(s.kkt_residual <= opt.kkt_tol) || !(s.max_box_violation <= opt.feasibility_tol) ||
-        !(s.max_slew_violation <= opt.feasibility_tol) || !(s.dynamics_residual <= opt.feasibility_tol * scale) ||
-        !(s.complementarity <= opt.feasibility_tol * std::max(1.0, std::abs(r.obj)))) {
-      s.status = ClqrStatus::kCheckFailed;
-      s.message = fmt::format("KKT residual {:.3e}, box violation {:.3e} V, slew violation {:.3e} V, dynamics residual {:.3e}, complementarity {:.3e}",
-                              s.kkt_residual, s.max_box_violation, s.max_slew_violation, s.dynamics_residual, s.complementarity);
-    }
-  }
+  FinishClqrSolution(pb, opt, xe0, lo, hi, du, r.obj, s);
   return s;
 }
 

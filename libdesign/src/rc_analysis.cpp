@@ -527,6 +527,13 @@ RcStability ExactStability(const sim::StateSpace& T_in, const RcParameters& rc, 
   out.decided = c1.decided && !near_pole(1.0);
   out.unstable_poles = c1.decided ? c1.n_out : 0;
   out.stable = c1.decided && c1.n_out == 0;
+  if (!options.compute_radius) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.spectral_radius = out.radius_lo = out.radius_hi = out.dominant_freq_hz = nan;
+    out.dominant_pole = sim::Complex(nan, nan);
+    out.evaluations = f.evaluations;
+    return out;
+  }
 
   // Bracket: lo with a pole on or outside |z| = lo (undecided counts as such), hi with none.
   double lo = 0.0, hi = 0.0;

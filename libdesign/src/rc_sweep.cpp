@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "spm/sim/errors.h"
+#include "spm/sim/frequency_response.h"
 
 namespace spm::design {
 
@@ -113,6 +114,61 @@ std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidO
     for (auto& th : pool) th.join();
   }
   return results;
+}
+
+int CyclesToConverge(const Eigen::VectorXd& c, double tolerance) {
+  Require(std::isfinite(tolerance) && tolerance > 0.0, "CyclesToConverge tolerance", tolerance, "tolerance > 0");
+  if (c.size() == 0 || !std::isfinite(c(c.size() - 1))) return -1;
+  const double limit = (1.0 + tolerance) * c(c.size() - 1);
+  int cycles = 0;
+  for (Eigen::Index k = 0; k < c.size(); ++k) {
+    if (!(c(k) <= limit)) cycles = static_cast<int>(k) + 1;
+  }
+  return cycles;
+}
+
+RcGridContext MakeRcGridContext(const sim::StateSpace& plant, const PidOptions& pid, int grid_points,
+                                const RcStabilityOptions& stability, int error_periods, double divergence_factor,
+                                double converge_tolerance) {
+  stability.Validate();
+  Require(error_periods >= 1, "RcGridContext error_periods", error_periods, "error_periods >= 1");
+  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "RcGridContext divergence_factor",
+          divergence_factor, "divergence_factor > 1");
+  Require(std::isfinite(converge_tolerance) && converge_tolerance > 0.0, "RcGridContext converge_tolerance",
+          converge_tolerance, "converge_tolerance > 0");
+  RcGridContext c;
+  c.plant = plant;
+  c.pid = pid;
+  c.T = PidLoopStateSpace(plant, pid);
+  c.omega = NyquistGrid(pid.sample_time_s, grid_points);
+  c.T_response = sim::FrequencyResponseSiso(c.T, c.omega);
+  c.stability = stability;
+  c.error_periods = error_periods;
+  c.divergence_factor = divergence_factor;
+  c.converge_tolerance = converge_tolerance;
+  return c;
+}
+
+RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& r) {
+  const double ts = ctx.pid.sample_time_s;
+  const RcParameters par = MakeRcParameters(rc, samples_per_period, ts);
+  Require(r.size() >= static_cast<Eigen::Index>(ctx.error_periods) * samples_per_period, "EvaluateRcGridPoint r",
+          r.size(), "at least error_periods N samples");
+  RcGridPointResult out;
+  out.stability = ExactStability(ctx.T, par, ctx.stability);
+  const Eigen::VectorXcd q = QFilterResponse(par.q, ctx.omega);
+  double m = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < ctx.omega.size(); ++i) {
+    const std::complex<double> lead = std::polar(1.0, par.m2 * ctx.omega(i) * ts);
+    m = std::min(m, 1.0 - std::abs(q(i)) * std::abs(1.0 - par.krc * lead * ctx.T_response(i)));
+  }
+  out.small_gain_margin = m;
+  RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);
+  out.simulation = RunSweepPoint(loop, r, samples_per_period, ctx.error_periods, ctx.divergence_factor);
+  out.cycles_to_converge =
+      out.simulation.diverged ? -1 : CyclesToConverge(out.simulation.cycle_max_abs_error, ctx.converge_tolerance);
+  return out;
 }
 
 }  // namespace spm::design

@@ -7,6 +7,7 @@
 #include <complex>
 #include <numbers>
 
+#include "spm/design/repetitive.h"
 #include "spm/sim/errors.h"
 
 namespace spm::design {
@@ -186,6 +187,15 @@ Eigen::MatrixXd ErrorPerCycle(const Eigen::VectorXd& y, const Eigen::VectorXd& r
     out(c, 3) = t.rms_error;
   }
   return out;
+}
+
+Eigen::VectorXd PrefilteredTriangle(double amplitude, double scan_rate_hz, double sample_time_s, int periods,
+                                    double prefilter_cutoff_hz, double offset) {
+  Require(periods >= 1, "PrefilteredTriangle periods", periods, "periods >= 1");
+  const int n = SamplesPerPeriod(scan_rate_hz, sample_time_s);
+  const Eigen::VectorXd tri = TriangleReference(amplitude, scan_rate_hz, sample_time_s, n * periods, offset);
+  if (!(prefilter_cutoff_hz > 0.0)) return tri;
+  return ZeroPhaseFilter(ButterworthLowpass2(prefilter_cutoff_hz, sample_time_s), tri, /*periodic=*/true);
 }
 
 }  // namespace spm::design

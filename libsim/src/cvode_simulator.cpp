@@ -108,19 +108,46 @@ int ContinuousSimulator::NumActuatorStates() const {
 
 ContinuousSimulationResult ContinuousSimulator::Simulate(const Eigen::MatrixXd& u, double ts_s,
                                                          const Eigen::VectorXd& x0) {
-  const int n = plant_.NumStates(), m = plant_.NumInputs(), p = plant_.NumOutputs();
-  Require(std::isfinite(ts_s) && ts_s > 0.0, "ContinuousSimulator::Simulate ts_s", ts_s,
-          "ts_s > 0 and finite");
+  const int m = plant_.NumInputs();
   Require(u.cols() == m, "ContinuousSimulator::Simulate u columns", u.cols(),
           fmt::format("columns == inputs ({})", m));
-  Require(x0.size() == 0 || x0.size() == n, "ContinuousSimulator::Simulate x0 size", x0.size(),
-          fmt::format("size 0 or states ({})", n));
   for (Eigen::Index i = 0; i < u.size(); ++i) {
     if (!std::isfinite(u.data()[i])) {
       throw InputError("non-finite input sample", "ContinuousSimulator::Simulate u",
                        ErrorValue(u.data()[i]));
     }
   }
+  return Run(u.rows(), ts_s, x0, [&u](Eigen::Index k, const Eigen::VectorXd&, Eigen::VectorXd& u_k) {
+    u_k = u.row(k).transpose();
+  });
+}
+
+ContinuousSimulationResult ContinuousSimulator::SimulateFeedback(const FeedbackLaw& law, Eigen::Index num_samples,
+                                                                 double ts_s, const Eigen::VectorXd& x0) {
+  Require(plant_.D.cwiseAbs().maxCoeff() == 0.0 || plant_.D.size() == 0, "ContinuousSimulator::SimulateFeedback plant.D",
+          plant_.D.cwiseAbs().maxCoeff(), "D == 0 (strictly proper plant: the measurement precedes the input)");
+  Require(num_samples >= 0, "ContinuousSimulator::SimulateFeedback num_samples", num_samples, "num_samples >= 0");
+  Require(static_cast<bool>(law), "ContinuousSimulator::SimulateFeedback law", "empty", "a feedback law");
+  return Run(num_samples, ts_s, x0, [&law, this](Eigen::Index k, const Eigen::VectorXd& y, Eigen::VectorXd& u_k) {
+    law(k, y, u_k);
+    for (Eigen::Index j = 0; j < u_k.size(); ++j) {
+      if (!std::isfinite(u_k(j))) {
+        throw InputError("non-finite input sample from the feedback law", "ContinuousSimulator::SimulateFeedback u",
+                         ErrorValue(u_k(j)));
+      }
+    }
+    Require(u_k.size() == plant_.NumInputs(), "ContinuousSimulator::SimulateFeedback u size", u_k.size(),
+            "size == inputs");
+  });
+}
+
+ContinuousSimulationResult ContinuousSimulator::Run(Eigen::Index num_samples, double ts_s, const Eigen::VectorXd& x0,
+                                                    const FeedbackLaw& input) {
+  const int n = plant_.NumStates(), m = plant_.NumInputs(), p = plant_.NumOutputs();
+  Require(std::isfinite(ts_s) && ts_s > 0.0, "ContinuousSimulator::Simulate ts_s", ts_s,
+          "ts_s > 0 and finite");
+  Require(x0.size() == 0 || x0.size() == n, "ContinuousSimulator::Simulate x0 size", x0.size(),
+          fmt::format("size 0 or states ({})", n));
   for (Eigen::Index i = 0; i < x0.size(); ++i) {
     Require(std::isfinite(x0(i)), fmt::format("ContinuousSimulator::Simulate x0[{}]", i), x0(i), "finite");
   }
@@ -132,7 +159,6 @@ ContinuousSimulationResult ContinuousSimulator::Simulate(const Eigen::MatrixXd& 
     nz += a->NumStates();
   }
   const int total = n + nz;
-  const Eigen::Index num_samples = u.rows();
 
   ContinuousSimulationResult result;
   result.solver_flag_name = "CV_SUCCESS";
@@ -180,14 +206,18 @@ ContinuousSimulationResult ContinuousSimulator::Simulate(const Eigen::MatrixXd& 
   }
 
   Eigen::VectorXd u_prev = Eigen::VectorXd::Constant(m, rest);
+  Eigen::VectorXd y_free(p), u_k(m);
   Eigen::Index recorded = 0;
   for (Eigen::Index k = 0; k < num_samples; ++k) {
     const double t_k = static_cast<double>(k) * ts_s;
+    // The input of the interval (a feedback law sees y = C x(t_k) before the edge).
+    y_free.noalias() = plant_.C * state.head(n);
+    input(k, y_free, u_k);
     // Sample edge: the actuators take the jump u_prev -> u[k].
     for (int j = 0; j < static_cast<int>(actuators_.size()); ++j) {
-      actuators_[j]->BeginInterval(t_k, u_prev(j), u(k, j), state.data() + n + offsets[j]);
+      actuators_[j]->BeginInterval(t_k, u_prev(j), u_k(j), state.data() + n + offsets[j]);
     }
-    data.u = u.row(k).transpose();
+    data.u = u_k;
     u_prev = data.u;
     // Record at t_k (after the edge).
     Eigen::VectorXd v(m);

@@ -5,10 +5,14 @@
 // weak higher modes in parallel, ZOH at 10 kHz.
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <cmath>
 #include <numbers>
+#include <thread>
+#include <vector>
 
 #include "spm/design/pid.h"
+#include "spm/design/rc_surrogate.h"
 #include "spm/design/rc_sweep.h"
 #include "spm/design/rc_tracking.h"
 #include "spm/design/repetitive.h"
@@ -78,5 +82,52 @@ void BM_RcSweep(benchmark::State& state) {
   state.counters["diverged_points"] = static_cast<double>(diverged) / state.iterations();
 }
 BENCHMARK(BM_RcSweep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+
+// The grid sweep of spm-rc ([sweep] of studies/afm_rc/rc.toml) at the size: 10 000 points
+// at 25 Hz, 20 periods each, on the calibrated 12th-order surrogate; each point is
+// EvaluateRcGridPoint (exact-stability count on |z| = 1, small-gain margin of (5) on 2000
+// frequencies, the RC loop simulation of 8000 samples). Target: < 60 s with 2 threads.
+void BM_RcGridSweep10k(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  constexpr long kPoints = 10000;
+  design::RcPlantOptions p;  // the calibrated values of studies/afm_rc/rc.toml
+  p.dc_gain = 0.32;
+  p.delay_s = 0.000265932;
+  p.pole_freq_hz = {596.137, 2456.78, 1875.0};
+  p.pole_zeta = {0.253873, 0.0115965, 0.9};
+  p.zero_freq_hz = {1777.15};
+  p.zero_zeta = {-0.12886};
+  design::RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  const design::RcGridContext ctx =
+      design::MakeRcGridContext(design::RcPlantDiscrete(p), design::PidOptions{}, 2000, count_only, 2, 1e3, 0.1);
+  const int N = design::SamplesPerPeriod(25.0, kTs);
+  const Eigen::VectorXd r = design::PrefilteredTriangle(25.0 / 96.0, 25.0, kTs, 20, 250.0);
+  long stable = 0;
+  for (auto _ : state) {
+    std::atomic<long> next{0}, n_stable{0};
+    auto work = [&] {
+      for (long i = next++; i < kPoints; i = next++) {
+        design::RcOptions rc;  // 10 m1 x 10 m2 x 10 krc x 10 cutoffs
+        rc.m1 = static_cast<int>(i % 10);
+        rc.m2 = static_cast<int>((i / 10) % 10);
+        rc.krc = 0.1 + 0.1 * static_cast<double>((i / 100) % 10);
+        rc.q_cutoff_hz = 250.0 + 250.0 * static_cast<double>(i / 1000);
+        const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, rc, N, r);
+        if (g.stability.stable) ++n_stable;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+    stable = n_stable;
+  }
+  state.counters["points_per_s"] =
+      benchmark::Counter(static_cast<double>(kPoints) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["stable_points"] = static_cast<double>(stable);
+}
+BENCHMARK(BM_RcGridSweep10k)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace

@@ -1,12 +1,14 @@
 #pragma once
 // Runs a stage executable as a user would (shell command line) and captures exit code, stdout
 // and stderr, for the conventions and bad-input tests.
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -53,6 +55,20 @@ inline CommandResult RunCommand(const std::string& command_line, const std::file
   r.out = ReadText(out);
   r.err = ReadText(err);
   return r;
+}
+
+/// The conventions' error contract for a failed run: exit code `exit_code` (2 bad input, 1
+/// numerical failure), exactly ONE stderr line `<stage>: error: <what>, <where>, <value>` that
+/// contains `needle`, nothing on stdout, and no file in `out` (absent or empty).
+inline void ExpectStageError(const CommandResult& r, const std::string& stage, int exit_code,
+                             const std::string& needle, const std::filesystem::path& out) {
+  EXPECT_EQ(r.exit_code, exit_code) << r.err;
+  ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
+  const std::regex line("^" + stage + R"(: error: .+, .+, .*$)");
+  EXPECT_TRUE(std::regex_match(r.ErrLines()[0], line)) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_TRUE(!std::filesystem::exists(out) || std::filesystem::is_empty(out)) << "files were written to " << out;
 }
 
 /// Path of a stage executable in the build tree.

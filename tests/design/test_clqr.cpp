@@ -106,6 +106,45 @@ TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
   EXPECT_LT(dense.kkt_residual, kKktTol);
 }
 
+TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithActiveBoxAndSlewLimits) {
+  const auto g = SmallG1(0);
+  auto pb = MakeProblem(g, -6.0);
+  pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
+  ClqrOptions opt;
+  opt.horizon = 200;
+  opt.slew_max_v_per_sample = 0.1;
+  opt.u_max_v = 8.0;
+  const auto sparse = SolveClqr(pb, opt);
+  opt.formulation = "riccati";
+  const auto ipm = SolveClqr(pb, opt);
+  ASSERT_TRUE(sparse.Ok()) << sparse.message;
+  ASSERT_TRUE(ipm.Ok()) << ipm.message;
+  EXPECT_EQ(ipm.formulation, "riccati");
+  EXPECT_GT(ipm.num_slew_active + ipm.num_box_active, 0);
+  EXPECT_TRUE(spm::test::CompareMatrices(ipm.u_bar, sparse.u_bar, kAgreementTol));
+  EXPECT_NEAR(ipm.cost, sparse.cost, kAgreementTol * std::abs(sparse.cost));
+  EXPECT_LT(ipm.kkt_residual, kKktTol);
+  EXPECT_LE(ipm.max_slew_violation, kKktTol);
+  EXPECT_LE(ipm.max_box_violation, kKktTol);
+}
+
+TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {
+  const auto g = SmallG1(0);
+  auto pb = MakeProblem(g, 1.0);
+  ClqrOptions opt;
+  opt.horizon = 150;
+  opt.u_max_v = 1e4;
+  opt.slew_max_v_per_sample = 1e4;
+  opt.formulation = "riccati";
+  const auto sol = SolveClqr(pb, opt);
+  ASSERT_TRUE(sol.Ok()) << sol.message;
+  VectorXd u_ref;
+  MatrixXd x_ref;
+  const double cost = FiniteHorizonLqr(g.A, g.B, pb.Q, pb.R, sol.Q_p, pb.x0 - sol.x_ss, opt.horizon, &u_ref, &x_ref);
+  EXPECT_TRUE(spm::test::CompareMatrices(sol.u_bar, u_ref, kAgreementTol));
+  EXPECT_NEAR(sol.cost, cost, kAgreementTol * cost);
+}
+
 TEST(Clqr, CondensedCostEqualsTheStageSumOnRandomInputs) {
   const auto g = SmallG1(0);
   const auto pb = MakeProblem(g, 0.0);

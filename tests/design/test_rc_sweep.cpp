@@ -125,5 +125,44 @@ TEST(SweepRcLoops, InvalidPointsAreReportedWithTheirIndex) {
   }
 }
 
+TEST(CyclesToConverge, CountsTheCyclesBeforeTheErrorStaysNearItsLastValue) {
+  Eigen::VectorXd c(6);
+  c << 5.0, 3.0, 1.2, 0.95, 1.05, 1.0;  // within 10 % of 1.0 from index 3 on (1.2 is not)
+  EXPECT_EQ(CyclesToConverge(c, 0.1), 3);
+  EXPECT_EQ(CyclesToConverge(c, 0.25), 2);  // 1.2 <= 1.25
+  EXPECT_EQ(CyclesToConverge(Eigen::VectorXd::Ones(4), 0.1), 0);
+  EXPECT_EQ(CyclesToConverge(Eigen::VectorXd(), 0.1), -1);
+  EXPECT_THROW(CyclesToConverge(c, 0.0), InputError);
+}
+
+TEST(EvaluateRcGridPoint, AgreesWithTheSeparateAnalysisAndSimulationCalls) {
+  const sim::StateSpace plant = test::RcStandInPlant();
+  const PidOptions pid;
+  RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  const RcGridContext ctx = MakeRcGridContext(plant, pid, 2000, count_only, 2, 1e3, 0.1);
+  const int n = SamplesPerPeriod(25.0, kTs);
+  const Eigen::VectorXd r = PrefilteredTriangle(1.0, 25.0, kTs, 6, 250.0);
+  for (double fc : {250.0, 2000.0}) {
+    RcOptions rc;
+    rc.m1 = 3;
+    rc.q_cutoff_hz = fc;
+    const RcGridPointResult g = EvaluateRcGridPoint(ctx, rc, n, r);
+    const RcParameters par = MakeRcParameters(rc, n, kTs);
+    const sim::StateSpace T = PidLoopStateSpace(plant, pid);
+    // The margin from the stored response equals SmallGainMarginOver's (same formula, same grid).
+    EXPECT_NEAR(g.small_gain_margin, SmallGainMarginOver(T, par, ctx.omega).min_margin, 1e-12);
+    // The count-only stability agrees with the full analysis (which also brackets the radius).
+    const RcStability full = ExactStability(T, par);
+    EXPECT_EQ(g.stability.stable, full.stable);
+    EXPECT_EQ(g.stability.unstable_poles, full.unstable_poles);
+    EXPECT_TRUE(std::isnan(g.stability.spectral_radius));
+    RcLoop loop(plant, pid, rc, n);
+    const RcSweepResult s = RunSweepPoint(loop, r, n, 2, 1e3);
+    EXPECT_EQ(g.simulation.e_max_pct, s.e_max_pct);
+    EXPECT_EQ(g.cycles_to_converge, s.diverged ? -1 : CyclesToConverge(s.cycle_max_abs_error, 0.1));
+  }
+}
+
 }  // namespace
 }  // namespace spm::design

@@ -7,7 +7,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -40,6 +39,17 @@ struct BadInput {
 #define IMAGE "{bin}/spm-image --config {src}/studies/stm_preview/image.toml --quiet"
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
 #define REAL_MAT "{shared}/data/real/afm_z_axis_frf_long.mat"
+
+// A Level-5 MAT-file header (version 0x0100, little-endian mark "IM") and one miCOMPRESSED
+// element tag that declares 4096 bytes of which 8 are present: a file cut off by a copy.
+std::string TruncatedMat() {
+  std::string file(124, ' ');
+  file.replace(0, 19, "MATLAB 5.0 MAT-file");
+  file += std::string("\x00\x01IM", 4);
+  file += std::string("\x0f\x00\x00\x00\x00\x10\x00\x00", 8);  // type 15, 4096 bytes
+  file += std::string("\x78\x9c\x00\x00\x00\x00\x00\x00", 8);
+  return file;
+}
 
 const std::vector<BadInput>& Catalogue() {
   static const std::vector<BadInput> rows = {
@@ -135,7 +145,9 @@ const std::vector<BadInput>& Catalogue() {
        {}, 2, "above Nyquist"},
       // ---- spm-ident: .mat files ----
       {"AMatFileThatIsNotMat", "gave a text file renamed to .mat", IDENT " --set frf.file={dir}/f.mat",
-       {{"f.mat", "\x01\x02\xff\xfe garbage\n"}}, 2, "cannot open .mat file"},
+       {{"f.mat", "\x01\x02\xff\xfe garbage\n"}}, 2, "not a MAT-file"},
+      {"ATruncatedMatFile", "copied only the beginning of a .mat file", IDENT " --set frf.file={dir}/f.mat",
+       {{"f.mat", TruncatedMat()}}, 2, "truncated .mat file"},
       {"AMissingMatField", "named a .mat field that is not there",
        IDENT " --set frf.file=" REAL_MAT " --set frf.frf_field=G_missing", {}, 2, "G_missing"},
       {"AMissingMatStruct", "named a struct path that is not in the .mat",
@@ -208,14 +220,7 @@ TEST_P(BadInputCatalogue, ExitsWithOneConventionLineAndWritesNothing) {
   const std::string stage = row.command.substr(6, row.command.find(' ') - 6);  // after "{bin}/"
   const auto r = RunCommand(Substitute(row.command, dir) + " --out " + out.string(), dir);
   SCOPED_TRACE(row.user_error);
-  EXPECT_EQ(r.exit_code, row.exit_code) << r.err;
-  ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
-  const std::regex line("^" + stage + R"(: error: .+, .+, .*$)");
-  EXPECT_TRUE(std::regex_match(r.ErrLines()[0], line)) << r.err;
-  EXPECT_NE(r.err.find(row.needle), std::string::npos) << "expected '" << row.needle << "' in: " << r.err;
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  // Nothing written: no --out folder, or an empty one (no partial or temporary file).
-  EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << "files were written to " << out;
+  ExpectStageError(r, stage, row.exit_code, row.needle, out);
   fs::remove_all(dir);
 }
 

@@ -12,11 +12,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// make -C <source> BUILD_DIR=<this build> RESULTS=<dir> <args>
+// make -C <source> BUILD_DIR=<this build> RESULTS=<dir> <args>. The stage executables are
+// marked old (-o): the test must never rebuild them while other tests run them (the build is
+// ctest's prerequisite, not this test's).
 std::string Make(const fs::path& results, const std::string& args) {
   const fs::path build = fs::path(SPM_BIN_DIR).parent_path();
+  std::string old_files;
+  for (const auto& entry : fs::directory_iterator(SPM_BIN_DIR)) {
+    if (entry.path().filename().string().rfind("spm-", 0) == 0) old_files += " -o " + entry.path().string();
+  }
   return "make --no-print-directory -C " + std::string(SPM_SOURCE_DIR) + " BUILD_DIR=" + build.string() +
-         " RESULTS=" + results.string() + " " + args;
+         " RESULTS=" + results.string() + old_files + " " + args;
 }
 
 bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 
 #include "run_command.h"
@@ -22,7 +21,6 @@ constexpr double kMeanTol = 0.02;
 constexpr double kSpacingTol = 0.06;
 constexpr double kGain = 1.1;   // x_actual = 1.1 x_desired for method dc_gain
 constexpr int kDelay = 2;       // samples of pure delay for method preview_4ms
-const std::regex kErrorLine(R"(^spm-image: error: [^,]+, .+, .*$)");
 
 std::string Num(double v) {
   std::ostringstream os;
@@ -111,12 +109,8 @@ class SpmImage : public ::testing::Test {
   }
   void ExpectBadInput(const std::string& what) {
     const auto out = scratch_ / "out";
-    const auto r = Run("--out " + out.string() + " --quiet");
-    EXPECT_EQ(r.exit_code, 2) << what << ": " << r.err;
-    ASSERT_EQ(r.ErrLines().size(), 1u) << what << ": " << r.err;
-    EXPECT_TRUE(std::regex_match(r.ErrLines()[0], kErrorLine)) << r.err;
-    EXPECT_NE(r.ErrLines()[0].find(what), std::string::npos) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(out)) << what;
+    SCOPED_TRACE(what);
+    ExpectStageError(Run("--out " + out.string() + " --quiet"), "spm-image", 2, what, out);
   }
   std::filesystem::path scratch_, toml_;
 };

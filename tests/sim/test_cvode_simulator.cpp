@@ -72,6 +72,39 @@ TEST(ContinuousSimulator, WithoutActuatorMatchesTheExactZohLsimToANamedTolerance
   EXPECT_GT(result.num_steps, n);
 }
 
+TEST(ContinuousSimulator, FeedbackLawSeesTheMeasurementAndMatchesTheClosedLoopRecurrence) {
+  // Strictly proper first-order plant x' = -a x + a v, y = x, with v = N[u] = u and the law
+  // u[k] = 1 - y[k] (unity feedback of a unit step). ZOH: x[k+1] = p x[k] + (1 - p) u[k],
+  // p = e^{-a ts}, so x[k+1] = p x[k] + (1 - p)(1 - x[k]) in closed form.
+  StateSpace sys;
+  const double a = 50.0, ts = 1e-3;
+  sys.A = Eigen::MatrixXd::Constant(1, 1, -a);
+  sys.B = Eigen::MatrixXd::Constant(1, 1, a);
+  sys.C = Eigen::MatrixXd::Ones(1, 1);
+  sys.D = Eigen::MatrixXd::Zero(1, 1);
+  ContinuousSimulator sim(sys, nullptr, TightOptions());
+  std::vector<double> seen;
+  const auto result = sim.SimulateFeedback(
+      [&](Eigen::Index, const Eigen::VectorXd& y, Eigen::VectorXd& u) {
+        seen.push_back(y(0));
+        u(0) = 1.0 - y(0);
+      },
+      60, ts);
+  ASSERT_TRUE(result.Ok()) << result.solver_flag_name;
+  const double p = std::exp(-a * ts);
+  double x = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    EXPECT_NEAR(seen[k], x, kCvodeAgreementTol);
+    EXPECT_NEAR(result.y(k, 0), x, kCvodeAgreementTol);
+    x = p * x + (1 - p) * (1.0 - x);
+  }
+  // A plant with feedthrough cannot be closed this way (the measurement would depend on u[k]).
+  ContinuousSimulator with_d(ResonantPlant());
+  EXPECT_THROW(with_d.SimulateFeedback([](Eigen::Index, const Eigen::VectorXd&, Eigen::VectorXd& u) { u.setZero(); },
+                                       5, ts),
+               spm::InputError);
+}
+
 TEST(ContinuousSimulator, SlewLimitedStepIntoAnIntegratorIsTheClosedFormParabolaThenLine) {
   // x' = v, v ramps from 0 to U at rate r, reaching U at t1 = U / r (between samples):
   // x(t) = r t^2 / 2 for t <= t1, U t1 / 2 + U (t - t1) afterwards.

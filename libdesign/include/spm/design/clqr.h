@@ -7,7 +7,11 @@
 //        |u_bar(k) - u_bar(k-1)| <= du_max,          k = 1..N-1                            (28e)
 // solved by Ipopt (C++ TNLP) either on the sparse formulation (states as variables, banded KKT)
 // or on the dense condensed QP (29)-(30); the QP's Hessian and constraint Jacobians are
-// constant and declared so (hessian_constant, jac_c_constant, jac_d_constant).
+// constant and declared so (hessian_constant, jac_c_constant, jac_d_constant). A third path,
+// "riccati", needs no Ipopt: a Mehrotra primal-dual interior-point method that keeps the dynamics
+// exact and solves each Newton system as an LQ problem by a backward Riccati recursion on the
+// state [x_e(k); u_bar(k-1)] (the slew barrier couples consecutive inputs), O(N n^3) per
+// iteration (libdesign/src/clqr_riccati_ipm.h); the same KKT and constraint checks apply.
 // The optimal inputs are then applied open loop to G_2 (delay included) to give the setpoint
 // trajectory (Xi, Y, U) of (31)-(33) and the feedforward U_ff = U + K Xi of (36).
 #include <Eigen/Dense>
@@ -25,7 +29,9 @@ struct ClqrOptions {
   /// Slew limit (du)_max (V per sample) of (28e); the paper gives no number (a 100 mA current
   /// limit of the C300); the study sets it. > 0.
   double slew_max_v_per_sample = 0.5;
-  std::string formulation = "sparse";   ///< "sparse" (states as variables) or "dense" ((29)-(30))
+  /// "sparse" (Ipopt, states as variables), "dense" (Ipopt on (29)-(30)) or "riccati" (structured
+  /// Mehrotra interior-point method, each Newton step an LQ problem solved by a Riccati recursion)
+  std::string formulation = "sparse";
   double tol = 1e-10;                   ///< Ipopt tol (scaled NLP error); (0, 1e-4]
   int max_iterations = 200;             ///< Ipopt max_iter; >= 1
   double kkt_tol = 1e-8;                ///< accepted relative KKT residual (checked after the solve); > 0
@@ -39,7 +45,7 @@ struct ClqrOptions {
     v("horizon", horizon, "", "horizon N in samples (paper: 400); > 0");
     v("u_max_v", u_max_v, "V", "input saturation u_max of (25)-(26); > 0");
     v("slew_max_v_per_sample", slew_max_v_per_sample, "V", "slew-rate limit (du)_max of (28e) per sample; > 0");
-    v("formulation", formulation, "", "QP formulation solved by Ipopt: sparse or dense");
+    v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
     v("tol", tol, "", "Ipopt convergence tolerance");
     v("max_iterations", max_iterations, "", "Ipopt iteration limit");
     v("kkt_tol", kkt_tol, "", "accepted relative KKT residual of the returned solution");
@@ -70,9 +76,9 @@ const char* ToString(ClqrStatus status);
 struct ClqrSolution {
   ClqrStatus status = ClqrStatus::kSuccess;
   std::string message;           ///< reason when status != kSuccess (names setpoint, u_ss, limit)
-  int solver_return_code = 0;    ///< Ipopt::ApplicationReturnStatus (0 = Solve_Succeeded)
-  int iterations = 0;            ///< Ipopt iterations
-  std::string formulation;       ///< "sparse" or "dense"
+  int solver_return_code = 0;    ///< Ipopt::ApplicationReturnStatus (0 = Solve_Succeeded); riccati: 0 converged, 1 iteration limit, 2 step collapsed
+  int iterations = 0;            ///< Ipopt / interior-point iterations
+  std::string formulation;       ///< "sparse", "dense" or "riccati"
   double y_ref = 0.0;            ///< setpoint
   double u_ss = 0.0;             ///< steady-state input u_ss = y_ref / (C (I - A)^-1 B)  (V)
   Eigen::VectorXd x_ss;          ///< (I - A)^-1 B u_ss
@@ -92,7 +98,8 @@ struct ClqrSolution {
   bool Ok() const { return status == ClqrStatus::kSuccess; }
 };
 
-/// Solves (28) with Ipopt. u_ss from the DC gain of G_1 (C (I - A)^-1 B != 0 required);
+/// Solves (28) with Ipopt (formulation sparse / dense) or the structured interior-point method
+/// (riccati). u_ss from the DC gain of G_1 (C (I - A)^-1 B != 0 required);
 /// Q_p from SolveDare when empty. When |u_ss| > u_max the QP is infeasible and status
 /// kInfeasibleSetpoint is returned (message: setpoint, u_ss, limit) without solving.
 /// Sizes as in ClqrProblem. Throws InputError (options, sizes, Q/R not symmetric semi/definite,

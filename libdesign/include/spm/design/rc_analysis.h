@@ -111,6 +111,9 @@ struct RcStabilityOptions {
   double radius_rel_tol = 1e-11;
   /// Maximum Newton iterations of the final refinement. Range [1, 100].
   int max_newton_iterations = 30;
+  /// false: stop after the count on |z| = 1 (stable, decided, unstable_poles); spectral_radius,
+  /// the bracket and dominant_pole are then NaN (about 25 times cheaper, for large sweeps).
+  bool compute_radius = true;
 
   void Validate() const;
 
@@ -120,6 +123,7 @@ struct RcStabilityOptions {
     v("max_refine_depth", max_refine_depth, "", "max bisection depth of one winding interval; [10, 60]");
     v("radius_rel_tol", radius_rel_tol, "", "relative half-width of the certified radius bracket; [1e-15, 1e-3]");
     v("max_newton_iterations", max_newton_iterations, "", "Newton iterations of the dominant pole; [1, 100]");
+    v("compute_radius", compute_radius, "", "also bracket the spectral radius (false: stability count only)");
   }
 };
 

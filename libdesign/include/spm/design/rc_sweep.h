@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "spm/design/pid.h"
+#include "spm/design/rc_analysis.h"
 #include "spm/design/repetitive.h"
 #include "spm/sim/state_space.h"
 
@@ -56,5 +57,42 @@ std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidO
 /// trajectory: the kernel of the sweep. Throws nothing beyond what RcLoop::Step does.
 RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_per_period, int error_periods,
                             double divergence_factor);
+
+/// Cycles until the error has settled: 1 + the last cycle index c with
+/// cycle_max_abs_error[c] > (1 + tolerance) * cycle_max_abs_error[last] (0 when every cycle is
+/// within; -1 for an empty vector or a non-finite last value). Throws InputError (tolerance <= 0).
+int CyclesToConverge(const Eigen::VectorXd& cycle_max_abs_error, double tolerance);
+
+/// What every point of a grid sweep shares: G_p(z), the PID, T = PidLoopStateSpace(G_p, PID),
+/// T on a 0..Nyquist grid (computed once), and the settings.
+struct RcGridContext {
+  sim::StateSpace plant;          ///< G_p(z), discrete SISO
+  PidOptions pid;                 ///< eq. (14)
+  sim::StateSpace T;              ///< complementary sensitivity of the PID loop
+  Eigen::VectorXd omega;          ///< NyquistGrid(T_s, grid_points), rad/s
+  Eigen::VectorXcd T_response;    ///< T(e^{j omega T_s}) on omega
+  RcStabilityOptions stability;   ///< ExactStability settings (compute_radius: the radius or the count only)
+  int error_periods = 2;          ///< last periods for e_max, e_rms
+  double divergence_factor = 1e3; ///< |y| > factor max|r| stops a run
+  double converge_tolerance = 0.1;  ///< CyclesToConverge tolerance
+};
+/// Builds the context. Throws InputError (plant, PID, grid_points < 2, options).
+RcGridContext MakeRcGridContext(const sim::StateSpace& plant, const PidOptions& pid, int grid_points,
+                                const RcStabilityOptions& stability, int error_periods, double divergence_factor,
+                                double converge_tolerance);
+
+/// Result of one grid point.
+struct RcGridPointResult {
+  RcStability stability;           ///< ExactStability of the loop (radius NaN when not computed)
+  double small_gain_margin = 0.0;  ///< min over the grid of 1 - |Q| |1 - k_rc e^{j m2 w T_s} T| (condition (5))
+  RcSweepResult simulation;        ///< RunSweepPoint on r
+  int cycles_to_converge = -1;     ///< CyclesToConverge of the simulation (-1 when diverged)
+};
+/// One grid point: exact stability, the small-gain margin of (5) (the same as
+/// SmallGainMarginOver(T, ..., omega).min_margin, from the stored T response: O(grid) work) and
+/// the simulation of the RC loop over r (N samples per period). Thread-safe for a shared
+/// context. Throws InputError (rc.ValidateFor(N), r shorter than error_periods N).
+RcGridPointResult EvaluateRcGridPoint(const RcGridContext& context, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& r);
 
 }  // namespace spm::design

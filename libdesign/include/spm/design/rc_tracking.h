@@ -51,6 +51,14 @@ Eigen::VectorXd FilterForward(const Biquad& f, const Eigen::VectorXd& x);
 /// Throws InputError (empty x, non-finite samples, unstable biquad, pad >= n when not periodic).
 Eigen::VectorXd ZeroPhaseFilter(const Biquad& f, const Eigen::VectorXd& x, bool periodic, int pad = -1);
 
+/// The scan reference of section 4.5: TriangleReference(amplitude, scan_rate_hz, offset) over `periods`
+/// whole periods of N = SamplesPerPeriod samples, then ZeroPhaseFilter(periodic = true) with
+/// ButterworthLowpass2(prefilter_cutoff_hz) ("two-pole zero-phase-shift filter"); no prefilter
+/// when prefilter_cutoff_hz <= 0. Size periods N. Throws InputError (N not whole, periods < 1,
+/// cutoff at or above Nyquist).
+Eigen::VectorXd PrefilteredTriangle(double amplitude, double scan_rate_hz, double sample_time_s, int periods,
+                                    double prefilter_cutoff_hz, double offset = 0.0);
+
 /// Steady-state tracking errors over a window of whole periods (section 5):
 ///   e_max (eq. (16)) = max|y - r| / (max y - min y) * 100 %,
 ///   e_rms (eq. (17)) = sqrt(mean (y - r)^2) / (max y - min y) * 100 %,

@@ -2,6 +2,7 @@
 // Continuous-time simulation of a linear plant driven through actuator nonlinearities, with
 // SUNDIALS CVODE (BDF, dense direct linear solver).
 #include <Eigen/Dense>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,9 +85,24 @@ class ContinuousSimulator {
   ContinuousSimulationResult Simulate(const Eigen::MatrixXd& u, double ts_s,
                                       const Eigen::VectorXd& x0 = Eigen::VectorXd());
 
+  /// A sampled feedback law: given the sample index k and the measurement y[k] = C x(t_k)
+  /// (p entries), writes the input u[k] (m entries) held over [t_k, t_k+1].
+  using FeedbackLaw = std::function<void(Eigen::Index k, const Eigen::VectorXd& y, Eigen::VectorXd& u)>;
+
+  /// Closed-loop run of num_samples samples: at each t_k the law maps y[k] = C x(t_k) to u[k],
+  /// then the interval is integrated as in Simulate (same edge handling, same result rows; the
+  /// recorded u is result.v's input, the law's own state is the caller's). Preconditions: the
+  /// plant is strictly proper (D = 0, so y[k] does not depend on u[k]). CVODE failures are a
+  /// status as in Simulate. Throws InputError (D != 0, bad ts_s / x0, an empty law, a law that
+  /// returns a wrong-sized or non-finite u) and whatever the law throws.
+  ContinuousSimulationResult SimulateFeedback(const FeedbackLaw& law, Eigen::Index num_samples, double ts_s,
+                                              const Eigen::VectorXd& x0 = Eigen::VectorXd());
+
   int NumActuatorStates() const;
 
  private:
+  ContinuousSimulationResult Run(Eigen::Index num_samples, double ts_s, const Eigen::VectorXd& x0,
+                                 const FeedbackLaw& input);
   StateSpace plant_;
   std::vector<std::unique_ptr<Actuator>> actuators_;  // empty or one per input
   ContinuousSimulatorOptions options_;

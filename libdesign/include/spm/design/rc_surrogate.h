@@ -1,0 +1,202 @@
+#pragma once
+// Surrogate of the PicoPlus piezotube x axis of Aridogan, Shan & Leang (ASME JDSMC 2009), whose
+// 12th-order G(s) (Fig. 6) is not published: a parametric G(s) (DC gain, a delay as a Pade
+// all-pass, resonant pole pairs, zero pairs), ZOH-sampled at 10 kHz, and its calibration with
+// NLopt against the facts the paper does publish (Fig. 8 crossovers, Fig. 7 PID errors, Table 1).
+//
+//   G(s) = K  P_n(s tau)  prod_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)
+//               prod_j (s^2 + 2 zeta_zj w_zj s + w_zj^2) / w_zj^2,
+// P_n the [n/n] Pade approximant of e^{-s tau} (all-pass: n right-half-plane zeros mirroring n
+// left-half-plane poles), so G(0) = K. Output in sensor volts (96 um/V, section 4.1), input in V.
+#include <string>
+#include <vector>
+
+#include "spm/design/pid.h"
+#include "spm/design/rc_analysis.h"
+#include "spm/sim/actuators.h"
+#include "spm/sim/cvode_simulator.h"
+#include "spm/sim/state_space.h"
+
+namespace spm::design {
+
+/// Parameters of the surrogate G(s) (section "plant" of a study).
+struct RcPlantOptions {
+  double dc_gain = 0.5;          ///< G(0), sensor V per input V; > 0
+  double delay_s = 6e-4;         ///< delay tau of the Pade all-pass (s); >= 0 (0: no all-pass)
+  int pade_order = 6;            ///< order n of the [n/n] Pade approximant; 1..10 (ignored when delay_s = 0)
+  std::vector<double> pole_freq_hz = {1200.0, 2600.0, 4000.0};  ///< natural frequencies of the pole pairs (Hz); > 0
+  std::vector<double> pole_zeta = {0.08, 0.1, 0.3};   ///< damping of each pole pair; (0, 1)
+  std::vector<double> zero_freq_hz = {2400.0};        ///< natural frequencies of the zero pairs (Hz); > 0
+  std::vector<double> zero_zeta = {0.1};              ///< damping of each zero pair; (-1, 1), < 0 right half plane
+  double sample_time_s = 1e-4;   ///< ZOH sample time T_s of G_p(z) (s); > 0 (paper: 10 kHz)
+  double sensor_um_per_v = 96.0; ///< inductive sensor gain of the x axis (um/V, section 4.1); > 0
+
+  /// Throws InputError "Violated constraint: ..." naming RcPlantOptions::<field>.
+  void Validate() const;
+  /// Number of poles of G(s): pade_order (when delay_s > 0) + 2 #pole pairs.
+  int Order() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("dc_gain", dc_gain, "V/V", "G(0), sensor volts per input volt; > 0");
+    v("delay_s", delay_s, "s", "delay of the Pade all-pass factor; >= 0");
+    v("pade_order", pade_order, "", "order of the [n/n] Pade approximant of the delay; 1..10");
+    v("pole_freq_hz", pole_freq_hz, "Hz", "natural frequencies of the resonant pole pairs; > 0");
+    v("pole_zeta", pole_zeta, "", "damping ratios of the pole pairs; (0, 1)");
+    v("zero_freq_hz", zero_freq_hz, "Hz", "natural frequencies of the zero pairs; > 0");
+    v("zero_zeta", zero_zeta, "", "damping ratios of the zero pairs; (-1, 1), negative = right half plane");
+    v("sample_time_s", sample_time_s, "s", "ZOH sample time of G_p(z); > 0");
+    v("sensor_um_per_v", sensor_um_per_v, "um/V", "sensor gain of the x axis; > 0");
+  }
+};
+
+/// Roots of the [n/n] Pade approximant of e^{-s tau}: denominator sum_k c_k (s tau)^k with
+/// c_k = (2n - k)! n! / ((2n)! k! (n - k)!), numerator the same with (-s tau); its roots are the
+/// eigenvalues of the companion matrix (degree <= 10). Returns the n poles (left half plane);
+/// the zeros are their mirror images -p. Throws InputError (tau <= 0, n outside 1..10).
+sim::ComplexVector PadePoles(double tau_s, int order);
+
+/// G(s) as a continuous ZPK (s in rad/s) with G(0) = dc_gain (the gain is dc_gain times
+/// prod(-p) / prod(-z), real). Throws InputError (invalid options).
+sim::Zpk RcPlantZpk(const RcPlantOptions& plant);
+
+/// G(s) as a continuous state-space model (sim::ZpkToStateSpace of RcPlantZpk).
+sim::StateSpace RcPlantContinuous(const RcPlantOptions& plant);
+
+/// G_p(z): sim::C2dZoh of RcPlantContinuous at plant.sample_time_s (the paper's c2d).
+sim::StateSpace RcPlantDiscrete(const RcPlantOptions& plant);
+
+/// The published facts the surrogate is calibrated against (section "calibration.targets").
+struct RcPlantTargets {
+  double crossover_m2_0_hz = 486.0;    ///< theta_T crosses -90 deg at m2 = 0 (Hz; section 4.4)
+  double crossover_m2_7_hz = 2000.0;   ///< crossover at m2 = 7 (Hz; section 4.4, Fig. 8 inset)
+  int crossover_peak_m2 = 9;           ///< the crossover stops growing at this m2 (Fig. 8 caption)
+  int crossover_m2_max = 12;           ///< m2 = 0..crossover_m2_max are evaluated; > crossover_peak_m2
+  double pid_emax_1hz_pct = 1.48;      ///< PID triangle e_max at 1 Hz (%, section 4.3, Fig. 7(c))
+  double pid_emax_25hz_pct = 10.7;     ///< PID triangle e_max at 25 Hz (%, section 4.3, Fig. 7(c))
+  std::vector<int> table1_m2 = {0, 2, 4, 6, 8};                            ///< Table 1 rows
+  std::vector<double> table1_cutoff_hz = {250.0, 500.0, 1000.0, 2000.0, 4000.0};  ///< Table 1 columns (Hz)
+  /// Table 1 stable (1) / unstable (0), row-major (m2 rows, cutoff columns).
+  std::vector<int> table1_stable = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1};
+  double table1_krc = 0.4;             ///< k_rc of Table 1 (section 4.4)
+  double table1_scan_hz = 25.0;        ///< scan rate giving N for Table 1 (not printed; assumption)
+
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("crossover_m2_0_hz", crossover_m2_0_hz, "Hz", "theta_T -90 deg crossover at m2 = 0 (sec. 4.4: 486 Hz)");
+    v("crossover_m2_7_hz", crossover_m2_7_hz, "Hz", "crossover at m2 = 7 (sec. 4.4: about 2000 Hz)");
+    v("crossover_peak_m2", crossover_peak_m2, "", "m2 where the crossover stops growing (Fig. 8: 9)");
+    v("crossover_m2_max", crossover_m2_max, "", "largest m2 evaluated for the peak; > crossover_peak_m2");
+    v("pid_emax_1hz_pct", pid_emax_1hz_pct, "%", "PID triangle e_max at 1 Hz (sec. 4.3: 1.48 %)");
+    v("pid_emax_25hz_pct", pid_emax_25hz_pct, "%", "PID triangle e_max at 25 Hz (sec. 4.3: 10.70 %)");
+    v("table1_m2", table1_m2, "samples", "Table 1 rows m2");
+    v("table1_cutoff_hz", table1_cutoff_hz, "Hz", "Table 1 columns, Q cutoff");
+    v("table1_stable", table1_stable, "", "Table 1 stable (1) / unstable (0), row-major");
+    v("table1_krc", table1_krc, "", "k_rc of Table 1 (0.4)");
+    v("table1_scan_hz", table1_scan_hz, "Hz", "scan rate that sets N for Table 1 (assumption: 25 Hz)");
+  }
+};
+
+/// Settings of the calibration (section "calibration").
+struct RcPlantCalibrationOptions {
+  int max_evaluations = 1500;    ///< NLopt evaluation budget; >= 1
+  double xtol_rel = 1e-4;        ///< NLopt relative tolerance on the parameters; >= 0
+  double freq_range = 1.6;       ///< each frequency (and the delay, the DC gain) may move by this factor; > 1
+  int grid_points = 3000;        ///< points of the uniform 0..Nyquist grid of the frequency checks; >= 100
+  int pid_periods = 4;           ///< periods simulated for the PID errors (last 2 measured); >= 3
+  double prefilter_cutoff_hz = 250.0;  ///< zero-phase prefilter of the PID triangles (Hz, assumption)
+  double weight_crossover = 1.0;    ///< weight of the crossover residuals
+  double weight_peak = 1.0;         ///< weight of the crossover-peak residual
+  double weight_pid_1hz = 0.05;     ///< weight of the 1 Hz PID residual (a linear loop cannot reach it)
+  double weight_pid_25hz = 1.0;     ///< weight of the 25 Hz PID residual
+  double weight_table1 = 1.0;       ///< weight of the Table 1 small-gain hinge residuals
+  double table1_margin = 0.02;      ///< small-gain margin asked of each Table 1 cell (hinge); >= 0
+
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("max_evaluations", max_evaluations, "", "NLopt evaluation budget; >= 1");
+    v("xtol_rel", xtol_rel, "", "NLopt relative parameter tolerance; >= 0");
+    v("freq_range", freq_range, "", "factor by which frequencies, delay and DC gain may move; > 1");
+    v("grid_points", grid_points, "", "points of the 0..Nyquist grid for the frequency checks; >= 100");
+    v("pid_periods", pid_periods, "", "periods simulated for the PID errors; >= 3");
+    v("prefilter_cutoff_hz", prefilter_cutoff_hz, "Hz", "zero-phase prefilter of the PID triangles");
+    v("weight_crossover", weight_crossover, "", "weight of the crossover residuals; >= 0");
+    v("weight_peak", weight_peak, "", "weight of the crossover-peak residual; >= 0");
+    v("weight_pid_1hz", weight_pid_1hz, "", "weight of the 1 Hz PID residual; >= 0");
+    v("weight_pid_25hz", weight_pid_25hz, "", "weight of the 25 Hz PID residual; >= 0");
+    v("weight_table1", weight_table1, "", "weight of the Table 1 hinge residuals; >= 0");
+    v("table1_margin", table1_margin, "", "small-gain margin asked of each Table 1 cell; >= 0");
+  }
+};
+
+/// What the surrogate achieves on each published fact.
+struct RcPlantFacts {
+  std::vector<double> crossover_hz;   ///< crossover for m2 = 0..m2_max (Hz; Nyquist when none)
+  int crossover_peak_m2 = 0;          ///< argmax of crossover_hz (first maximum within 1e-9 relative)
+  double pid_emax_1hz_pct = 0.0;      ///< linear PID loop, 1 Hz triangle
+  double pid_emax_25hz_pct = 0.0;     ///< linear PID loop, 25 Hz triangle
+  std::vector<double> table1_margin;  ///< small-gain margin min(1 - |Q||1 - k z^m2 T|) per cell
+  std::vector<int> table1_exact_stable;  ///< exact stability per cell (ExactStability)
+  std::vector<double> table1_spectral_radius;  ///< spectral radius per cell
+  int table1_small_gain_matches = 0;  ///< cells where (margin > 0) equals the paper's stable flag
+  int table1_exact_matches = 0;       ///< cells where exact stability equals the paper's flag
+  bool pid_loop_stable = false;       ///< Assumption 2
+};
+
+/// Evaluates every fact for a plant. exact = false skips ExactStability (calibration loop).
+/// Throws InputError (invalid options).
+RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const PidOptions& pid,
+                                      const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                      bool exact = true);
+
+/// Weighted least-squares objective of the calibration: sum of w r^2 with relative residuals of
+/// the crossovers and PID errors, the peak residual sum_{m < peak} max(0, c_m - c_{m+1}) / f_N +
+/// sum_{m > peak} max(0, c_m - c_peak) / f_N (c the crossover, f_N Nyquist), and the Table 1
+/// hinges max(0, margin_req - margin) (stable cells) / max(0, margin + margin_req) (unstable
+/// cells). An unstable PID loop (Assumption 2) gives 1e6.
+double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets,
+                          const RcPlantCalibrationOptions& options);
+
+/// Result of the calibration; status is NLopt's own result code (nlopt::result, > 0 success).
+struct RcPlantCalibration {
+  RcPlantOptions plant;     ///< calibrated parameters
+  RcPlantFacts facts;            ///< facts of the calibrated plant (exact stability included)
+  double objective_start = 0.0;    ///< objective at the start plant
+  double objective = 0.0;          ///< objective at the result
+  int evaluations = 0;             ///< objective evaluations used
+  int nlopt_status = 0;            ///< nlopt::result code
+  std::string nlopt_status_name;   ///< its name
+};
+
+/// Calibrates dc_gain, delay_s, every pole/zero frequency (log scale, within freq_range of the
+/// start) and damping (pole zeta in [0.01, 0.9], zero zeta in [-0.9, 0.9]) of `start` by NLopt's
+/// derivative-free Sbplx (LN_SBPLX) on RcPlantObjective (the PID, the targets and the
+/// structure - Pade order, numbers of pairs - are fixed). Deterministic. Throws InputError
+/// (invalid options); NLopt failures are returned in nlopt_status.
+RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOptions& pid,
+                                        const RcPlantTargets& targets, const RcPlantCalibrationOptions& options);
+
+/// Closed loop of Fig. 2(a) on the truth plant (the "experiment"): continuous G(s) behind an
+/// actuator nonlinearity (e.g. Prandtl-Ishlinskii hysteresis then creep), integrated by CVODE
+/// (sim::ContinuousSimulator::SimulateFeedback) with the discrete PID of eq. (14) and, when
+/// `rc` is given, the RC of Fig. 11 (RepetitiveController), in the order of RcLoop::Step:
+///   y[k] = C x(t_k),  e = r - y,  c = RC correction,  RC consumes e,  u[k] = G_c(e + c),
+/// u held over [t_k, t_k+1]. Sizes: r of n samples; the trajectory has n entries (fewer on a
+/// CVODE failure). Units: r and y in the plant's output unit (sensor V), u in V.
+struct TruthLoopResult {
+  LoopTrajectory trajectory;        ///< y, e, u, c per sample (c zeros without RC)
+  sim::SimulationStatus status = sim::SimulationStatus::kSuccess;  ///< CVODE outcome
+  int solver_flag = 0;              ///< CVODE's flag on failure
+  std::string solver_flag_name;     ///< its name
+  long cvode_steps = 0;             ///< CVODE steps in total
+};
+/// Throws InputError (plant not continuous SISO strictly proper, options, rc.ValidateFor(N)).
+TruthLoopResult SimulateTruthLoop(const sim::StateSpace& plant_continuous, const sim::Actuator* actuator,
+                                  const sim::ContinuousSimulatorOptions& cvode, const PidOptions& pid,
+                                  const RcOptions* rc, int samples_per_period, const Eigen::VectorXd& r);
+
+}  // namespace spm::design

@@ -1,0 +1,135 @@
+#pragma once
+// Config sections of spm-lqr that are not a library's options: the actuator of the "experiment",
+// the simulated identification experiment, the setpoint sequence and horizon, the step sweep.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "spm/sim/errors.h"
+
+namespace spm::lqr_stage {
+
+/// [actuator]: the nPoint C300 input stage of the "experiment" (Sec. II, III-C).
+struct ActuatorSpec {
+  double u_max_v = 10.0;                 ///< saturation +-u_max_v (C300 input: +-10 V), V, > 0
+  /// Slew-rate limit (Delta u)_max standing for the C300's 100 mA current limit, V per sample, > 0.
+  /// The study sets the value found by the surrogate calibration (results surrogate.calibration).
+  double slew_max_v_per_sample = 0.078;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("u_max_v", u_max_v, "V", "input saturation +-u_max_v, > 0");
+    v("slew_max_v_per_sample", slew_max_v_per_sample, "V", "slew-rate limit per sample, > 0");
+  }
+  void Validate() const {
+    Require(u_max_v > 0.0 && std::isfinite(u_max_v), "ActuatorSpec::u_max_v", u_max_v, "u_max_v > 0");
+    Require(slew_max_v_per_sample > 0.0 && std::isfinite(slew_max_v_per_sample),
+            "ActuatorSpec::slew_max_v_per_sample", slew_max_v_per_sample, "slew_max_v_per_sample > 0");
+  }
+};
+
+/// [ident]: the simulated swept-sine experiment on the surrogate and ERA (Sec. II-B).
+struct IdentSpec {
+  double freq_min_hz = 10.0;      ///< lowest excitation frequency, Hz, > 0 (paper: 10 Hz)
+  double freq_max_hz = 12000.0;   ///< highest excitation frequency, Hz, below Nyquist (12.5 kHz)
+  int points = 300;               ///< log-spaced frequencies, >= 2
+  double amplitude_v = 1.0;       ///< sine amplitude, V, > 0
+  double settle_time_s = 0.05;    ///< least settling time before each record, s, >= 0
+  int num_periods = 20;           ///< periods per record, >= 1
+  double noise_snr_db = 40.0;     ///< output SNR of the measurement noise, dB (inf = none)
+  int seed = 7;                   ///< noise seed, >= 0
+  int num_blocks = 4;             ///< sub-blocks of the FRF estimate, >= 1
+  int order = 12;                 ///< n_s of ERA (paper: 12), >= 1
+  int hankel_size = 200;          ///< block rows = block columns of the Hankel matrix, >= order
+  bool refine = true;             ///< refine ERA's model by least squares on the measured FRF
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("freq_min_hz", freq_min_hz, "Hz", "lowest excitation frequency, > 0");
+    v("freq_max_hz", freq_max_hz, "Hz", "highest excitation frequency, below Nyquist");
+    v("points", points, "", "number of log-spaced excitation frequencies, >= 2");
+    v("amplitude_v", amplitude_v, "V", "sine amplitude, > 0");
+    v("settle_time_s", settle_time_s, "s", "least settling time before each record, >= 0");
+    v("num_periods", num_periods, "", "sine periods per record, >= 1");
+    v("noise_snr_db", noise_snr_db, "dB", "output SNR of the measurement noise (inf = none)");
+    v("seed", seed, "", "noise seed, >= 0");
+    v("num_blocks", num_blocks, "", "sub-blocks of the FRF estimate, >= 1");
+    v("order", order, "", "ERA model order n_s, >= 1");
+    v("hankel_size", hankel_size, "", "block rows and columns of the ERA Hankel matrix, >= order");
+    v("refine", refine, "", "refine the ERA model on the measured FRF");
+  }
+  void Validate() const {
+    Require(freq_min_hz > 0.0, "IdentSpec::freq_min_hz", freq_min_hz, "freq_min_hz > 0");
+    Require(freq_max_hz > freq_min_hz, "IdentSpec::freq_max_hz", freq_max_hz, "freq_max_hz > freq_min_hz");
+    Require(points >= 2, "IdentSpec::points", points, "points >= 2");
+    Require(!std::isnan(noise_snr_db), "IdentSpec::noise_snr_db", noise_snr_db, "not NaN");
+    Require(order >= 1, "IdentSpec::order", order, "order >= 1");
+    Require(hankel_size >= order, "IdentSpec::hankel_size", hankel_size, "hankel_size >= order");
+  }
+};
+
+/// [clqr]: the setpoint sequence (23) and the constrained LQR (28) of Sec. IV-V.
+struct ClqrSpec {
+  int horizon = 400;                             ///< N, samples (paper: 400), > 0
+  std::vector<double> setpoints_um = {7.0, -7.0};  ///< sequence visited from rest at 0 (eq. (23)), um
+  int samples_per_setpoint = 800;                ///< samples spent on each setpoint (Sec. III-C, V), >= horizon
+  std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
+  bool cross_check = true;                       ///< also solve each move with the riccati path and report the difference
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("horizon", horizon, "", "constrained-LQR horizon N in samples, > 0");
+    v("setpoints_um", setpoints_um, "um", "setpoints visited in order from rest at 0");
+    v("samples_per_setpoint", samples_per_setpoint, "", "samples spent on each setpoint, >= horizon");
+    v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
+    v("cross_check", cross_check, "", "solve each move with the riccati path too and report the difference");
+  }
+  void Validate() const {
+    Require(horizon > 0, "ClqrSpec::horizon", horizon, "horizon > 0");
+    Require(!setpoints_um.empty(), "ClqrSpec::setpoints_um", setpoints_um.size(), "at least one setpoint");
+    for (double s : setpoints_um) Require(std::isfinite(s), "ClqrSpec::setpoints_um", s, "finite setpoints");
+    Require(samples_per_setpoint >= horizon, "ClqrSpec::samples_per_setpoint", samples_per_setpoint,
+            "samples_per_setpoint >= horizon");
+    Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrSpec::formulation",
+            formulation, "sparse, dense or riccati");
+  }
+};
+
+/// [sweep]: the first-step sweep of Fig. 5 (linear feedback, "experiment").
+struct SweepSpec {
+  double step_min_um = 1.0;        ///< smallest first step, um, > 0
+  double step_max_um = 10.0;       ///< largest first step, um, >= step_min_um
+  double step_inc_um = 0.25;       ///< increment, um, > 0
+  double breakdown_factor = 2.0;   ///< broken: settles later than this times the smallest step's time (or never), > 1
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("step_min_um", step_min_um, "um", "smallest first step, > 0");
+    v("step_max_um", step_max_um, "um", "largest first step, >= step_min_um");
+    v("step_inc_um", step_inc_um, "um", "increment of the sweep, > 0");
+    v("breakdown_factor", breakdown_factor, "", "settling-time factor over the smallest step that counts as breakdown, > 1");
+  }
+  void Validate() const {
+    Require(step_min_um > 0.0, "SweepSpec::step_min_um", step_min_um, "step_min_um > 0");
+    Require(step_max_um >= step_min_um, "SweepSpec::step_max_um", step_max_um, "step_max_um >= step_min_um");
+    Require(step_inc_um > 0.0, "SweepSpec::step_inc_um", step_inc_um, "step_inc_um > 0");
+    Require(breakdown_factor > 1.0, "SweepSpec::breakdown_factor", breakdown_factor, "breakdown_factor > 1");
+  }
+};
+
+/// [estimator_check]: the long simulation comparing the estimators (13) and (19)-(20).
+struct EstimatorCheckSpec {
+  int samples = 20000;   ///< samples of the random-input record, >= 1
+  int seed = 3;          ///< seed of the input, >= 0
+  template <class V>
+  void VisitFields(V&& v) {
+    v("samples", samples, "", "samples of the comparison record, >= 1");
+    v("seed", seed, "", "seed of the random input, >= 0");
+  }
+  void Validate() const {
+    Require(samples >= 1, "EstimatorCheckSpec::samples", samples, "samples >= 1");
+    Require(seed >= 0, "EstimatorCheckSpec::seed", seed, "seed >= 0");
+  }
+};
+
+}  // namespace spm::lqr_stage

@@ -1,0 +1,77 @@
+#pragma once
+// spm-rc: plug-in repetitive control with phase leads on the AFM piezotube surrogate
+// (Aridogan, Shan & Leang, ASME JDSMC 2009). Subcommands: (none) the analysis, tracking and the
+// sweep; `calibrate` the NLopt calibration of the surrogate; `merge` joins sweep shards.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rc_specs.h"
+#include "spm/design/pid.h"
+#include "spm/design/rc_analysis.h"
+#include "spm/design/rc_surrogate.h"
+#include "spm/design/repetitive.h"
+#include "spm/pipeline/config.h"
+#include "spm/pipeline/json_io.h"
+#include "spm/pipeline/stage.h"
+#include "spm/sim/actuators.h"
+#include "spm/sim/cvode_simulator.h"
+
+namespace spm::rc_stage {
+
+/// Every bound section of an spm-rc config (one Bind per section, shared by the subcommands).
+struct StageInputs {
+  explicit StageInputs(pipeline::Config c) : config(std::move(c)) {}
+  pipeline::Config config;
+  design::RcPlantOptions plant;
+  design::PidOptions pid;
+  design::RcOptions rc;
+  design::RcStabilityOptions stability;
+  design::RcPlantTargets targets;
+  design::RcPlantCalibrationOptions calibration;
+  TrackingSpec tracking;
+  AnalysisSpec analysis;
+  M1SweepSpec m1_sweep;
+  SweepSpec sweep;
+  sim::PrandtlIshlinskiiOptions hysteresis;
+  sim::LogCreepOptions creep;
+  sim::ContinuousSimulatorOptions cvode;
+};
+
+/// Loads and binds the config (CheckAllConsumed included); checks T_s agreement.
+StageInputs LoadInputs(const pipeline::CommonOptions& options);
+
+/// The truth actuator chain: hysteresis then creep (actuators.h ordering).
+std::unique_ptr<sim::Actuator> MakeTruthActuator(const StageInputs& in);
+
+/// Runs `job(i)` for i = 0..count-1 on `threads` workers (results must go to slot i).
+void ParallelFor(long count, int threads, const std::function<void(long)>& job);
+
+/// One slice of the sweep: shard index (0-based) of count.
+struct ShardSpec {
+  int index = 0;
+  int count = 1;
+};
+/// Parses "i/n" (0 <= i < n, n >= 1). Throws InputError naming --shard.
+ShardSpec ParseShard(const std::string& text);
+
+/// The sweep part of results.json and its CSV, for the points [begin, end) of the grid.
+struct SweepOutput {
+  pipeline::Json json;
+  std::string csv;
+};
+/// Validates every grid point (exit-2 errors name sweep.<key>) before any simulation.
+void ValidateSweep(const StageInputs& in);
+/// Runs the grid points of `shard` (contiguous block) and formats rows; `threads` workers.
+std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int threads, bool quiet);
+/// The sweep object of results from the CSV text of all points (so that merge gives the same).
+pipeline::Json SweepSummary(const std::string& csv);
+/// Header line of sweep.csv.
+std::string SweepCsvHeader();
+
+void RunMain(const pipeline::CommonOptions& options, const std::string& shard_text);
+void RunCalibrate(const pipeline::CommonOptions& options);
+void RunMerge(const pipeline::CommonOptions& options, const std::vector<std::string>& shard_dirs);
+
+}  // namespace spm::rc_stage

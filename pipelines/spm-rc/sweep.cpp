@@ -1,0 +1,262 @@
+// The grid sweep of spm-rc ([sweep]): points enumerated in a fixed order (m1 fastest, then m2,
+// krc, q_cutoff_hz, scan_hz), each giving exact stability, the small-gain margin, e_max, e_rms
+// and the cycles to converge; --shard i/n runs the contiguous block
+// [floor(P i / n), floor(P (i+1) / n)) of the P points, and `merge` concatenates the blocks.
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "rc_stage.h"
+#include "spm/design/rc_sweep.h"
+#include "spm/design/rc_tracking.h"
+#include "spm/pipeline/output.h"
+#include "spm/pipeline/progress.h"
+#include "spm/pipeline/text.h"
+
+namespace spm::rc_stage {
+
+namespace {
+
+using pipeline::Json;
+
+struct GridPoint {
+  double scan_hz, q_cutoff_hz, krc;
+  int m2, m1;
+};
+
+GridPoint PointAt(const SweepSpec& s, long i) {
+  GridPoint p{};
+  p.m1 = s.m1[i % static_cast<long>(s.m1.size())];
+  i /= static_cast<long>(s.m1.size());
+  p.m2 = s.m2[i % static_cast<long>(s.m2.size())];
+  i /= static_cast<long>(s.m2.size());
+  p.krc = s.krc[i % static_cast<long>(s.krc.size())];
+  i /= static_cast<long>(s.krc.size());
+  p.q_cutoff_hz = s.q_cutoff_hz[i % static_cast<long>(s.q_cutoff_hz.size())];
+  i /= static_cast<long>(s.q_cutoff_hz.size());
+  p.scan_hz = s.scan_hz[i];
+  return p;
+}
+
+std::string G17(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+ShardSpec ParseShard(const std::string& text) {
+  ShardSpec s;
+  const auto slash = text.find('/');
+  const auto bad = [&] {
+    return InputError("Violated constraint: shard spec i/n with integers 0 <= i < n", "--shard", text);
+  };
+  if (slash == std::string::npos) throw bad();
+  char* end = nullptr;
+  const std::string a = text.substr(0, slash), b = text.substr(slash + 1);
+  if (a.empty() || b.empty()) throw bad();
+  const long i = std::strtol(a.c_str(), &end, 10);
+  if (*end != '\0') throw bad();
+  const long n = std::strtol(b.c_str(), &end, 10);
+  if (*end != '\0') throw bad();
+  if (!(n >= 1 && n <= 1000000 && i >= 0 && i < n)) throw bad();
+  s.index = static_cast<int>(i);
+  s.count = static_cast<int>(n);
+  return s;
+}
+
+std::string SweepCsvHeader() {
+  return "index,scan_hz,q_cutoff_hz,krc,m2,m1,exact_stable,spectral_radius,small_gain_margin,diverged,e_max_pct,"
+         "e_rms_pct,cycles_to_converge\n";
+}
+
+void ValidateSweep(const StageInputs& in) {
+  const SweepSpec& s = in.sweep;
+  const double ts = in.plant.sample_time_s;
+  const auto& cfg = in.config;
+  for (double f : s.scan_hz) {
+    int n = 0;
+    try {
+      n = design::SamplesPerPeriod(f, ts);
+    } catch (const InputError& e) {
+      throw e.WithWhere(cfg.Where("sweep.scan_hz"));
+    }
+    for (int m1 : s.m1) {
+      for (int m2 : s.m2) {
+        if (static_cast<long>(m1) + m2 >= n) {
+          throw InputError("Violated constraint: m1 + m2 < N (causal delay z^(m1+m2-N))", cfg.Where("sweep.m1"),
+                           fmt::format("m1 + m2 = {} at scan_hz = {} (N = {})", m1 + m2, f, n));
+        }
+      }
+    }
+  }
+  for (double fc : s.q_cutoff_hz) {
+    Require(fc < 0.5 / ts, cfg.Where("sweep.q_cutoff_hz"), fc, fmt::format("q_cutoff_hz < Nyquist = {} Hz", 0.5 / ts));
+  }
+}
+
+std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int threads, bool quiet) {
+  const SweepSpec& s = in.sweep;
+  const long total = s.Points();
+  const long begin = total * shard.index / shard.count;
+  const long end = total * (shard.index + 1) / shard.count;
+  const double ts = in.plant.sample_time_s;
+  design::RcStabilityOptions stab = in.stability;
+  stab.compute_radius = s.spectral_radius;
+  const design::RcGridContext ctx =
+      design::MakeRcGridContext(design::RcPlantDiscrete(in.plant), in.pid, in.analysis.grid_points, stab,
+                                s.error_periods, s.divergence_factor, s.converge_tolerance);
+  std::map<double, Eigen::VectorXd> refs;
+  for (double f : s.scan_hz) {
+    if (!refs.count(f)) {
+      refs[f] = design::PrefilteredTriangle(in.tracking.amplitude_um / in.plant.sensor_um_per_v, f, ts, s.periods,
+                                            in.tracking.prefilter_cutoff_hz);
+    }
+  }
+  const long count = std::max(0L, end - begin);
+  std::vector<std::string> rows(static_cast<size_t>(count));
+  pipeline::Progress progress("spm-rc", "sweep", count, quiet);
+  std::mutex mu;
+  std::atomic<long> done{0};
+  ParallelFor(count, threads, [&](long j) {
+    const long idx = begin + j;
+    const GridPoint p = PointAt(s, idx);
+    const int n = design::SamplesPerPeriod(p.scan_hz, ts);
+    design::RcOptions rc;
+    rc.krc = p.krc;
+    rc.m1 = p.m1;
+    rc.m2 = p.m2;
+    rc.q_cutoff_hz = p.q_cutoff_hz;
+    const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, rc, n, refs.at(p.scan_hz));
+    const design::RcStability& st = g.stability;
+    const design::RcSweepResult& res = g.simulation;
+    const double margin = g.small_gain_margin;
+    const int cycles = g.cycles_to_converge;
+    rows[static_cast<size_t>(j)] =
+        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", idx, G17(p.scan_hz), G17(p.q_cutoff_hz), G17(p.krc),
+                    p.m2, p.m1, st.stable ? 1 : 0, G17(st.spectral_radius), G17(margin), res.diverged ? 1 : 0,
+                    G17(res.e_max_pct), G17(res.e_rms_pct), cycles);
+    const long d = ++done;
+    std::lock_guard<std::mutex> lock(mu);
+    progress.Update(d);
+  });
+  if (count > 0) progress.Finish();
+  std::string csv = SweepCsvHeader();
+  for (const auto& r : rows) csv += r;
+  return csv;
+}
+
+Json SweepSummary(const std::string& csv) {
+  Json j = Json::object();
+  std::istringstream is(csv);
+  std::string line;
+  std::getline(is, line);  // header
+  long points = 0, stable = 0, diverged = 0;
+  double best_e = std::numeric_limits<double>::infinity();
+  Json best = nullptr;
+  while (std::getline(is, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) f.push_back(cell);
+    if (f.size() != 13) throw InputError("malformed sweep row", "sweep.csv", line);
+    ++points;
+    const bool st = f[6] == "1";
+    const bool dv = f[9] == "1";
+    stable += st ? 1 : 0;
+    diverged += dv ? 1 : 0;
+    const double e = std::strtod(f[10].c_str(), nullptr);
+    if (st && !dv && e < best_e) {
+      best_e = e;
+      best = Json::object();
+      best["index"] = std::strtol(f[0].c_str(), nullptr, 10);
+      best["scan_hz"] = std::strtod(f[1].c_str(), nullptr);
+      best["q_cutoff_hz"] = std::strtod(f[2].c_str(), nullptr);
+      best["krc"] = std::strtod(f[3].c_str(), nullptr);
+      best["m2"] = std::strtol(f[4].c_str(), nullptr, 10);
+      best["m1"] = std::strtol(f[5].c_str(), nullptr, 10);
+      best["e_max_pct"] = e;
+      best["e_rms_pct"] = std::strtod(f[11].c_str(), nullptr);
+    }
+  }
+  j["enabled"] = true;
+  j["points"] = points;
+  j["csv"] = "sweep.csv";
+  j["exact_stable_points"] = stable;
+  j["diverged_points"] = diverged;
+  j["best_stable"] = best;
+  return j;
+}
+
+void RunMerge(const pipeline::CommonOptions& options, const std::vector<std::string>& shard_dirs) {
+  Require(!shard_dirs.empty(), "spm-rc merge SHARD_DIR", 0, "at least one shard folder");
+  Require(!options.out_dir.empty(), "--out", "", "an output folder");
+  std::vector<std::pair<int, std::string>> bodies;
+  Json first_config;
+  int count = -1;
+  long grid_points = -1;
+  for (const auto& dir : shard_dirs) {
+    const std::string path = (std::filesystem::path(dir) / "results.json").string();
+    std::ifstream f(path);
+    if (!f) throw InputError("cannot read shard results", path, "missing");
+    Json j;
+    try {
+      j = Json::parse(f);
+    } catch (const std::exception&) {
+      throw InputError("malformed shard results", path, "not JSON");
+    }
+    if (!j.contains("shard") || !j["shard"].contains("index") || !j["shard"].contains("count")) {
+      throw InputError("not a shard run (no \"shard\" object)", path, "missing");
+    }
+    const int idx = j["shard"]["index"].get<int>(), n = j["shard"]["count"].get<int>();
+    if (count < 0) {
+      count = n;
+      first_config = j["config"];
+      grid_points = j["shard"]["grid_points"].get<long>();
+    } else {
+      if (n != count) throw InputError("shards of different splits", path, fmt::format("count {} vs {}", n, count));
+      if (j["config"] != first_config) throw InputError("shards of different configs", path, "config differs");
+    }
+    for (const auto& b : bodies) {
+      if (b.first == idx) throw InputError("shard given twice", path, fmt::format("{}/{}", idx, n));
+    }
+    const std::string csv_path = (std::filesystem::path(dir) / "sweep.csv").string();
+    std::ifstream c(csv_path, std::ios::binary);
+    if (!c) throw InputError("cannot read shard CSV", csv_path, "missing");
+    std::string text((std::istreambuf_iterator<char>(c)), std::istreambuf_iterator<char>());
+    const std::string header = SweepCsvHeader();
+    if (text.compare(0, header.size(), header) != 0) throw InputError("malformed shard CSV header", csv_path, "header");
+    bodies.emplace_back(idx, text.substr(header.size()));
+  }
+  if (static_cast<int>(bodies.size()) != count) {
+    throw InputError("missing shards", "spm-rc merge SHARD_DIR", fmt::format("{} of {}", bodies.size(), count));
+  }
+  std::sort(bodies.begin(), bodies.end());
+  std::string csv = SweepCsvHeader();
+  for (const auto& b : bodies) csv += b.second;
+  Json sweep = SweepSummary(csv);
+  if (sweep["points"].get<long>() != grid_points) {
+    throw InputError("merged points differ from the grid", "spm-rc merge", fmt::format("{} vs {}", sweep["points"].get<long>(), grid_points));
+  }
+  pipeline::OutputDir out(options.out_dir);
+  Json results = pipeline::StartResults("spm-rc merge", first_config);
+  results["merged_shards"] = count;
+  results["sweep"] = sweep;
+  out.AddFile("sweep.csv", csv);
+  out.Commit(results);
+}
+
+}  // namespace spm::rc_stage

@@ -1,0 +1,180 @@
+// Tests of the AFM piezotube surrogate and its calibration (spm/design/rc_surrogate.h): Pade
+// poles against their closed forms, DC gain and poles of G(s) against the parameters, the
+// all-pass property, the objective against hand-computed residuals, the NLopt loop, and the
+// truth-plant loop (CVODE) against the exact ZOH loop when the actuator is linear.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "compare_matrices.h"
+#include "spm/design/rc_surrogate.h"
+#include "spm/design/rc_tracking.h"
+#include "spm/design/repetitive.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/frequency_response.h"
+
+namespace spm::design {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+// Closed forms and eigenvalues of small, well-conditioned matrices: a few hundred ulps.
+constexpr double kTol = 1e-10;
+
+RcPlantOptions StudyPlant() {
+  RcPlantOptions p;  // the calibrated values of studies/afm_rc/rc.toml
+  p.dc_gain = 0.32;
+  p.delay_s = 0.000265932;
+  p.pole_freq_hz = {596.137, 2456.78, 1875.0};
+  p.pole_zeta = {0.253873, 0.0115965, 0.9};
+  p.zero_freq_hz = {1777.15};
+  p.zero_zeta = {-0.12886};
+  return p;
+}
+
+TEST(PadePoles, FirstAndSecondOrderMatchTheirClosedForms) {
+  const double tau = 3e-4;
+  // [1/1]: (1 - x/2) / (1 + x/2), pole x = -2.
+  const auto p1 = PadePoles(tau, 1);
+  ASSERT_EQ(p1.size(), 1u);
+  EXPECT_NEAR(p1[0].real() * tau, -2.0, kTol);
+  EXPECT_NEAR(p1[0].imag(), 0.0, kTol);
+  // [2/2]: denominator 1 + x/2 + x^2/12, roots x = -3 +- j sqrt(3).
+  const auto p2 = PadePoles(tau, 2);
+  ASSERT_EQ(p2.size(), 2u);
+  for (const auto& p : p2) {
+    EXPECT_NEAR(p.real() * tau, -3.0, kTol);
+    EXPECT_NEAR(std::abs(p.imag()) * tau, std::sqrt(3.0), kTol);
+  }
+  EXPECT_THROW(PadePoles(0.0, 2), InputError);
+  EXPECT_THROW(PadePoles(tau, 11), InputError);
+}
+
+TEST(RcPlant, HasTheOrderDcGainAndPolesOfItsParameters) {
+  const RcPlantOptions p = StudyPlant();
+  EXPECT_EQ(p.Order(), 12);
+  const sim::StateSpace g = RcPlantContinuous(p);
+  EXPECT_EQ(g.NumStates(), 12);
+  // DC gain by -C A^-1 B + D (a different path than the ZPK gain normalization).
+  EXPECT_NEAR(sim::DcGain(g)(0, 0), p.dc_gain, kTol);
+  // ZOH keeps the DC gain.
+  EXPECT_NEAR(sim::DcGain(RcPlantDiscrete(p))(0, 0), p.dc_gain, 1e-9);
+  // Poles: -zeta w +- j w sqrt(1 - zeta^2) for each pair, plus the 6 Pade poles.
+  sim::ComplexVector expected = PadePoles(p.delay_s, 6);
+  for (size_t i = 0; i < p.pole_freq_hz.size(); ++i) {
+    const double w = 2 * kPi * p.pole_freq_hz[i], z = p.pole_zeta[i];
+    expected.emplace_back(-z * w, w * std::sqrt(1 - z * z));
+    expected.emplace_back(-z * w, -w * std::sqrt(1 - z * z));
+  }
+  EXPECT_TRUE(test::CompareComplexSets(sim::Poles(g), expected, 1e-8));
+}
+
+TEST(RcPlant, PadeFactorIsAnAllPassWithTheDelayPhase) {
+  RcPlantOptions p;
+  p.pole_freq_hz.clear();
+  p.pole_zeta.clear();
+  p.zero_freq_hz.clear();
+  p.zero_zeta.clear();
+  p.delay_s = 5e-4;
+  p.dc_gain = 0.7;
+  const sim::StateSpace g = RcPlantContinuous(p);
+  Eigen::VectorXd w(3);
+  w << 100.0, 1000.0, 2000.0;  // rad/s: omega tau = 0.05, 0.5, 1
+  const Eigen::VectorXcd h = sim::FrequencyResponseSiso(g, w);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(std::abs(h(i)), 0.7, 1e-9);
+    // The [6/6] Pade phase error at omega tau <= 1 is below (omega tau)^13 / (12! 13!) ~ 1e-18.
+    EXPECT_NEAR(std::arg(h(i)), -w(i) * p.delay_s, 1e-9);
+  }
+}
+
+TEST(RcPlant, InvalidParametersAreRejected) {
+  RcPlantOptions p = StudyPlant();
+  p.pole_zeta[0] = 1.0;
+  EXPECT_THROW(p.Validate(), InputError);
+  p = StudyPlant();
+  p.zero_zeta.push_back(0.1);
+  EXPECT_THROW(p.Validate(), InputError);
+  p = StudyPlant();
+  p.dc_gain = -1.0;
+  EXPECT_THROW(RcPlantZpk(p), InputError);
+}
+
+TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) {
+  RcPlantTargets t;
+  RcPlantCalibrationOptions o;
+  RcPlantFacts f;
+  f.pid_loop_stable = true;
+  // Increasing up to m2 = 9, below the m2 = 9 value after it; 486 Hz at 0 and 2000 Hz at 7.
+  f.crossover_hz = {486.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0, 1800.0, 2000.0, 2200.0, 2500.0, 1000.0, 900.0, 800.0};
+  f.pid_emax_1hz_pct = t.pid_emax_1hz_pct;
+  f.pid_emax_25hz_pct = t.pid_emax_25hz_pct;
+  for (int s : t.table1_stable) f.table1_margin.push_back(s ? 0.5 : -0.5);
+  EXPECT_EQ(RcPlantObjective(f, t, o), 0.0);
+  // Perturb: 25 Hz error 2x (log residual ln 2), one stable cell at margin 0 (hinge 0.02), m2 = 10
+  // above m2 = 9 by 100 Hz (peak residual 100 / max crossover).
+  f.pid_emax_25hz_pct *= 2.0;
+  f.table1_margin[0] = 0.0;
+  const double c9 = f.crossover_hz[9];
+  f.crossover_hz[10] = c9 + 100.0;
+  const double fmax = c9 + 100.0;
+  const double expected = o.weight_pid_25hz * std::log(2.0) * std::log(2.0) + o.weight_table1 * 0.02 * 0.02 +
+                          o.weight_peak * (100.0 / fmax) * (100.0 / fmax);
+  EXPECT_NEAR(RcPlantObjective(f, t, o), expected, 1e-14);
+  f.pid_loop_stable = false;
+  EXPECT_EQ(RcPlantObjective(f, t, o), 1e6);
+}
+
+TEST(RcPlantFacts, TheStudyPlantReproducesTheCrossoversAndTable1) {
+  const RcPlantFacts f = EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, RcPlantTargets{}, RcPlantCalibrationOptions{});
+  ASSERT_TRUE(f.pid_loop_stable);
+  // Calibration tolerance of the study (README: within 2 % of the printed 486 Hz and 2000 Hz).
+  EXPECT_NEAR(f.crossover_hz[0], 486.0, 0.02 * 486.0);
+  EXPECT_NEAR(f.crossover_hz[7], 2000.0, 0.02 * 2000.0);
+  EXPECT_EQ(f.crossover_peak_m2, 9);
+  EXPECT_EQ(f.table1_exact_matches, 25);
+}
+
+TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
+  RcPlantOptions start = StudyPlant();
+  start.pole_freq_hz[0] = 650.0;  // moved off the calibrated value
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 6;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, RcPlantTargets{}, o);
+  EXPECT_GT(c.nlopt_status, 0) << c.nlopt_status_name;
+  EXPECT_LE(c.objective, c.objective_start);
+  EXPECT_LE(c.evaluations, o.max_evaluations + 1);
+  // The objective reported is the objective of the returned plant (recomputed independently).
+  const RcPlantFacts f = EvaluateRcPlantFacts(c.plant, PidOptions{}, RcPlantTargets{}, o, false);
+  EXPECT_NEAR(RcPlantObjective(f, RcPlantTargets{}, o), c.objective, 1e-12 * std::max(1.0, c.objective));
+}
+
+TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {
+  const RcPlantOptions p = StudyPlant();
+  const PidOptions pid;
+  RcOptions rc;
+  rc.m1 = 6;
+  const int n = 400;
+  const Eigen::VectorXd r = PrefilteredTriangle(0.26, 25.0, 1e-4, 3, 250.0);
+  sim::PrandtlIshlinskiiOptions identity;  // a single play of threshold 0 and weight 1: v = u
+  identity.thresholds_v = {0.0};
+  identity.weights = {1.0};
+  const sim::PrandtlIshlinskiiHysteresis act(identity);
+  sim::ContinuousSimulatorOptions cv;
+  cv.rel_tol = 1e-10;
+  cv.abs_tol = 1e-13;
+  const TruthLoopResult t = SimulateTruthLoop(RcPlantContinuous(p), &act, cv, pid, &rc, n, r);
+  ASSERT_EQ(t.status, sim::SimulationStatus::kSuccess);
+  const LoopTrajectory d = SimulateRcLoop(RcPlantDiscrete(p), pid, rc, n, r);
+  ASSERT_EQ(t.trajectory.y.size(), d.y.size());
+  // ZOH is exact for a held input: the only difference is CVODE's tolerance (1e-10 relative on
+  // states of size ~0.3 V, accumulated over 1200 samples of a stable loop).
+  EXPECT_LT((t.trajectory.y - d.y).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((t.trajectory.c - d.c).cwiseAbs().maxCoeff(), 1e-7);
+}
+
+}  // namespace
+}  // namespace spm::design

@@ -1,0 +1,318 @@
+// spm-lqr run end to end on the afm_clqr study (Braker & Pao): the results keys of the issue, the
+// placement and observer checked independently of the stage (Eigen eigenvalues, a Riccati
+// difference iteration), settling read back from the CSV, and the bad inputs (exit code, one
+// line, nothing written).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "compare_matrices.h"
+#include "run_command.h"
+
+namespace spm::test {
+namespace {
+
+const std::string kToml = std::string(SPM_SOURCE_DIR) + "/studies/afm_clqr/lqr.toml";
+// Issue: achieved closed-loop eigenvalues match the requested ones to 1e-6 relative.
+constexpr double kPlacementTol = 1e-6;
+// The Riccati difference iteration converges linearly; 1e-7 relative on L_1 is far above its
+// stopping point (1e-14 change) and far below any design-relevant difference.
+constexpr double kObserverTol = 1e-7;
+// Issue: KKT residual and constraint satisfaction to 1e-8.
+constexpr double kClqrTol = 1e-8;
+// Issue: the two QP paths agree to 1e-6 (both solved to a 1e-8 KKT residual).
+constexpr double kAgreementTol = 1e-6;
+// Issue: delay-structured and full estimator equal to 1e-12.
+constexpr double kEstimatorTol = 1e-12;
+constexpr double kTs = 4e-5;
+
+Eigen::MatrixXd M(const nlohmann::json& j) {
+  Eigen::MatrixXd m(j.size(), j[0].size());
+  for (size_t r = 0; r < j.size(); ++r)
+    for (size_t c = 0; c < j[r].size(); ++c) m(r, c) = j[r][c].get<double>();
+  return m;
+}
+Eigen::VectorXd V(const nlohmann::json& j) {
+  Eigen::VectorXd v(j.size());
+  for (size_t i = 0; i < j.size(); ++i) v(i) = j[i].get<double>();
+  return v;
+}
+std::vector<std::complex<double>> Cs(const nlohmann::json& j) {
+  std::vector<std::complex<double>> v;
+  for (const auto& z : j) v.emplace_back(z[0].get<double>(), z[1].get<double>());
+  return v;
+}
+
+/// Columns of a numeric CSV with a header row.
+std::map<std::string, std::vector<double>> ReadCsv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    for (std::string h; std::getline(ss, h, ',');) header.push_back(h);
+  }
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    size_t i = 0;
+    for (std::string cell; std::getline(ss, cell, ','); ++i) cols[header[i]].push_back(std::stod(cell));
+  }
+  return cols;
+}
+
+class SpmLqr : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new std::filesystem::path(FreshTempDir("lqr_study"));
+    const auto t0 = std::chrono::steady_clock::now();
+    result_ = new CommandResult(RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
+                                               " --quiet --set estimator_check.samples=5000 --set sweep.step_inc_um=0.5 --out " +
+                                               (*scratch_ / "out").string(),
+                                           *scratch_));
+    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (result_->exit_code == 0) {
+      results_ = new nlohmann::json(nlohmann::json::parse(ReadText(*scratch_ / "out" / "results.json")));
+    }
+  }
+  static void TearDownTestSuite() {
+    delete scratch_;
+    delete result_;
+    delete results_;
+  }
+  void SetUp() override {
+    ASSERT_EQ(result_->exit_code, 0) << result_->err;
+    ASSERT_NE(results_, nullptr);
+  }
+  static const nlohmann::json& J() { return *results_; }
+  static std::filesystem::path* scratch_;
+  static CommandResult* result_;
+  static nlohmann::json* results_;
+  static double seconds_;
+};
+std::filesystem::path* SpmLqr::scratch_ = nullptr;
+CommandResult* SpmLqr::result_ = nullptr;
+nlohmann::json* SpmLqr::results_ = nullptr;
+double SpmLqr::seconds_ = 0.0;
+
+TEST_F(SpmLqr, TheStudyRunsQuietlyAndFastAndWritesEveryKeyOfTheIssue) {
+  EXPECT_TRUE(result_->err.empty()) << result_->err;
+  EXPECT_LT(seconds_, 20.0);
+  const auto& j = J();
+  EXPECT_EQ(j["stage"], "spm-lqr run");
+  for (const char* p : {"/model_g1", "/model_g2", "/place/k", "/place/requested_poles", "/place/achieved_poles",
+                        "/observer/l1", "/observer/dare_residual", "/inverse_lqr/q", "/inverse_lqr/r",
+                        "/inverse_lqr/k_residual_rel", "/clqr/moves", "/settling/table", "/slew_threshold_um",
+                        "/surrogate/table"}) {
+    EXPECT_TRUE(j.contains(nlohmann::json::json_pointer(p))) << p;
+  }
+  EXPECT_EQ(j["model_g1"]["a"].size(), 12u);
+  EXPECT_EQ(j["model_g2"]["a"].size(), 21u);
+  EXPECT_EQ(j["place"]["k"].size(), 1u);
+  EXPECT_EQ(j["place"]["k"][0].size(), 22u);
+  // settling.table: 2 controllers x 2 modes x 2 moves, null only where never settled.
+  ASSERT_EQ(j["settling"]["table"].size(), 8u);
+  for (const auto& row : j["settling"]["table"]) {
+    EXPECT_TRUE(row["controller"] == "linear" || row["controller"] == "clqr");
+    EXPECT_TRUE(row["mode"] == "sim" || row["mode"] == "experiment");
+    EXPECT_TRUE(row["move"] == 1 || row["move"] == 2);
+    EXPECT_TRUE(row["settling_time_s"].is_null() || row["settling_time_s"].is_number());
+  }
+  for (const char* f : {"step_response_linear.csv", "step_response_clqr.csv", "pole_zero_g3.csv",
+                        "bode_ident_vs_truth.csv", "slew_sweep.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(*scratch_ / "out" / f)) << f;
+  }
+}
+
+TEST_F(SpmLqr, PlacedGainGivesTheRequestedPolesOnTheIdentifiedG3) {
+  // G_3 of eqs. (11)-(12) built here from model_g2, eigenvalues by Eigen.
+  const Eigen::MatrixXd Phi = M(J()["model_g2"]["a"]), Gamma = M(J()["model_g2"]["b"]), H = M(J()["model_g2"]["c"]);
+  const int n = Phi.rows();
+  Eigen::MatrixXd Pa = Eigen::MatrixXd::Zero(n + 1, n + 1), Ga = Eigen::MatrixXd::Zero(n + 1, 1);
+  Pa(0, 0) = 1.0;
+  Pa.block(0, 1, 1, n) = H;
+  Pa.block(1, 1, n, n) = Phi;
+  Ga.block(1, 0, n, 1) = Gamma;
+  const Eigen::MatrixXd K = M(J()["place"]["k"]);
+  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(Pa - Ga * K).eigenvalues();
+  std::vector<std::complex<double>> achieved(eig.data(), eig.data() + eig.size());
+  EXPECT_TRUE(CompareComplexSets(achieved, Cs(J()["place"]["requested_poles"]), kPlacementTol));
+  EXPECT_TRUE(J()["place"]["eigenvector_condition"].get<double>() > 1.0);
+  // The recipe: 8 delay poles on |z| = 0.5 and one at the origin.
+  int on_circle = 0, at_origin = 0;
+  for (const auto& z : Cs(J()["place"]["requested_poles"])) {
+    on_circle += std::abs(std::abs(z) - 0.5) < 1e-12;
+    at_origin += std::abs(z) < 1e-12;
+  }
+  EXPECT_EQ(on_circle, 8);
+  EXPECT_EQ(at_origin, 1);
+}
+
+TEST_F(SpmLqr, ObserverGainEqualsTheRiccatiDifferenceIterationOfTheDualProblem) {
+  // Dual LQR of Sec. III-B: Q = 55.5 C^T C, R = 1 on (A^T, C^T). P_{k+1} = A P A^T - A P C^T
+  // (1 + C P C^T)^-1 C P A^T + Q from P_0 = Q converges to the stabilizing solution.
+  const Eigen::MatrixXd A = M(J()["model_g1"]["a"]), C = M(J()["model_g1"]["c"]);
+  const Eigen::MatrixXd Q = 55.5 * C.transpose() * C;
+  Eigen::MatrixXd P = Q;
+  for (int it = 0; it < 200000; ++it) {
+    const double s = 1.0 + (C * P * C.transpose())(0, 0);
+    const Eigen::MatrixXd next = A * P * A.transpose() - (A * P * C.transpose()) * (C * P * A.transpose()) / s + Q;
+    const double change = (next - P).norm() / next.norm();
+    P = next;
+    if (change < 1e-14) break;
+  }
+  const Eigen::VectorXd L1 = (A * P * C.transpose()) / (1.0 + (C * P * C.transpose())(0, 0));
+  EXPECT_TRUE(CompareMatrices(V(J()["observer"]["l1"]), L1, kObserverTol));
+  EXPECT_LT(J()["observer"]["dare_residual"].get<double>(), 1e-10);
+  EXPECT_LT(J()["observer"]["structured_vs_full_max_rel_diff"].get<double>(), kEstimatorTol);
+  // Multiply counts of Sec. III-A: (13) n^2 + 2n with n = 21; (19)-(20) n_s^2 + 2 n_s with n_s = 12.
+  EXPECT_EQ(J()["observer"]["multiplies_full"], 21 * 21 + 2 * 21);
+  EXPECT_EQ(J()["observer"]["multiplies_structured"], 12 * 12 + 2 * 12);
+}
+
+TEST_F(SpmLqr, SettlingTimesReadBackFromTheStepResponseCsv) {
+  const auto cols = ReadCsv(*scratch_ / "out" / "step_response_linear.csv");
+  const auto& t = cols.at("t_s");
+  const auto& y = cols.at("y_sim_um");
+  const auto& lo = cols.at("band_lo_um");
+  const auto& hi = cols.at("band_hi_um");
+  ASSERT_EQ(t.size(), 1600u);
+  // First move: samples 0..799; settled after the last sample outside the band.
+  int last_out = -1;
+  for (int k = 0; k < 800; ++k)
+    if (y[k] < lo[k] || y[k] > hi[k]) last_out = k;
+  double table = -1.0;
+  for (const auto& row : J()["settling"]["table"])
+    if (row["controller"] == "linear" && row["mode"] == "sim" && row["move"] == 1) table = row["settling_time_s"];
+  // The stage interpolates the crossing between samples last_out and last_out + 1.
+  EXPECT_GE(table, t[last_out] - 1e-12);
+  EXPECT_LE(table, t[last_out] + kTs + 1e-12);
+}
+
+TEST_F(SpmLqr, ConstrainedLqrMovesSatisfyTheKktAndBoxChecks) {
+  const auto& moves = J()["clqr"]["moves"];
+  ASSERT_EQ(moves.size(), 2u);
+  EXPECT_EQ(moves[0]["from_um"], 0.0);
+  EXPECT_EQ(moves[0]["to_um"], 7.0);
+  EXPECT_EQ(moves[1]["from_um"], 7.0);
+  EXPECT_EQ(moves[1]["to_um"], -7.0);
+  const double u_max = J()["config"]["actuator"]["u_max_v"];
+  for (const auto& m : moves) {
+    for (const char* k : {"from_um", "to_um", "iterations", "solve_time_ms", "kkt_residual", "max_abs_u_v", "max_abs_du_v"}) {
+      EXPECT_TRUE(m.contains(k)) << k;
+    }
+    EXPECT_LE(m["kkt_residual"].get<double>(), kClqrTol);
+    EXPECT_LE(m["max_abs_u_v"].get<double>(), u_max + kClqrTol);
+    EXPECT_LE(m["max_slew_violation_v"].get<double>(), kClqrTol);
+    EXPECT_LE(m["dynamics_residual"].get<double>(), kClqrTol);
+    // The second path (structured Riccati interior point) finds the same optimum.
+    EXPECT_EQ(m["cross_check"]["status"], "success");
+    EXPECT_LE(m["cross_check"]["max_abs_u_diff_v"].get<double>(), kAgreementTol);
+  }
+}
+
+TEST_F(SpmLqr, InverseLqrResidualMatchesItsGains) {
+  const auto& inv = J()["inverse_lqr"];
+  const Eigen::MatrixXd K = M(inv["k_closest"]), K_lqr = M(inv["k_lqr"]);
+  EXPECT_NEAR(inv["k_residual_rel"].get<double>(), (K - K_lqr).norm() / K_lqr.norm(), 1e-12);
+  const Eigen::MatrixXd Q = M(inv["q"]);
+  EXPECT_TRUE(CompareMatrices(Q, Q.transpose(), 1e-12));
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (Q + Q.transpose())).eigenvalues().minCoeff(),
+            -1e-9 * Q.norm());
+  EXPECT_GT(inv["r"].get<double>(), 0.0);
+  EXPECT_EQ(inv["reachable"].get<bool>(), inv["k_residual_rel"].get<double>() <= 1e-6);
+}
+
+TEST_F(SpmLqr, TheSlewThresholdLiesInTheSweepRange) {
+  ASSERT_TRUE(J()["slew_threshold_um"].is_number());
+  const double a = J()["slew_threshold_um"];
+  EXPECT_GE(a, 1.0);
+  EXPECT_LE(a, 10.0);
+  // The sweep CSV agrees: the first broken step is the threshold.
+  const auto cols = ReadCsv(*scratch_ / "out" / "slew_sweep.csv");
+  const double factor = J()["config"]["sweep"]["breakdown_factor"];
+  double first = -1.0;
+  for (size_t i = 0; i < cols.at("step_um").size(); ++i) {
+    const double s = cols.at("settling_time_s")[i], r = cols.at("unlimited_settling_time_s")[i];
+    if (std::isnan(s) || s > factor * r) {
+      first = cols.at("step_um")[i];
+      break;
+    }
+  }
+  EXPECT_DOUBLE_EQ(first, a);
+}
+
+TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
+  const auto scratch = FreshTempDir("lqr_overrides");
+  const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
+                                " --quiet --set clqr.horizon=300 --set 'clqr.setpoints_um=[5.0,-3.0]'"
+                                " --set 'clqr.formulation=\"riccati\"' --set ident.noise_snr_db=50"
+                                " --set observer.q_scale=30 --set actuator.u_max_v=9.0"
+                                " --set actuator.slew_max_v_per_sample=0.02 --set estimator_check.samples=1000"
+                                " --set sweep.step_inc_um=1.0 --out " + (scratch / "out").string(),
+                            scratch);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(ReadText(scratch / "out" / "results.json"));
+  EXPECT_EQ(j["config"]["clqr"]["horizon"], 300);
+  EXPECT_EQ(j["config"]["observer"]["q_scale"], 30.0);
+  EXPECT_EQ(j["config"]["ident"]["noise_snr_db"], 50.0);
+  const auto& moves = j["clqr"]["moves"];
+  ASSERT_EQ(moves.size(), 2u);
+  EXPECT_EQ(moves[0]["to_um"], 5.0);
+  EXPECT_EQ(moves[1]["from_um"], 5.0);
+  EXPECT_EQ(moves[1]["to_um"], -3.0);
+  for (const auto& m : moves) {
+    EXPECT_EQ(m["status"], "success");
+    EXPECT_EQ(m["cross_check"]["formulation"], "sparse");
+    EXPECT_LE(m["kkt_residual"].get<double>(), kClqrTol);
+    EXPECT_LE(m["max_slew_violation_v"].get<double>(), kClqrTol);
+    EXPECT_LE(m["max_abs_u_v"].get<double>(), 9.0 + kClqrTol);
+    EXPECT_LE(m["cross_check"]["max_abs_u_diff_v"].get<double>(), kAgreementTol);
+  }
+}
+
+// --- bad input: exit code, one line, nothing written -------------------------------------------
+class SpmLqrBadInput : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = FreshTempDir(std::string("lqr_bad_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  void Expect(const std::string& sets, int code, const std::string& needle) {
+    const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml + " --quiet " + sets + " --out " +
+                                  (scratch_ / "out").string(),
+                              scratch_);
+    EXPECT_EQ(r.exit_code, code) << r.err;
+    const auto lines = r.ErrLines();
+    ASSERT_EQ(lines.size(), 1u) << r.err;
+    EXPECT_EQ(lines[0].rfind("spm-lqr: error: ", 0), 0u) << lines[0];
+    EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
+    EXPECT_FALSE(std::filesystem::exists(scratch_ / "out")) << "nothing may be written on error";
+  }
+  std::filesystem::path scratch_;
+};
+
+TEST_F(SpmLqrBadInput, AZeroHorizonIsRejected) { Expect("--set clqr.horizon=0", 2, "clqr.horizon"); }
+TEST_F(SpmLqrBadInput, ANegativeHorizonIsRejected) { Expect("--set clqr.horizon=-5", 2, "clqr.horizon"); }
+TEST_F(SpmLqrBadInput, AZeroSlewLimitIsRejected) {
+  Expect("--set actuator.slew_max_v_per_sample=0", 2, "actuator.slew_max_v_per_sample");
+}
+TEST_F(SpmLqrBadInput, AnUnknownKeyIsRejected) { Expect("--set clqr.horizn=400", 2, "clqr.horizn"); }
+TEST_F(SpmLqrBadInput, ASetpointBeyondTheSaturationIsAnInfeasibleQp) {
+  // DC gain ~10 um/V: 150 um needs u_ss ~ 15 V > 10 V.
+  Expect("--set 'clqr.setpoints_um=[7.0,150.0]'", 1, "150");
+}
+TEST_F(SpmLqrBadInput, ASaturationBelowTheSteadyStateInputIsAnInfeasibleQp) {
+  // 7 um needs u_ss ~ 0.7 V.
+  Expect("--set actuator.u_max_v=0.5", 1, "clqr.setpoints_um[0]");
+}
+TEST_F(SpmLqrBadInput, ANonPositiveObserverWeightIsRejected) { Expect("--set observer.q_scale=0", 2, "observer.q_scale"); }
+
+}  // namespace
+}  // namespace spm::test
