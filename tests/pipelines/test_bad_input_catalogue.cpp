@@ -37,6 +37,10 @@ struct BadInput {
 #define ANALYZE "{bin}/spm-preview analyze --config {src}/studies/stm_preview/preview.toml --quiet"
 #define IDENT "{bin}/spm-ident --config {src}/studies/afm_z_frf/ident.toml --quiet"
 #define IMAGE "{bin}/spm-image --config {src}/studies/stm_preview/image.toml --quiet"
+#define RC "{bin}/spm-rc --config {src}/studies/afm_rc/rc.toml --quiet"
+#define LQR "{bin}/spm-lqr run --config {src}/studies/afm_clqr/lqr.toml --quiet"
+#define AFM_IMAGE "{bin}/spm-image afm --config {src}/studies/afm_rc/image.toml --quiet --set 'afm_image.controllers=[\"pid\"]'"
+#define AFM_HEADER "t_s,x_ref_um,x_pid_um\n"
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
 #define REAL_MAT "{shared}/data/real/afm_z_axis_frf_long.mat"
 
@@ -183,6 +187,44 @@ const std::vector<BadInput>& Catalogue() {
       {"ANegativeLatticeSpacing", "gave a negative lattice spacing",
        IMAGE " --set image.surface.lattice_spacing_angstrom=-1", {}, 2, "lattice_spacing_angstrom > 0"},
       {"TooFewPixels", "asked for a 0-pixel image", IMAGE " --set image.grid.pixels_x=0", {}, 2, "pixels_x >= 8"},
+      // ---- spm-image afm ----
+      {"AnAfmTrajectoryWithAWrongHeader", "gave spm-image afm a trajectory file without x_ref_um",
+       AFM_IMAGE " --set afm_image.trajectories={dir}/t.csv", {{"t.csv", "t_s,x_um\n0,0\n1e-4,0.1\n"}}, 2,
+       "unexpected header"},
+      {"AnAfmTrajectoryWithNonUniformTime", "gave a trajectory whose time step changes",
+       AFM_IMAGE " --set afm_image.trajectories={dir}/t.csv",
+       {{"t.csv", AFM_HEADER "0,0,0\n1e-4,1,1\n3e-4,2,2\n4e-4,3,3\n"}}, 2, "uniform time step"},
+      {"AnAfmTrajectoryTooShortForTheImage", "gave 4 samples for a 200-line image",
+       AFM_IMAGE " --set afm_image.trajectories={dir}/t.csv",
+       {{"t.csv", AFM_HEADER "0,0,0\n1e-4,1,1\n2e-4,2,2\n3e-4,3,3\n"}}, 2, "too few rows"},
+      // ---- spm-rc (Aridogan et al.) ----
+      {"AScanPeriodThatIsNotWholeSamples", "asked for a 30 Hz scan at 10 kHz (333.3 samples per period)",
+       RC " --set 'tracking.scan_hz=[30.0]'", {}, 2, "tracking.scan_hz"},
+      {"AQCutoffAtNyquist", "put the Q-filter cutoff at 5 kHz with 10 kHz sampling", RC " --set rc.q_cutoff_hz=5000.0",
+       {}, 2, "rc.q_cutoff_hz"},
+      {"PhaseLeadsLongerThanAPeriod", "asked for m1 + m2 = 400 leads with N = 400 samples per period",
+       RC " --set rc.m1=399 --set rc.m2=1", {}, 2, "m1 + m2 < N"},
+      {"AZeroRcGain", "set the RC gain krc to 0", RC " --set rc.krc=0.0", {}, 2, "rc.krc"},
+      {"AnUnstablePidLoop", "gave PID gains that destabilise the plant (Assumption 2)", RC " --set pid.kp=30.0", {},
+       2, "Assumption 2"},
+      {"AShardIndexOutOfRange", "asked for shard 4 of 4 (shards count from 0)", RC " --shard 4/4", {}, 2, "--shard"},
+      {"AGarbledShardSpec", "wrote --shard x", RC " --shard x", {}, 2, "--shard"},
+      {"ASweepCutoffAboveNyquist", "put a sweep cutoff at 6 kHz", RC " --set 'sweep.q_cutoff_hz=[6000.0]'", {}, 2,
+       "sweep.q_cutoff_hz"},
+      {"AnIncompleteSetOfShardsToMerge", "merged shard 0 of 2 without shard 1",
+       "{bin}/spm-rc merge --quiet {dir}/shard0", {{"shard0/results.json", "{}"}}, 2, "shard"},
+      // ---- spm-lqr (Braker & Pao) ----
+      {"AZeroClqrHorizon", "set the constrained-LQR horizon N to 0", LQR " --set clqr.horizon=0", {}, 2,
+       "clqr.horizon"},
+      {"ANegativeClqrHorizon", "set the horizon negative", LQR " --set clqr.horizon=-5", {}, 2, "clqr.horizon"},
+      {"AZeroSlewLimit", "set the slew-rate limit to 0 V per sample", LQR " --set actuator.slew_max_v_per_sample=0",
+       {}, 2, "actuator.slew_max_v_per_sample"},
+      {"AZeroObserverWeight", "set the observer weight q_scale to 0", LQR " --set observer.q_scale=0", {}, 2,
+       "observer.q_scale"},
+      {"ASetpointBeyondTheStroke", "asked the 100 um stage for a 150 um setpoint (infeasible QP)",
+       LQR " --set 'clqr.setpoints_um=[7.0,150.0]'", {}, 1, "150"},
+      {"ASaturationBelowTheSteadyStateInput", "limited the amplifier to 0.5 V, below u_ss of the 7 um setpoint",
+       LQR " --set actuator.u_max_v=0.5", {}, 1, "clqr.setpoints_um[0]"},
       // ---- spm-report ----
       {"AMalformedReportSpec", "broke the TOML of a report.toml",
        "{bin}/spm-report --results {dir}/results --studies {dir}/studies",

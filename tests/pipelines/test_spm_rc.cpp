@@ -33,16 +33,6 @@ class SpmRc : public ::testing::Test {
                           (scratch_ / out).string(),
                       scratch_);
   }
-  void ExpectBadInput(const std::string& args, const std::string& needle) {
-    SCOPED_TRACE(args);
-    const auto r = Run(args, "bad");
-    EXPECT_EQ(r.exit_code, 2) << r.err;
-    const auto lines = r.ErrLines();
-    ASSERT_EQ(lines.size(), 1u) << r.err;
-    EXPECT_EQ(lines[0].rfind("spm-rc: error: ", 0), 0u) << lines[0];
-    EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
-    EXPECT_FALSE(std::filesystem::exists(scratch_ / "bad"));
-  }
   std::filesystem::path scratch_;
 };
 
@@ -191,18 +181,6 @@ TEST_F(SpmRc, FourShardsMergedEqualOneRunBitForBit) {
                               scratch_);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_FALSE(std::filesystem::exists(scratch_ / "m2"));
-}
-
-TEST_F(SpmRc, BadInputsExitTwoWithOneLineAndWriteNothing) {
-  ExpectBadInput("--set 'tracking.scan_hz=[30.0]'", "tracking.scan_hz");          // 333.3 samples per period
-  ExpectBadInput("--set rc.q_cutoff_hz=5000.0", "rc.q_cutoff_hz");                 // at Nyquist
-  ExpectBadInput("--set rc.m1=399 --set rc.m2=1", "m1 + m2 < N");                  // N = 400 at 25 Hz
-  ExpectBadInput("--set rc.krc=0.0", "rc.krc");
-  ExpectBadInput("--set pid.kp=30.0", "Assumption 2");                            // unstable PID loop
-  ExpectBadInput("--shard 4/4", "--shard");
-  ExpectBadInput("--shard x", "--shard");
-  ExpectBadInput("--set 'sweep.q_cutoff_hz=[6000.0]'", "sweep.q_cutoff_hz");
-  ExpectBadInput("--set rc.no_such_key=1", "unknown key");
 }
 
 }  // namespace
