@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "rc_study_plant.h"
 #include "spm/design/pid.h"
 #include "spm/design/rc_surrogate.h"
 #include "spm/design/rc_sweep.h"
@@ -91,13 +92,7 @@ BENCHMARK(BM_RcSweep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTim
 void BM_RcGridSweep10k(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   constexpr long kPoints = 10000;
-  design::RcPlantOptions p;  // the calibrated values of studies/afm_rc/rc.toml
-  p.dc_gain = 0.32;
-  p.delay_s = 0.000265932;
-  p.pole_freq_hz = {596.137, 2456.78, 1875.0};
-  p.pole_zeta = {0.253873, 0.0115965, 0.9};
-  p.zero_freq_hz = {1777.15};
-  p.zero_zeta = {-0.12886};
+  const design::RcPlantOptions p = spm::test::AfmRcStudyPlant();  // studies/afm_rc/rc.toml
   design::RcStabilityOptions count_only;
   count_only.compute_radius = false;
   const design::RcGridContext ctx =

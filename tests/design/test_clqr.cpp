@@ -86,15 +86,24 @@ TEST(Clqr, UnconstrainedCaseEqualsTheBackwardRiccatiRecursion) {
   }
 }
 
-TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
-  const auto g = SmallG1(0);
-  auto pb = MakeProblem(g, -6.0);
-  // Start at rest at the steady state of u = 5 V (y = 5), move to -6: x^2(0) = x^1_ss (Sec. IV-B).
-  pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
+// A move from rest at the steady state of u = 5 V (y = 5) to -6, x^2(0) = x^1_ss (Sec. IV-B),
+// with box and slew limits that become active.
+struct SlewLimitedMove {
+  ClqrProblem pb;
   ClqrOptions opt;
-  opt.horizon = 200;
-  opt.slew_max_v_per_sample = 0.1;
-  opt.u_max_v = 8.0;
+};
+SlewLimitedMove MakeSlewLimitedMove() {
+  const auto g = SmallG1(0);
+  SlewLimitedMove m{MakeProblem(g, -6.0), ClqrOptions{}};
+  m.pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
+  m.opt.horizon = 200;
+  m.opt.slew_max_v_per_sample = 0.1;
+  m.opt.u_max_v = 8.0;
+  return m;
+}
+
+TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
+  auto [pb, opt] = MakeSlewLimitedMove();
   const auto sparse = SolveClqr(pb, opt);
   opt.formulation = "dense";
   const auto dense = SolveClqr(pb, opt);
@@ -107,13 +116,7 @@ TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
 }
 
 TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithActiveBoxAndSlewLimits) {
-  const auto g = SmallG1(0);
-  auto pb = MakeProblem(g, -6.0);
-  pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
-  ClqrOptions opt;
-  opt.horizon = 200;
-  opt.slew_max_v_per_sample = 0.1;
-  opt.u_max_v = 8.0;
+  auto [pb, opt] = MakeSlewLimitedMove();
   const auto sparse = SolveClqr(pb, opt);
   opt.formulation = "riccati";
   const auto ipm = SolveClqr(pb, opt);

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "compare_matrices.h"
+#include "rc_study_plant.h"
 #include "spm/design/rc_surrogate.h"
 #include "spm/design/rc_tracking.h"
 #include "spm/design/repetitive.h"
@@ -22,16 +23,7 @@ constexpr double kPi = std::numbers::pi;
 // Closed forms and eigenvalues of small, well-conditioned matrices: a few hundred ulps.
 constexpr double kTol = 1e-10;
 
-RcPlantOptions StudyPlant() {
-  RcPlantOptions p;  // the calibrated values of studies/afm_rc/rc.toml
-  p.dc_gain = 0.32;
-  p.delay_s = 0.000265932;
-  p.pole_freq_hz = {596.137, 2456.78, 1875.0};
-  p.pole_zeta = {0.253873, 0.0115965, 0.9};
-  p.zero_freq_hz = {1777.15};
-  p.zero_zeta = {-0.12886};
-  return p;
-}
+RcPlantOptions StudyPlant() { return spm::test::AfmRcStudyPlant(); }
 
 TEST(PadePoles, FirstAndSecondOrderMatchTheirClosedForms) {
   const double tau = 3e-4;
