@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -125,6 +126,32 @@ std::string SettingsMarkdown(const ReportSpec& spec, ResultsCache& results) {
   return md;
 }
 
+// The images of an `images` figure: each PNG a stage wrote under results/<study>/ is copied to
+// reports/<study>/<name>_<k>.png (not with --check or --no-figures) and embedded on one line,
+// so that they render side by side. A missing PNG is reported in place, not an error.
+std::string ImagesMarkdown(const FigureSpec& f, const std::string& study, const fs::path& results_dir,
+                           const RunOptions& options) {
+  std::string md;
+  for (size_t k = 0; k < f.images.size(); ++k) {
+    const fs::path src = results_dir / f.images[k];
+    const std::string file = f.images.size() == 1 ? f.name + ".png" : fmt::format("{}_{}.png", f.name, k + 1);
+    const fs::path dst = fs::path(options.out_dir) / study / file;
+    if (!options.check && options.figures && fs::exists(src)) {
+      std::ifstream in(src, std::ios::binary);
+      const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      fs::create_directories(dst.parent_path());
+      pipeline::WriteFileAtomically(dst.string(), bytes);
+    }
+    if (fs::exists(src) || fs::exists(dst)) {
+      md += fmt::format("![{}]({}/{}) ", fs::path(f.images[k]).stem().string(), study, file);
+    } else {
+      md += fmt::format("*Image not available: {}.* ", src.string());
+      Note(fmt::format("{}: figure {}: image not available: {}", study, f.name, src.string()));
+    }
+  }
+  return md + "\n\n";
+}
+
 struct StudyOutcome {
   std::string markdown;
   std::vector<RenderedTable> tables;
@@ -171,6 +198,12 @@ StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const
     md += "## Figures\n\n";
     for (const auto& f : spec.figures) {
       md += fmt::format("### {}\n\n", f.title.empty() ? f.name : f.title);
+      if (!f.images.empty()) {
+        md += ImagesMarkdown(f, spec.study, results_dir, options);
+        ++out.figures_drawn;
+        if (!f.caption.empty()) md += f.caption + "\n\n";
+        continue;
+      }
       const fs::path png = fs::path(options.out_dir) / spec.study / (f.name + ".png");
       FigureResult r;
       if (!options.figures) {

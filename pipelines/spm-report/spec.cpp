@@ -14,6 +14,8 @@
 
 namespace spm::report {
 
+namespace fs = std::filesystem;
+
 namespace {
 
 using pipeline::FieldKind;
@@ -143,9 +145,18 @@ void SeriesSpec::Validate() const {
 void FigureSpec::Validate() const {
   static const std::regex kName("^[a-z0-9_-]+$");
   Check(std::regex_match(name, kName), where + ".name", name, "figure name matches [a-z0-9_-]+");
+  const int kinds = !series.empty() + !panels.empty() + !images.empty();
+  Check(kinds == 1, where + ".series",
+        fmt::format("{} series, {} panels, {} images", series.size(), panels.size(), images.size()),
+        "a figure has either [[figure.series]], [[figure.panel]] or images");
+  if (!images.empty()) {
+    for (const auto& image : images) {
+      Check(fs::path(image).extension() == ".png" && !fs::path(image).is_absolute() && image.find("..") == std::string::npos,
+            where + ".images", image, "images are .png paths inside results/<study>/");
+    }
+    return;  // no axes: the stage drew them
+  }
   Check(!xlabel.empty(), where + ".xlabel", xlabel, "xlabel (with unit) not empty");
-  Check(series.empty() != panels.empty(), where + ".series", fmt::format("{} series, {} panels", series.size(), panels.size()),
-        "a figure has either [[figure.series]] or [[figure.panel]]");
   Check(size.empty() || (size.size() == 2 && size[0] >= 200 && size[1] >= 150 && size[0] <= 4000 && size[1] <= 4000),
         where + ".size", fmt::format("{} values", size.size()), "size is [width, height] in 200..4000 px");
   for (const auto& p : panels) Check(!p.series.empty(), p.where, "no series", "a panel has >= 1 [[figure.panel.series]]");

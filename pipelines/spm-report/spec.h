@@ -145,6 +145,9 @@ struct FigureSpec {
   std::string caption;               ///< text under the figure (which paper figure it mirrors)
   std::vector<SeriesSpec> series;    ///< single-panel figures
   std::vector<PanelSpec> panels;     ///< stacked panels (instead of `series`)
+  /// PNGs a stage made (simulated images), relative to results/<study>/: copied to
+  /// reports/<study>/<name>_<k>.png and embedded side by side, instead of a gnuplot drawing.
+  std::vector<std::string> images;
   std::string where;
 
   template <class V>
@@ -158,6 +161,7 @@ struct FigureSpec {
     v("logy", logy, "", "logarithmic y axis");
     v("size", size, "px", "[width, height]");
     v("caption", caption, "", "text under the figure");
+    v("images", images, "", "PNGs made by a stage, relative to results/<study>/ (instead of series)");
   }
   void Validate() const;
 };

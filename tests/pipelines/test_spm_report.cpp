@@ -267,6 +267,35 @@ TEST_F(SpmReport, AFigureIsAValidPngEmbeddedInTheReport) {
   for (const auto& e : fs::directory_iterator(root_ / "reports/fixture")) EXPECT_EQ(e.path().filename(), "step.png");
 }
 
+TEST_F(SpmReport, AnImagesFigureCopiesTheStagesPngsAndReportsAMissingOneInPlace) {
+  // A stage's image (any bytes: spm-report copies, it does not decode) and one that is missing.
+  const std::string png = std::string("\x89PNG\r\n\x1a\n", 8) + "fixture image bytes";
+  WriteText(root_ / "results/fixture/image/a.png", png);
+  std::ofstream(root_ / "studies/fixture/report.toml", std::ios::app)
+      << "\n[[figure]]\nname = \"images\"\ntitle = \"Stage images\"\n"
+         "images = [\"image/a.png\", \"image/missing.png\"]\ncaption = \"Two images.\"\n";
+  const auto r = Report("--quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadText(root_ / "reports/fixture/images_1.png"), png);  // copied byte for byte
+  EXPECT_FALSE(fs::exists(root_ / "reports/fixture/images_2.png"));
+  const std::string md = Markdown();
+  EXPECT_NE(md.find("![a](fixture/images_1.png)"), std::string::npos) << md;
+  EXPECT_NE(md.find("*Image not available: "), std::string::npos) << md;
+  EXPECT_NE(r.err.find("image not available"), std::string::npos) << r.err;
+  // --check neither copies nor fails on images.
+  fs::remove(root_ / "reports/fixture/images_1.png");
+  WriteText(root_ / "results/fixture/image/missing.png", png);
+  EXPECT_EQ(Report("--check --quiet").exit_code, 0);
+  EXPECT_FALSE(fs::exists(root_ / "reports/fixture/images_1.png"));
+}
+
+TEST_F(SpmReport, AnImagesPathOutsideTheResultsIsBadInput) {
+  std::ofstream(root_ / "studies/fixture/report.toml", std::ios::app)
+      << "\n[[figure]]\nname = \"images\"\nimages = [\"../secret.png\"]\n";
+  const auto r = Report("--quiet");
+  ExpectStageError(r, "spm-report", 2, "images are .png paths inside results/<study>/", root_ / "reports");
+}
+
 TEST_F(SpmReport, WithoutGnuplotTheReportSaysSoAndStillHasItsTables) {
   const auto r = Report("--gnuplot /nonexistent/gnuplot");
   EXPECT_EQ(r.exit_code, 0) << r.err;
