@@ -35,6 +35,38 @@ void RequireList(const std::vector<double>& f, const std::vector<double>& z, con
   for (double x : z) Require(x > 0.0 && x < 1.0, zname, x, "0 < damping < 1");
 }
 
+// Diagonal similarity x = T x' with t_i = (Wc_ii / Wo_ii)^(1/4), so that every state has equal
+// controllability and observability Gramian diagonals (Wc' = T^-1 Wc T^-1, Wo' = T Wo T). The
+// cascade realisation of ZpkToStateSpace puts the whole gain on C: for the surrogate |C| ~ 1e22
+// and B spans 1e-3 .. 1e-25, which ruins eigenvalues of any closed loop built from it (the
+// D(z) loop's spectral radius, pole placement on the truth). The Gramian diagonals are summed
+// from the impulse responses of (A, B) and (A^T, C^T) (no Lyapunov solve, which the same
+// scaling would spoil); iterated because the first pass only fixes the gross scaling.
+void BalanceDiagonal(sim::StateSpace& g) {
+  const Eigen::Index n = g.A.rows();
+  for (int pass = 0; pass < 3; ++pass) {
+    Eigen::VectorXd wc = Eigen::VectorXd::Zero(n), wo = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd x = g.B.col(0), y = g.C.row(0).transpose();
+    const Eigen::MatrixXd At = g.A.transpose();
+    for (int k = 0; k < 50000; ++k) {
+      wc += x.cwiseAbs2();
+      wo += y.cwiseAbs2();
+      x = g.A * x;
+      y = At * y;
+      if (k > 100 && x.squaredNorm() < 1e-30 * wc.maxCoeff() && y.squaredNorm() < 1e-30 * wo.maxCoeff()) break;
+    }
+    Eigen::VectorXd t(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      t[i] = (wc[i] > 0.0 && wo[i] > 0.0) ? std::pow(wc[i] / wo[i], 0.25) : 1.0;
+      if (!std::isfinite(t[i]) || t[i] <= 0.0) t[i] = 1.0;
+    }
+    const Eigen::VectorXd ti = t.cwiseInverse();
+    g.A = ti.asDiagonal() * g.A * t.asDiagonal();
+    g.B = ti.asDiagonal() * g.B;
+    g.C = g.C * t.asDiagonal();
+  }
+}
+
 }  // namespace
 
 void StageSurrogateParams::Validate() const {
@@ -66,6 +98,7 @@ sim::StateSpace BuildStageSurrogate(const StageSurrogateParams& p) {
   zpk.gain = p.dc_gain_um_per_v * (den / num).real();
   sim::StateSpace g = sim::C2dZoh(sim::ZpkToStateSpace(zpk), p.sample_time_s);
   g.input_delay_samples = p.delay_samples;
+  BalanceDiagonal(g);
   return g;
 }
 

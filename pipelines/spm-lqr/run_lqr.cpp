@@ -131,6 +131,21 @@ pipeline::CsvTable ResponseCsv(const design::ClosedLoopRun& sim_run, const desig
   return t;
 }
 
+/// One CSV per kind for the report's pole-zero maps (<stem>_k<kind>.csv, columns re, im), keeping
+/// the values with |z| <= 1.5 so that far discrete zeros (e.g. ZOH sampling zeros near -14) do not
+/// squeeze the unit circle; the full sets stay in <stem>.csv.
+void WritePoleZeroKinds(pipeline::OutputDir& out, const std::string& stem, const std::vector<sim::ComplexVector>& kinds) {
+  for (size_t k = 0; k < kinds.size(); ++k) {
+    pipeline::CsvTable t{{"re", "im"}, std::vector<std::vector<double>>(2)};
+    for (const auto& z : kinds[k]) {
+      if (std::abs(z) > 1.5) continue;
+      t.columns[0].push_back(z.real());
+      t.columns[1].push_back(z.imag());
+    }
+    out.AddCsv(stem + "_k" + std::to_string(k) + ".csv", t);
+  }
+}
+
 }  // namespace
 
 void RunLqr(const pipeline::CommonOptions& options) {
@@ -246,6 +261,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
     add(sim::TransmissionZerosQz(g1), 1);
     add(place.requested, 2);
     out.AddCsv("pole_zero_g3.csv", pz);
+    WritePoleZeroKinds(out, "pole_zero_g3", {sim::Poles(g3), sim::TransmissionZerosQz(g1), place.requested});
   }
 
   // Observer (Sec. III-B) and the estimator check (Sec. III-A).
@@ -317,6 +333,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
     add(inv.requested_poles, 2);
     add(inv.poles, 3);
     out.AddCsv("pole_zero_lqr.csv", pz);
+    WritePoleZeroKinds(out, "pole_zero_lqr", {sim::Poles(g1), sim::TransmissionZerosQz(g1), inv.requested_poles, inv.poles});
   }
   {
     auto path = [](const design::InverseLqrPath& p) {

@@ -68,6 +68,79 @@ TEST(AfmSurrogate, HinfControllerOfEquationOneHasItsPublishedPolesAndZeros) {
   EXPECT_NEAR(d.D(0, 0), 0.74736, 1e-12);
 }
 
+// The realisation is rescaled so that closed loops built from it have accurate eigenvalues: the
+// cascade realisation alone carried the whole gain on C (|C| ~ 1e22 with the defaults, B down to
+// 1e-25), which moved the D(z) loop's computed spectral radius from 1.04 to 1.27. The transfer
+// function is unchanged: at low frequency the ZOH model's magnitude equals the continuous ZPK
+// G(j w) evaluated here from the parameters (ZOH error O((w ts)^2 / 24) < 3e-5 at 100 Hz).
+TEST(AfmSurrogate, RealisationIsWellScaledAndKeepsTheContinuousMagnitudeAtLowFrequency) {
+  StageSurrogateParams p;
+  p.real_pole_hz = 185.55;
+  p.real_zero_hz = 120.0;
+  const sim::StateSpace g = BuildStageSurrogate(p);
+  for (Eigen::Index i = 0; i < g.A.rows(); ++i) {
+    EXPECT_LT(std::abs(g.B(i, 0)), 1e3) << i;
+    EXPECT_LT(std::abs(g.C(0, i)), 1e3) << i;
+  }
+  EXPECT_GT(g.B.norm(), 1e-3);
+  EXPECT_GT(g.C.norm(), 1e-3);
+  const double two_pi = 2 * std::numbers::pi;
+  auto continuous = [&](double f_hz) {  // G(j w) / G(0) from the ZPK, then times the DC gain
+    const Complex s(0.0, two_pi * f_hz);
+    Complex h(1.0, 0.0);
+    auto pair = [&](double f, double z) {  // w^2 / (s^2 + 2 z w s + w^2): unit DC gain
+      const double w = two_pi * f;
+      return w * w / (s * s + 2.0 * z * w * s + w * w);
+    };
+    for (size_t i = 0; i < p.mode_freq_hz.size(); ++i) h *= pair(p.mode_freq_hz[i], p.mode_damping[i]);
+    for (size_t i = 0; i < p.zero_freq_hz.size(); ++i) h /= pair(p.zero_freq_hz[i], p.zero_damping[i]);
+    h *= (1.0 + s / (two_pi * p.real_zero_hz)) / (1.0 + s / (two_pi * p.real_pole_hz));
+    h /= 1.0 + s / (two_pi * p.rolloff_pole_hz);
+    return p.dc_gain_um_per_v * std::abs(h);
+  };
+  const Eigen::VectorXd f = (Eigen::VectorXd(3) << 10.0, 50.0, 100.0).finished();
+  const Eigen::VectorXcd h = sim::FrequencyResponseSiso(g, two_pi * f);
+  for (Eigen::Index i = 0; i < f.size(); ++i) {
+    EXPECT_NEAR(std::abs(h(i)), continuous(f(i)), 1e-4 * continuous(f(i))) << f(i) << " Hz";
+  }
+}
+
+// D(z) of eq. (1) on a first-order unit-DC-gain plant (1 - a) / (z - a) with n_d = 9: the closed
+// loop's poles are the roots of den_D(z) (z - a) z^9 + 0.74736 (1 - a) num_D(z), expanded and
+// rooted here by the companion matrix, independently of HinfLoopOn's state-space interconnection.
+TEST(AfmSurrogate, HinfLoopSpectralRadiusMatchesTheCharacteristicPolynomialOfAFirstOrderPlant) {
+  using Poly = std::vector<double>;  // ascending powers
+  auto mul = [](const Poly& x, const Poly& y) {
+    Poly r(x.size() + y.size() - 1, 0.0);
+    for (size_t i = 0; i < x.size(); ++i)
+      for (size_t j = 0; j < y.size(); ++j) r[i + j] += x[i] * y[j];
+    return r;
+  };
+  const Poly num = mul(mul({1.0, 1.0}, {0.8284, -1.816, 1.0}), {0.9864, -1.959, 1.0});
+  const Poly den = mul(mul(mul({0.7072, 1.0}, {-0.7899, 1.0}), {-1.0, 1.0}), {0.9019, -1.882, 1.0});
+  for (const double f_hz : {300.0, 1000.0, 3000.0}) {
+    const double a = std::exp(-2 * std::numbers::pi * f_hz * kTs);
+    Poly zd(10, 0.0);
+    zd[9] = 1.0;  // z^9
+    Poly chr = mul(mul(den, {-a, 1.0}), zd);
+    const Poly n = num;
+    for (size_t i = 0; i < n.size(); ++i) chr[i] += 0.74736 * (1.0 - a) * n[i];
+    const Eigen::Index deg = static_cast<Eigen::Index>(chr.size()) - 1;
+    Eigen::MatrixXd comp = Eigen::MatrixXd::Zero(deg, deg);
+    for (Eigen::Index i = 1; i < deg; ++i) comp(i, i - 1) = 1.0;
+    for (Eigen::Index i = 0; i < deg; ++i) comp(i, deg - 1) = -chr[i] / chr[deg];
+    const double rho = comp.eigenvalues().cwiseAbs().maxCoeff();
+    sim::StateSpace g;
+    g.A = Eigen::MatrixXd::Constant(1, 1, a);
+    g.B = Eigen::MatrixXd::Constant(1, 1, 1.0 - a);
+    g.C = Eigen::MatrixXd::Constant(1, 1, 10.0);  // 10 um/V, seen through output_scale 10
+    g.D = Eigen::MatrixXd::Zero(1, 1);
+    g.ts_s = kTs;
+    g.input_delay_samples = 9;
+    EXPECT_NEAR(HinfLoopOn(g, 10.0, 100).max_abs_pole, rho, 1e-8) << f_hz << " Hz";
+  }
+}
+
 TEST(AfmSurrogate, CalibrationMeetsAReachableSettlingTargetAndTheSlewThreshold) {
   SurrogateCalibrationOptions o;
   o.free = {"real_pole_hz"};

@@ -196,6 +196,34 @@ TEST_F(SpmLqr, SettlingTimesReadBackFromTheStepResponseCsv) {
   EXPECT_LE(table, t[last_out] + kTs + 1e-12);
 }
 
+// Table I, sim row, against the paper's values in the TOML [paper.table1]: the linear settling is
+// calibrated (real_pole_hz, 2 %), the constrained-LQR ones follow from the real_zero_hz scan of the
+// README (10 %). The experiment row is the truth surrogate's and is only reported.
+TEST_F(SpmLqr, TableOneSimRowIsNearThePapersValues) {
+  const auto& paper = J()["config"]["paper"]["table1"];
+  auto settling = [&](const std::string& label) {
+    for (const auto& row : J()["settling"]["table"])
+      if (row["label"] == label && row["settling_time_s"].is_number()) return row["settling_time_s"].get<double>();
+    return -1.0;
+  };
+  EXPECT_NEAR(settling("linear_sim_1"), paper["linear_sim_1"].get<double>(), 0.02 * paper["linear_sim_1"].get<double>());
+  for (const std::string label : {"clqr_sim_1", "clqr_sim_2"}) {
+    EXPECT_NEAR(settling(label), paper[label].get<double>(), 0.10 * paper[label].get<double>()) << label;
+  }
+}
+
+// The per-kind pole-zero CSVs of the report: every stable pole of G_1 (12, |z| < 1) is in kind 0,
+// nothing beyond |z| = 1.5 anywhere.
+TEST_F(SpmLqr, PoleZeroKindCsvsHoldThePolesAndNoFarValues) {
+  for (int k = 0; k < 4; ++k) {
+    const auto cols = ReadCsv(*scratch_ / "out" / ("pole_zero_lqr_k" + std::to_string(k) + ".csv"));
+    const auto& re = cols.at("re");
+    const auto& im = cols.at("im");
+    if (k == 0) EXPECT_EQ(re.size(), 12u);
+    for (size_t i = 0; i < re.size(); ++i) EXPECT_LE(std::hypot(re[i], im[i]), 1.5);
+  }
+}
+
 TEST_F(SpmLqr, ConstrainedLqrMovesSatisfyTheKktAndBoxChecks) {
   const auto& moves = J()["clqr"]["moves"];
   ASSERT_EQ(moves.size(), 2u);

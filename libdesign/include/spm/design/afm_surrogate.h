@@ -52,8 +52,10 @@ struct StageSurrogateParams {
 /// The surrogate: continuous ZPK G(s) = k prod(s - z) / prod(s - p) with the complex pairs
 /// s = w (-zeta +- j sqrt(1 - zeta^2)), w = 2 pi f, the real pole/zero at -2 pi f and k set so that
 /// G(0) = dc_gain_um_per_v; ZOH at sample_time_s, input_delay_samples = delay_samples.
-/// States: 2 #modes + 2 (12 with the defaults). Throws InputError (params: sizes, ranges, more
-/// zeros than poles).
+/// States: 2 #modes + 2 (12 with the defaults), rescaled by a diagonal similarity so that every
+/// state has equal controllability and observability Gramian diagonals (the cascade realisation
+/// carries the whole gain on C, |C| ~ 1e22, which spoils the eigenvalues of closed loops built
+/// from it). Throws InputError (params: sizes, ranges, more zeros than poles).
 sim::StateSpace BuildStageSurrogate(const StageSurrogateParams& params);
 
 /// Reference to one scalar of the parameters by name: "dc_gain_um_per_v", "real_pole_hz",
