@@ -110,7 +110,9 @@ StateSpace Feedback(const StateSpace& g_in, const StateSpace& h_in, double sign)
   Eigen::MatrixXd Cyx(p, ng + nh);
   Cyx.leftCols(ng) = g.C;
   Cyx.rightCols(nh) = -sign * g.D * h.C;
-  const Eigen::MatrixXd Cy = lu.solve(Cyx);   // y = Cy x + Dy u
+  // Eigen 3.4's triangular solve binds a reference to the (null) data of a right-hand side with
+  // no columns (UBSan), so a static loop (no states) skips the solve.
+  const Eigen::MatrixXd Cy = Cyx.cols() > 0 ? Eigen::MatrixXd(lu.solve(Cyx)) : Eigen::MatrixXd(p, 0);  // y = Cy x + Dy u
   const Eigen::MatrixXd Dy = lu.solve(g.D);
   Eigen::MatrixXd Ce = -sign * h.D * Cy;      // e = Ce x + De u
   Ce.rightCols(nh) -= sign * h.C;
