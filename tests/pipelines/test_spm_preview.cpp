@@ -83,8 +83,12 @@ TEST_F(SpmPreview, AnalyzeReproducesThePaperPolesPreviewErrorsAndWritesTheFigure
   // Sec. IV-D: E_i(0.26 ms) = 32 %, E_i(0.24 ms) = 49 % (x axis, the fast scan).
   for (const auto& p : j["preview"]["x"]["sweep"]) {
     const double tp = p["tp_ms"], e_i = p["e_i"];
-    if (std::abs(tp - 0.26) < 1e-9) EXPECT_NEAR(e_i, 0.32, kPaperErrorTol);
-    if (std::abs(tp - 0.24) < 1e-9) EXPECT_NEAR(e_i, 0.49, kPaperErrorTol);
+    if (std::abs(tp - 0.26) < 1e-9) {
+      EXPECT_NEAR(e_i, 0.32, kPaperErrorTol);
+    }
+    if (std::abs(tp - 0.24) < 1e-9) {
+      EXPECT_NEAR(e_i, 0.49, kPaperErrorTol);
+    }
   }
   const std::string traj = ReadText(out / "trajectories.csv");
   EXPECT_EQ(traj.substr(0, traj.find('\n')),
