@@ -10,6 +10,7 @@
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "rc_lazy_table.h"
 
 namespace spm::design {
 
@@ -20,6 +21,14 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kRadToDeg = 180.0 / kPi;
 
+// Throws unless T's sample time equals ts (1e-12 relative); ts <= 0 checks nothing.
+void RequireSampleTimeOfQ(const sim::StateSpace& T, double ts, const char* where) {
+  if (ts > 0.0 && std::abs(T.ts_s - ts) > 1e-12 * ts) {
+    throw InputError("sample times of T and Q differ", fmt::format("{}.ts_s", where),
+                     fmt::format("{} s vs {} s", T.ts_s, ts));
+  }
+}
+
 // T as a discrete SISO model with its input delay (if any) appended as states.
 sim::StateSpace CheckedT(const sim::StateSpace& T, double ts, const char* where) {
   sim::Validate(T, where);
@@ -27,10 +36,7 @@ sim::StateSpace CheckedT(const sim::StateSpace& T, double ts, const char* where)
   if (T.NumInputs() != 1 || T.NumOutputs() != 1) {
     throw InputError("T must be SISO", where, fmt::format("{} outputs x {} inputs", T.NumOutputs(), T.NumInputs()));
   }
-  if (ts > 0.0 && std::abs(T.ts_s - ts) > 1e-12 * ts) {
-    throw InputError("sample times of T and Q differ", fmt::format("{}.ts_s", where),
-                     fmt::format("{} s vs {} s", T.ts_s, ts));
-  }
+  RequireSampleTimeOfQ(T, ts, where);
   return T.input_delay_samples > 0 ? sim::AppendDelayStates(T) : T;
 }
 
@@ -46,18 +52,31 @@ double WrapPi(double x) {
   return x;
 }
 
-// T(z) and T'(z) at complex z after one Hessenberg reduction A = U H U^T:
+// One Hessenberg reduction A = U H U^T of a SISO T: T(z) = d + c (zI - H)^-1 b.
+struct HessenbergForm {
+  int n = 0;
+  double d = 0.0;
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b, c;
+
+  explicit HessenbergForm(const sim::StateSpace& T) : n(T.NumStates()), d(T.D(0, 0)) {
+    if (n > 0) {
+      Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(T.A);
+      H = hd.matrixH();
+      const Eigen::MatrixXd U = hd.matrixQ();
+      b = (U.transpose() * T.B).col(0);
+      c = (T.C * U).row(0).transpose();
+    }
+  }
+};
+
+// T(z) and T'(z) at complex z from a HessenbergForm:
 // T(z) = d + c (zI - H)^-1 b, T'(z) = -c (zI - H)^-2 b. O(n^2) per point (Gaussian elimination
 // with adjacent-row pivoting on the Hessenberg matrix, as sim::FrequencyResponse does).
 class ResolventEvaluator {
  public:
-  explicit ResolventEvaluator(const sim::StateSpace& T) : n_(T.NumStates()), d_(T.D(0, 0)) {
+  explicit ResolventEvaluator(const HessenbergForm& h) : n_(h.n), d_(h.d), H_(h.H), b_(h.b), c_(h.c) {
     if (n_ > 0) {
-      Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(T.A);
-      H_ = hd.matrixH();
-      const Eigen::MatrixXd U = hd.matrixQ();
-      b_ = (U.transpose() * T.B).col(0);
-      c_ = (T.C * U).row(0).transpose();
       W_.resize(n_, n_);
       x_.resize(n_);
       y_.resize(n_);
@@ -121,8 +140,9 @@ class ResolventEvaluator {
 
   int n_;
   double d_;
-  Eigen::MatrixXd H_;
-  Eigen::VectorXd b_, c_;
+  const Eigen::MatrixXd& H_;
+  const Eigen::VectorXd& b_;
+  const Eigen::VectorXd& c_;
   Eigen::MatrixXcd W_;
   Eigen::VectorXcd x_, y_;
   std::vector<char> piv_;
@@ -323,11 +343,40 @@ void RcStabilityOptions::Validate() const {
 
 namespace {
 
+// z = e^{j theta} on the unit circle with T(z) and T'(z).
+struct TSample {
+  Complex z, t, tp;
+};
+
+// Angle of initial sample i of the half circle with m0 intervals (exactly 0 and pi at the ends).
+double GridAngle(int i, int m0) { return (i == m0) ? kPi : kPi * i / m0; }
+
+// Bisection levels of each initial interval whose midpoints a UnitCircleTable holds (the
+// refinements of the count are mostly 1 or 2 levels deep), and the midpoints per interval: a
+// binary tree in heap order (node 1 = midpoint of the interval, nodes 2k, 2k + 1 = midpoints of
+// its left and right halves).
+constexpr int kTableLevels = 2;
+constexpr int kTreeNodes = (1 << kTableLevels) - 1;
+
+// T on |z| = 1 at the initial samples GridAngle(i, m0), i = 0..m0, and at the midpoints of
+// the first kTableLevels bisections of each interval (the angles the count's bisection uses).
+struct UnitCircleTable {
+  std::vector<TSample> base;  // m0 + 1
+  std::vector<TSample> tree;  // m0 kTreeNodes: interval i at i kTreeNodes, node k at k - 1
+};
+
+// z^D and z^-D at z = e^{j theta} (the delay part of Phi, Psi, which depends on D, not on T).
+struct PowerSample {
+  Complex zd, zmd;
+};
+// PowerSample at the initial samples GridAngle(i, m0), i = 0..m0, for one D.
+using UnitCirclePowers = std::vector<PowerSample>;
+
 // Characteristic function of the RC loop: Phi(z) = z^D (z - p) - (1 - p) g(z), g = 1 - k z^m2 T(z),
 // or Psi = Phi z^-D for |z| >= 1 (no overflow of z^D).
 class CharacteristicFunction {
  public:
-  CharacteristicFunction(const sim::StateSpace& T, const RcParameters& rc)
+  CharacteristicFunction(const HessenbergForm& T, const RcParameters& rc)
       : eval_(T), p_(-rc.q.b), a_(rc.q.a), k_(rc.krc), m2_(rc.m2), d_(rc.samples_per_period - rc.m1) {}
 
   struct Value {
@@ -336,11 +385,19 @@ class CharacteristicFunction {
     double scale;   // sum of the magnitudes of the two terms (for "how close to 0")
   };
 
-  // z = r e^{j theta}; zd = z^D passed in to keep the angle exact.
-  Value At(Complex z, Complex zd, bool psi) {
+  // z = r e^{j theta}; zd = z^D passed in to keep the angle exact. known: T(z), T'(z) if
+  // already evaluated (from a table), else nullptr.
+  // known_pow: z^D, z^-D from a table (on |z| = 1), or nullptr.
+  Value At(Complex z, Complex zd, bool psi, const TSample* known, const PowerSample* known_pow) {
     ++evaluations;
     Complex tp;
-    const Complex t = eval_.Eval(z, &tp);
+    Complex t;
+    if (known) {
+      t = known->t;
+      tp = known->tp;
+    } else {
+      t = eval_.Eval(z, &tp);
+    }
     const Complex zm2 = m2_ == 0 ? Complex(1.0) : std::pow(z, m2_);
     const Complex zm2m1 = m2_ == 0 ? Complex(0.0) : (m2_ == 1 ? Complex(1.0) : std::pow(z, m2_ - 1));
     const Complex g = 1.0 - k_ * zm2 * t;
@@ -352,7 +409,7 @@ class CharacteristicFunction {
       v.df = zdm1 * (static_cast<double>(d_ + 1) * z - static_cast<double>(d_) * p_) - a_ * dg;
       v.scale = std::abs(zd * (z - p_)) + std::abs(a_ * g);
     } else {
-      const Complex zmd = 1.0 / zd;
+      const Complex zmd = known_pow ? known_pow->zmd : 1.0 / zd;
       v.f = (z - p_) - a_ * g * zmd;
       v.df = 1.0 - a_ * (dg * zmd - static_cast<double>(d_) * g * zmd / z);
       v.scale = std::abs(z - p_) + std::abs(a_ * g * zmd);
@@ -360,18 +417,23 @@ class CharacteristicFunction {
     return v;
   }
 
-  Value AtPolar(double r, double theta, bool psi) {
-    const Complex z = std::polar(r, theta);
-    const Complex zd = std::polar(std::pow(r, d_), static_cast<double>(d_) * theta);
-    return At(z, zd, psi);
+  Value AtPolar(double r, double theta, bool psi, const TSample* known, const PowerSample* known_pow) {
+    const Complex z = known ? known->z : std::polar(r, theta);
+    const Complex zd = known_pow ? known_pow->zd : ZToD(r, theta);
+    return At(z, zd, psi, known, known_pow);
   }
 
   Value AtPoint(Complex z) {
     const bool psi = std::abs(z) >= 1.0;
-    return At(z, std::pow(z, d_), psi);
+    return At(z, std::pow(z, d_), psi, nullptr, nullptr);
   }
 
   int D() const { return d_; }
+  // z^D at z = r e^{j theta}, from the polar form (keeps the angle exact).
+  Complex ZToD(double r, double theta) const { return ZToD(r, theta, d_); }
+  static Complex ZToD(double r, double theta, int d) {
+    return std::polar(std::pow(r, d), static_cast<double>(d) * theta);
+  }
   long evaluations = 0;
 
  private:
@@ -387,13 +449,17 @@ struct CircleCount {
   double rel_min = std::numeric_limits<double>::infinity();
 };
 
+// Initial intervals of the half circle per count for D + m2 and n states of T.
+int InitialSamples(const RcStabilityOptions& o, int d, int m2, int n_t) { return o.samples_per_turn * (d + m2 + n_t + 2); }
+
 class Counter {
  public:
+  // unit_table: T, T' at GridAngle(i, M0) on |z| = 1, i = 0..M0, or nullptr (evaluated here);
+  // unit_powers: z^D, z^-D there, or nullptr.
   Counter(CharacteristicFunction& f, const Eigen::VectorXcd& poles_T, int order, int n_t, int m2,
-          const RcStabilityOptions& o)
-      : f_(f), poles_(poles_T), order_(order), o_(o) {
-    m0_ = o.samples_per_turn * (f.D() + m2 + n_t + 2);
-  }
+          const RcStabilityOptions& o, const UnitCircleTable* unit_table, const UnitCirclePowers* unit_powers)
+      : f_(f), poles_(poles_T), order_(order), o_(o), m0_(InitialSamples(o, f.D(), m2, n_t)),
+        unit_table_(unit_table), unit_powers_(unit_powers) {}
 
   CircleCount Count(double r) {
     CircleCount out;
@@ -403,12 +469,13 @@ class Counter {
     theta_min_ = 0.0;
     undecided_ = false;
     double total = 0.0;
-    Sample a = SampleAt(0.0);
+    const UnitCircleTable* table = r == 1.0 ? unit_table_ : nullptr;
+    const PowerSample* powers = r == 1.0 && unit_powers_ ? unit_powers_->data() : nullptr;
+    Sample a = SampleAt(GridAngle(0, m0_), table ? &table->base[0] : nullptr, powers);
     if (a.v.f == Complex(0.0, 0.0)) undecided_ = true;
     for (int i = 1; i <= m0_ && !undecided_; ++i) {
-      const double th = (i == m0_) ? kPi : kPi * i / m0_;
-      Sample b = SampleAt(th);
-      total += Segment(a, b, 0);
+      Sample b = SampleAt(GridAngle(i, m0_), table ? &table->base[i] : nullptr, powers ? powers + i : nullptr);
+      total += Segment(a, b, 0, table ? &table->tree[static_cast<size_t>(i - 1) * kTreeNodes] : nullptr, 1);
       a = b;
     }
     out.theta_min = theta_min_;
@@ -430,26 +497,31 @@ class Counter {
   struct Sample {
     double theta;
     CharacteristicFunction::Value v;
+    double f_abs;       // |F|
     double dtheta_abs;  // |dF/dtheta| = |z F'(z)|
   };
 
-  Sample SampleAt(double th) {
+  // known, known_pow: T and z^D at this angle on |z| = 1 from the tables, or nullptr.
+  Sample SampleAt(double th, const TSample* known, const PowerSample* known_pow = nullptr) {
     Sample s;
     s.theta = th;
-    s.v = f_.AtPolar(r_, th, psi_);
+    s.v = f_.AtPolar(r_, th, psi_, known, known_pow);
+    s.f_abs = std::abs(s.v.f);
     s.dtheta_abs = r_ * std::abs(s.v.df);
-    const double rel = std::abs(s.v.f) / s.v.scale;
+    const double rel = s.f_abs / s.v.scale;
     if (rel < rel_min_) {
       rel_min_ = rel;
       theta_min_ = th;
     }
-    if (!std::isfinite(std::abs(s.v.f)) || !std::isfinite(s.dtheta_abs)) undecided_ = true;
+    if (!std::isfinite(s.f_abs) || !std::isfinite(s.dtheta_abs)) undecided_ = true;
     return s;
   }
 
-  double Segment(const Sample& a, const Sample& b, int depth) {
+  // Winding increment from a to b; tree: the table's midpoints of the initial interval
+  // containing [a, b] (nullptr: none), node: the heap index of [a, b] in that tree.
+  double Segment(const Sample& a, const Sample& b, int depth, const TSample* tree, int node) {
     if (undecided_) return 0.0;
-    const double fa = std::abs(a.v.f), fb = std::abs(b.v.f);
+    const double fa = a.f_abs, fb = b.f_abs;
     const double width = b.theta - a.theta;
     const double lip = 2.0 * std::max(a.dtheta_abs, b.dtheta_abs);
     if (lip * width < std::max(fa, fb) && fa > 0.0 && fb > 0.0) {
@@ -459,8 +531,12 @@ class Counter {
       undecided_ = true;
       return 0.0;
     }
-    const Sample m = SampleAt(0.5 * (a.theta + b.theta));
-    return Segment(a, m, depth + 1) + Segment(m, b, depth + 1);
+    const bool in_table = tree != nullptr && node <= kTreeNodes;
+    const Sample m = SampleAt(0.5 * (a.theta + b.theta), in_table ? &tree[node - 1] : nullptr);
+    const TSample* sub = in_table ? tree : nullptr;
+    // Heap children inside the table; 0 outside it (deep refinements would overflow 2 node).
+    const int left = in_table ? 2 * node : 0;
+    return Segment(a, m, depth + 1, sub, left) + Segment(m, b, depth + 1, sub, in_table ? left + 1 : 0);
   }
 
   CharacteristicFunction& f_;
@@ -468,17 +544,14 @@ class Counter {
   int order_;
   const RcStabilityOptions& o_;
   int m0_;
+  const UnitCircleTable* unit_table_;
+  const UnitCirclePowers* unit_powers_;
   bool psi_ = false, undecided_ = false;
   double r_ = 1.0, rel_min_ = 0.0, theta_min_ = 0.0;
 };
 
-}  // namespace
-
-RcStability ExactStability(const sim::StateSpace& T_in, const RcParameters& rc, const RcStabilityOptions& options) {
-  rc.Validate();
-  options.Validate();
-  Require(rc.samples_per_period - rc.m1 <= 1000000, "samples_per_period", rc.samples_per_period, "N - m1 <= 1e6");
-  const sim::StateSpace T = CheckedT(T_in, rc.q.sample_time_s, "T");
+// Eigenvalues of A_T (a dense n x n eigensolver, n low). Throws NumericalError.
+Eigen::VectorXcd PolesOf(const sim::StateSpace& T) {
   const int n_t = T.NumStates();
   Eigen::VectorXcd poles_t(n_t);
   if (n_t > 0) {
@@ -488,9 +561,94 @@ RcStability ExactStability(const sim::StateSpace& T_in, const RcParameters& rc, 
     }
     poles_t = es.eigenvalues();
   }
-  CharacteristicFunction f(T, rc);
+  return poles_t;
+}
+
+// The checks of ExactStability that do not involve T.
+void ValidateStabilityInputs(const RcParameters& rc, const RcStabilityOptions& options) {
+  rc.Validate();
+  options.Validate();
+  Require(rc.samples_per_period - rc.m1 <= 1000000, "samples_per_period", rc.samples_per_period, "N - m1 <= 1e6");
+}
+
+// The UnitCircleTable for m0 (the same evaluations as CharacteristicFunction's).
+UnitCircleTable MakeUnitCircleTable(const HessenbergForm& hessenberg, int m0) {
+  UnitCircleTable table;
+  table.base.resize(static_cast<size_t>(m0) + 1);
+  table.tree.resize(static_cast<size_t>(m0) * kTreeNodes);
+  ResolventEvaluator eval(hessenberg);
+  auto sample = [&](double theta, TSample& t) {
+    t.z = std::polar(1.0, theta);
+    t.t = eval.Eval(t.z, &t.tp);
+  };
+  // Midpoints of [a, b] and its halves, as Counter::Segment bisects.
+  auto fill_tree = [&](auto& self, double a, double b, int node, TSample* tree) -> void {
+    if (node > kTreeNodes) return;
+    const double m = 0.5 * (a + b);
+    sample(m, tree[node - 1]);
+    self(self, a, m, 2 * node, tree);
+    self(self, m, b, 2 * node + 1, tree);
+  };
+  for (int i = 0; i <= m0; ++i) sample(GridAngle(i, m0), table.base[static_cast<size_t>(i)]);
+  for (int i = 1; i <= m0; ++i) {
+    fill_tree(fill_tree, GridAngle(i - 1, m0), GridAngle(i, m0), 1, &table.tree[static_cast<size_t>(i - 1) * kTreeNodes]);
+  }
+  return table;
+}
+
+// The UnitCirclePowers for m0 and d (the same evaluations as CharacteristicFunction's).
+UnitCirclePowers MakeUnitCirclePowers(int m0, int d) {
+  UnitCirclePowers p(static_cast<size_t>(m0) + 1);
+  for (int i = 0; i <= m0; ++i) {
+    PowerSample& s = p[static_cast<size_t>(i)];
+    s.zd = CharacteristicFunction::ZToD(1.0, GridAngle(i, m0), d);
+    s.zmd = 1.0 / s.zd;
+  }
+  return p;
+}
+
+}  // namespace
+
+struct RcStabilityCache::Impl {
+  sim::StateSpace T;        // checked, input delay as states
+  Eigen::VectorXcd poles;   // eig(A_T)
+  HessenbergForm hessenberg;
+  detail::LazyTableMap<int, UnitCircleTable> tables{kMaxTableSamples};  // by M0
+  detail::LazyTableMap<std::pair<int, int>, UnitCirclePowers> powers{kMaxTableSamples};  // by (M0, D)
+
+  explicit Impl(const sim::StateSpace& T_in)
+      : T(CheckedT(T_in, 0.0, "T")), poles(PolesOf(T)), hessenberg(T) {}
+
+  // The table for m0, or nullptr beyond kMaxTableSamples. Holding the shared_ptr keeps it.
+  std::shared_ptr<const UnitCircleTable> Table(int m0) {
+    const long size = (static_cast<long>(m0) + 1) + static_cast<long>(m0) * kTreeNodes;
+    return tables.Get(m0, size, [&] { return MakeUnitCircleTable(hessenberg, m0); });
+  }
+  // The powers for m0 and d, or nullptr beyond kMaxTableSamples.
+  std::shared_ptr<const UnitCirclePowers> Powers(int m0, int d) {
+    return powers.Get({m0, d}, static_cast<long>(m0) + 1, [&] { return MakeUnitCirclePowers(m0, d); });
+  }
+};
+
+RcStabilityCache::RcStabilityCache(const sim::StateSpace& T) : impl_(std::make_shared<Impl>(T)) {}
+
+long RcStabilityCache::TableSamples() const {
+  return impl_ ? impl_->tables.TotalSize() + impl_->powers.TotalSize() : 0;
+}
+
+namespace {
+
+// ExactStability after the input checks, from the prepared T (checked, with its poles and
+// Hessenberg form) and, optionally (nullptr: evaluated here), the tables of T and of z^D on the
+// initial unit-circle samples.
+RcStability ExactStabilityPrepared(const sim::StateSpace& T, const Eigen::VectorXcd& poles_t,
+                                   const HessenbergForm& hessenberg, const UnitCircleTable* unit_table,
+                                   const UnitCirclePowers* unit_powers, const RcParameters& rc,
+                                   const RcStabilityOptions& options) {
+  const int n_t = T.NumStates();
+  CharacteristicFunction f(hessenberg, rc);
   const int order = f.D() + 1 + n_t;
-  Counter counter(f, poles_t, order, n_t, rc.m2, options);
+  Counter counter(f, poles_t, order, n_t, rc.m2, options, unit_table, unit_powers);
 
   // Poles of T on a counting circle would put a pole of Phi on the contour: r is nudged off
   // them (by up to 1e-8 relative), staying strictly inside (lo_b, hi_b) when those are > 0.
@@ -671,6 +829,28 @@ RcStability ExactStability(const sim::StateSpace& T_in, const RcParameters& rc, 
   out.dominant_freq_hz = std::arg(out.dominant_pole) / (2.0 * kPi * rc.q.sample_time_s);
   out.evaluations = f.evaluations;
   return out;
+}
+
+}  // namespace
+
+RcStability ExactStability(const sim::StateSpace& T_in, const RcParameters& rc, const RcStabilityOptions& options) {
+  ValidateStabilityInputs(rc, options);
+  const sim::StateSpace T = CheckedT(T_in, rc.q.sample_time_s, "T");
+  const Eigen::VectorXcd poles_t = PolesOf(T);
+  const HessenbergForm hessenberg(T);
+  return ExactStabilityPrepared(T, poles_t, hessenberg, nullptr, nullptr, rc, options);
+}
+
+RcStability ExactStability(const RcStabilityCache& cache, const RcParameters& rc, const RcStabilityOptions& options) {
+  ValidateStabilityInputs(rc, options);
+  if (!cache.Valid()) throw InputError("ExactStability with an empty RcStabilityCache", "cache", "empty");
+  RcStabilityCache::Impl& c = *cache.impl_;
+  RequireSampleTimeOfQ(c.T, rc.q.sample_time_s, "T");
+  const int d = rc.samples_per_period - rc.m1;
+  const int m0 = InitialSamples(options, d, rc.m2, c.T.NumStates());
+  const std::shared_ptr<const UnitCircleTable> table = c.Table(m0);
+  const std::shared_ptr<const UnitCirclePowers> powers = c.Powers(m0, d);
+  return ExactStabilityPrepared(c.T, c.poles, c.hessenberg, table.get(), powers.get(), rc, options);
 }
 
 }  // namespace spm::design

@@ -8,10 +8,45 @@
 #include <mutex>
 #include <thread>
 
+#include "rc_lazy_table.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
 
 namespace spm::design {
+
+namespace {
+
+// |Q(e^{j omega T_s})| on omega (as QFilterResponse, then the modulus).
+Eigen::VectorXd QMagnitude(const QFilter& q, const Eigen::VectorXd& omega) {
+  return QFilterResponse(q, omega).cwiseAbs();
+}
+
+// e^{j m2 omega T_s} on omega.
+Eigen::VectorXcd LeadResponse(int m2, const Eigen::VectorXd& omega, double ts) {
+  Eigen::VectorXcd lead(omega.size());
+  for (Eigen::Index i = 0; i < omega.size(); ++i) lead(i) = std::polar(1.0, m2 * omega(i) * ts);
+  return lead;
+}
+
+// Cap of each table map, in grid values (8 or 16 bytes each).
+constexpr long kMaxMarginTableValues = 1L << 21;
+
+}  // namespace
+
+struct RcMarginTables {
+  Eigen::VectorXd omega;  // the context's grid
+  double ts = 0.0;
+  detail::LazyTableMap<std::pair<double, double>, Eigen::VectorXd> q_magnitude{kMaxMarginTableValues};  // by (a, b)
+  detail::LazyTableMap<int, Eigen::VectorXcd> lead{kMaxMarginTableValues};                              // by m2
+
+  // Tables for q and m2, each nullptr when over the cap.
+  std::shared_ptr<const Eigen::VectorXd> Q(const QFilter& q) {
+    return q_magnitude.Get({q.a, q.b}, omega.size(), [&] { return QMagnitude(q, omega); });
+  }
+  std::shared_ptr<const Eigen::VectorXcd> Lead(int m2) {
+    return lead.Get(m2, omega.size(), [&] { return LeadResponse(m2, omega, ts); });
+  }
+};
 
 void RcSweepOptions::Validate() const {
   Require(error_periods >= 1, "sweep.error_periods", error_periods, "error_periods >= 1");
@@ -142,6 +177,10 @@ RcGridContext MakeRcGridContext(const sim::StateSpace& plant, const PidOptions& 
   c.T = PidLoopStateSpace(plant, pid);
   c.omega = NyquistGrid(pid.sample_time_s, grid_points);
   c.T_response = sim::FrequencyResponseSiso(c.T, c.omega);
+  c.stability_cache = RcStabilityCache(c.T);
+  c.margin_tables = std::make_shared<RcMarginTables>();
+  c.margin_tables->omega = c.omega;
+  c.margin_tables->ts = pid.sample_time_s;
   c.stability = stability;
   c.error_periods = error_periods;
   c.divergence_factor = divergence_factor;
@@ -156,12 +195,19 @@ RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions&
   Require(r.size() >= static_cast<Eigen::Index>(ctx.error_periods) * samples_per_period, "EvaluateRcGridPoint r",
           r.size(), "at least error_periods N samples");
   RcGridPointResult out;
-  out.stability = ExactStability(ctx.T, par, ctx.stability);
-  const Eigen::VectorXcd q = QFilterResponse(par.q, ctx.omega);
+  out.stability = ctx.stability_cache.Valid() ? ExactStability(ctx.stability_cache, par, ctx.stability)
+                                              : ExactStability(ctx.T, par, ctx.stability);
+  std::shared_ptr<const Eigen::VectorXd> q_abs;
+  std::shared_ptr<const Eigen::VectorXcd> lead;
+  if (ctx.margin_tables) {
+    q_abs = ctx.margin_tables->Q(par.q);
+    lead = ctx.margin_tables->Lead(par.m2);
+  }
+  if (!q_abs) q_abs = std::make_shared<const Eigen::VectorXd>(QMagnitude(par.q, ctx.omega));
+  if (!lead) lead = std::make_shared<const Eigen::VectorXcd>(LeadResponse(par.m2, ctx.omega, ts));
   double m = std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < ctx.omega.size(); ++i) {
-    const std::complex<double> lead = std::polar(1.0, par.m2 * ctx.omega(i) * ts);
-    m = std::min(m, 1.0 - std::abs(q(i)) * std::abs(1.0 - par.krc * lead * ctx.T_response(i)));
+    m = std::min(m, 1.0 - (*q_abs)(i) * std::abs(1.0 - par.krc * (*lead)(i) * ctx.T_response(i)));
   }
   out.small_gain_margin = m;
   RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
@@ -176,6 +177,17 @@ void RcLoop::Init(const sim::StateSpace& plant_in, const PidOptions& pid) {
     B_[i] = plant.B(i, 0);
     C_[i] = plant.C(0, i);
   }
+  // Nonzero span of each row of A and of C: the products outside are exact zeros (the
+  // discretised modal plants of the studies are block lower triangular, about half zeros).
+  const auto span = [](const double* row, int n) {
+    int lo = 0, hi = n;
+    while (lo < hi && row[lo] == 0.0) ++lo;
+    while (hi > lo && row[hi - 1] == 0.0) --hi;
+    return std::pair<int, int>(lo, hi);
+  };
+  row_span_.resize(n_);
+  for (int i = 0; i < n_; ++i) row_span_[i] = span(&A_[static_cast<size_t>(i) * n_], n_);
+  c_span_ = span(C_.data(), n_);
   x_.assign(n_, 0.0);
   xn_.assign(n_, 0.0);
   dp_ = plant.D(0, 0);
@@ -198,8 +210,10 @@ RcLoop::RcLoop(const sim::StateSpace& plant, const PidOptions& pid) : pid_(pid),
 
 double RcLoop::Step(double r) {
   // y = C x + D u with u = Dc (r - y + c) + f (f: the PID's state part) solved for y.
+  // Zero coefficients are skipped: x is finite (a run stops on divergence), so each skipped
+  // product is +-0 and leaves the sums unchanged.
   double cx = 0.0;
-  for (int i = 0; i < n_; ++i) cx += C_[i] * x_[i];
+  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x_[i];
   c_ = has_rc_ ? rc_.Correction() : 0.0;
   double y = cx;
   if (dp_ != 0.0) {
@@ -211,7 +225,7 @@ double RcLoop::Step(double r) {
   for (int i = 0; i < n_; ++i) {
     const double* a = &A_[static_cast<size_t>(i) * n_];
     double acc = B_[i] * u_;
-    for (int j = 0; j < n_; ++j) acc += a[j] * x_[j];
+    for (int j = row_span_[i].first; j < row_span_[i].second; ++j) acc += a[j] * x_[j];
     xn_[i] = acc;
   }
   x_.swap(xn_);

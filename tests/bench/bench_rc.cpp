@@ -89,9 +89,21 @@ BENCHMARK(BM_RcSweep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTim
 // at 25 Hz, 20 periods each, on the calibrated 12th-order surrogate; each point is
 // EvaluateRcGridPoint (exact-stability count on |z| = 1, small-gain margin of (5) on 2000
 // frequencies, the RC loop simulation of 8000 samples). Target: < 60 s with 2 threads.
-void BM_RcGridSweep10k(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(0));
-  constexpr long kPoints = 10000;
+constexpr long kGridPoints = 10000;  // 10 m1 x 10 m2 x 10 krc x 10 cutoffs
+
+// Grid point i of the 10 000-point grid (m1 fastest, then m2, krc, cutoff).
+design::RcOptions GridPoint(long i) {
+  design::RcOptions rc;
+  rc.m1 = static_cast<int>(i % 10);
+  rc.m2 = static_cast<int>((i / 10) % 10);
+  rc.krc = 0.1 + 0.1 * static_cast<double>((i / 100) % 10);
+  rc.q_cutoff_hz = 250.0 + 250.0 * static_cast<double>(i / 1000);
+  return rc;
+}
+
+// Evaluates grid points 0, stride, 2 stride, ... (< kGridPoints) on `threads` threads; counts
+// points_per_s and stable_points.
+void RunGrid(benchmark::State& state, int threads, long stride) {
   const design::RcPlantOptions p = spm::test::AfmRcStudyPlant();  // studies/afm_rc/rc.toml
   design::RcStabilityOptions count_only;
   count_only.compute_radius = false;
@@ -99,17 +111,13 @@ void BM_RcGridSweep10k(benchmark::State& state) {
       design::MakeRcGridContext(design::RcPlantDiscrete(p), design::PidOptions{}, 2000, count_only, 2, 1e3, 0.1);
   const int N = design::SamplesPerPeriod(25.0, kTs);
   const Eigen::VectorXd r = design::PrefilteredTriangle(25.0 / 96.0, 25.0, kTs, 20, 250.0);
+  const long points = (kGridPoints + stride - 1) / stride;
   long stable = 0;
   for (auto _ : state) {
     std::atomic<long> next{0}, n_stable{0};
     auto work = [&] {
-      for (long i = next++; i < kPoints; i = next++) {
-        design::RcOptions rc;  // 10 m1 x 10 m2 x 10 krc x 10 cutoffs
-        rc.m1 = static_cast<int>(i % 10);
-        rc.m2 = static_cast<int>((i / 10) % 10);
-        rc.krc = 0.1 + 0.1 * static_cast<double>((i / 100) % 10);
-        rc.q_cutoff_hz = 250.0 + 250.0 * static_cast<double>(i / 1000);
-        const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, rc, N, r);
+      for (long j = next++; j < points; j = next++) {
+        const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, GridPoint(j * stride), N, r);
         if (g.stability.stable) ++n_stable;
       }
     };
@@ -120,9 +128,17 @@ void BM_RcGridSweep10k(benchmark::State& state) {
     stable = n_stable;
   }
   state.counters["points_per_s"] =
-      benchmark::Counter(static_cast<double>(kPoints) * state.iterations(), benchmark::Counter::kIsRate);
+      benchmark::Counter(static_cast<double>(points) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["stable_points"] = static_cast<double>(stable);
 }
+
+void BM_RcGridSweep10k(benchmark::State& state) { RunGrid(state, static_cast<int>(state.range(0)), 1); }
 BENCHMARK(BM_RcGridSweep10k)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// Every 25th point of the same grid (400 points, all cutoffs, krc and leads), one thread: a
+// quick per-point cost for profiling and before/after comparisons (CPU time per point =
+// CPU time / 400).
+void BM_RcGridSample400(benchmark::State& state) { RunGrid(state, 1, 25); }
+BENCHMARK(BM_RcGridSample400)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace

@@ -3,11 +3,13 @@
 // the small-gain margin (5) and the exact stability by the argument principle.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <complex>
 #include <numbers>
 #include <random>
+#include <string>
+#include <thread>
+#include <vector>
 
 #include "compare_matrices.h"
 #include "spm/design/pid.h"
@@ -258,15 +260,13 @@ TEST(ExactStability, SmallGainConditionImpliesExactStabilityOnRandomParameters) 
   EXPECT_GE(unstable_cases, 5);
 }
 
-TEST(ExactStability, HandlesTwoThousandDelayStatesQuickly) {
+// (Its speed is benchmarked in tests/bench/bench_rc.cpp, not asserted here.)
+TEST(ExactStability, HandlesTwoThousandDelayStates) {
   const sim::StateSpace T = StandInT();
-  const auto t0 = std::chrono::steady_clock::now();
   const RcStability s = ExactStability(T, Params(0.4, 6, 0, 250.0, 2000));
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_TRUE(s.stable);
   EXPECT_TRUE(s.newton_converged);
   EXPECT_EQ(s.order, 2000 - 6 + 1 + T.NumStates());
-  EXPECT_LT(secs, 5.0);
   // The bracket certifies the radius: the dominant pole solves z^D = Q (1 - k z^m2 T).
   EXPECT_LT(s.radius_hi - s.radius_lo, 1e-10);
 }
@@ -304,6 +304,100 @@ TEST(ExactStability, InvalidParametersAreInputErrors) {
   RcStabilityOptions o;
   o.samples_per_turn = 2;
   EXPECT_THROW(ExactStability(StandInT(), rc, o), InputError);
+}
+
+// Equal, or both NaN (the radius fields of a count-only analysis).
+bool SameValue(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+// Every field of two analyses, exactly: the cache must not change a bit (sweep results are
+// compared across thread counts and shards bit for bit, which is stronger than 1e-12).
+void ExpectSameStability(const RcStability& a, const RcStability& b, const std::string& what) {
+  EXPECT_EQ(a.stable, b.stable) << what;
+  EXPECT_EQ(a.decided, b.decided) << what;
+  EXPECT_EQ(a.unstable_poles, b.unstable_poles) << what;
+  EXPECT_EQ(a.order, b.order) << what;
+  EXPECT_EQ(a.evaluations, b.evaluations) << what;
+  EXPECT_EQ(a.newton_converged, b.newton_converged) << what;
+  EXPECT_TRUE(SameValue(a.spectral_radius, b.spectral_radius)) << what;
+  EXPECT_TRUE(SameValue(a.radius_lo, b.radius_lo)) << what;
+  EXPECT_TRUE(SameValue(a.radius_hi, b.radius_hi)) << what;
+  EXPECT_TRUE(SameValue(a.dominant_pole.real(), b.dominant_pole.real())) << what;
+  EXPECT_TRUE(SameValue(a.dominant_pole.imag(), b.dominant_pole.imag())) << what;
+  EXPECT_TRUE(SameValue(a.dominant_freq_hz, b.dominant_freq_hz)) << what;
+}
+
+// Parameter sets with shared and distinct M0 = samples_per_turn (D + m2 + n + 2), stable and
+// unstable, low and high cutoffs.
+std::vector<RcParameters> CacheTestParameters(int N) {
+  std::vector<RcParameters> out;
+  for (double krc : {0.4, 1.1, 1.9}) {
+    for (int m1 : {0, 6}) {
+      for (int m2 : {0, 6}) {
+        for (double fc : {250.0, 4000.0}) out.push_back(Params(krc, m1, m2, fc, N));
+      }
+    }
+  }
+  return out;
+}
+
+TEST(RcStabilityCache, ResultsAreBitIdenticalToTheUncachedAnalysis) {
+  const sim::StateSpace T = StandInT();
+  const RcStabilityCache cache(T);
+  const std::vector<RcParameters> params = CacheTestParameters(100);
+  for (bool radius : {false, true}) {
+    RcStabilityOptions o;
+    o.compute_radius = radius;
+    for (int pass = 0; pass < 2; ++pass) {  // first use builds the tables, the second reuses them
+      for (size_t i = 0; i < params.size(); ++i) {
+        ExpectSameStability(ExactStability(cache, params[i], o), ExactStability(T, params[i], o),
+                            "point " + std::to_string(i) + " radius " + std::to_string(radius));
+      }
+    }
+  }
+  EXPECT_GT(cache.TableSamples(), 0);
+}
+
+TEST(RcStabilityCache, InputDelayOfTIsAppendedAsInTheDirectAnalysis) {
+  sim::StateSpace T = StandInT();
+  T.input_delay_samples = 2;
+  const RcStabilityCache cache(T);
+  for (const RcParameters& rc : CacheTestParameters(60)) {
+    ExpectSameStability(ExactStability(cache, rc), ExactStability(T, rc), "delayed T");
+  }
+}
+
+TEST(RcStabilityCache, ThreadsSharingOneCacheGetTheSerialResults) {
+  const sim::StateSpace T = StandInT();
+  const std::vector<RcParameters> params = CacheTestParameters(100);
+  RcStabilityOptions o;
+  o.compute_radius = false;
+  std::vector<RcStability> serial;
+  for (const RcParameters& rc : params) serial.push_back(ExactStability(T, rc, o));
+  const RcStabilityCache cache(T);
+  constexpr int kThreads = 4;
+  std::vector<std::vector<RcStability>> got(kThreads, std::vector<RcStability>(params.size()));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < kThreads; ++t) {
+    pool.emplace_back([&, t] {
+      for (size_t i = 0; i < params.size(); ++i) {
+        const size_t k = (i + static_cast<size_t>(t) * 5) % params.size();  // different orders
+        got[static_cast<size_t>(t)][k] = ExactStability(cache, params[k], o);
+      }
+    });
+  }
+  for (auto& th : pool) th.join();
+  for (int t = 0; t < kThreads; ++t) {
+    for (size_t i = 0; i < params.size(); ++i) ExpectSameStability(got[static_cast<size_t>(t)][i], serial[i], "thread");
+  }
+}
+
+TEST(RcStabilityCache, EmptyCacheAndSampleTimeMismatchAreInputErrors) {
+  const RcParameters rc = Params(0.4, 0, 0, 250.0, 100);
+  EXPECT_FALSE(RcStabilityCache().Valid());
+  EXPECT_THROW(ExactStability(RcStabilityCache(), rc), InputError);
+  sim::StateSpace T = StandInT();
+  T.ts_s = 2e-4;
+  EXPECT_THROW(ExactStability(RcStabilityCache(T), rc), InputError);
 }
 
 }  // namespace

@@ -164,5 +164,38 @@ TEST(EvaluateRcGridPoint, AgreesWithTheSeparateAnalysisAndSimulationCalls) {
   }
 }
 
+TEST(EvaluateRcGridPoint, ContextCachesGiveBitIdenticalResults) {
+  // The context's tables (T on the counting circle per M0, |Q| per cutoff, the lead per m2) hold
+  // the very values each point would compute, so every field matches the uncached evaluation
+  // exactly (a stronger check than the 1e-12 the sweep requires; shards and thread counts are
+  // compared bit for bit).
+  const sim::StateSpace plant = test::RcStandInPlant();
+  const PidOptions pid;
+  RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  const RcGridContext cached = MakeRcGridContext(plant, pid, 500, count_only, 2, 1e3, 0.1);
+  RcGridContext plain = cached;
+  plain.stability_cache = RcStabilityCache();
+  plain.margin_tables = nullptr;
+  const int n = SamplesPerPeriod(50.0, kTs);
+  const Eigen::VectorXd r = PrefilteredTriangle(1.0, 50.0, kTs, 4, 250.0);
+  for (int pass = 0; pass < 2; ++pass) {  // builds the tables, then reuses them
+    for (const RcOptions& rc : SomePoints()) {
+      const RcGridPointResult a = EvaluateRcGridPoint(cached, rc, n, r);
+      const RcGridPointResult b = EvaluateRcGridPoint(plain, rc, n, r);
+      EXPECT_EQ(a.stability.stable, b.stability.stable);
+      EXPECT_EQ(a.stability.decided, b.stability.decided);
+      EXPECT_EQ(a.stability.unstable_poles, b.stability.unstable_poles);
+      EXPECT_EQ(a.stability.evaluations, b.stability.evaluations);
+      EXPECT_EQ(a.small_gain_margin, b.small_gain_margin);
+      EXPECT_EQ(a.simulation.diverged, b.simulation.diverged);
+      EXPECT_EQ(a.simulation.e_max_pct, b.simulation.e_max_pct);
+      EXPECT_EQ(a.simulation.e_rms_pct, b.simulation.e_rms_pct);
+      EXPECT_EQ(a.cycles_to_converge, b.cycles_to_converge);
+    }
+  }
+  EXPECT_GT(cached.stability_cache.TableSamples(), 0);
+}
+
 }  // namespace
 }  // namespace spm::design

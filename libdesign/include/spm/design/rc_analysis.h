@@ -9,6 +9,7 @@
 // Q(z) = a / (z + b) with pole p = -b, D = N - m1, H = Q z^-D, theta_2 = m2 omega T_s.
 // Frequencies omega are angular, rad/s; reported frequencies are in Hz.
 #include <Eigen/Dense>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -174,5 +175,44 @@ struct RcStability {
 /// Preconditions: T discrete SISO with ts_s = rc.q.sample_time_s; D = N - m1 <= 1e6.
 /// Throws InputError (invalid inputs); NumericalError when the radius bracket cannot be found.
 RcStability ExactStability(const sim::StateSpace& T, const RcParameters& rc, const RcStabilityOptions& options = {});
+
+/// What ExactStability needs of T alone, prepared once for many calls with the same T (a grid
+/// sweep over k_rc, m1, m2 and Q): T with its input delay as states, the poles of T, the
+/// Hessenberg form of A_T, and T(z), T'(z) at the initial samples z = e^{j pi i / M0},
+/// i = 0..M0, of the count on |z| = 1 and at the midpoints of the first two bisection levels of
+/// each interval (where most refinements fall), one table per M0 = samples_per_turn
+/// (D + m2 + n + 2), and z^D, z^-D at the initial samples, one table per (M0, D) (filled on
+/// first use under a lock; at most kMaxTableSamples samples in all of each kind, beyond that
+/// the samples are evaluated directly). ExactStability with it returns bit-identical results to
+/// ExactStability(T, ...) (the same arithmetic on the same values; only the O(n^2) resolvent
+/// solves of the table samples are saved). Copies share the tables. Thread-safe.
+class RcStabilityCache {
+ public:
+  /// Upper bound on the cached samples of each kind (T tables: 48 bytes a sample, 48 MiB; z^D
+  /// tables: 32 bytes, 32 MiB). The 10 000-point grid of the benchmark (N = 400, 19 distinct M0,
+  /// 100 distinct (M0, D)) needs 12 MiB and 11 MiB.
+  static constexpr long kMaxTableSamples = 1L << 20;
+
+  /// An empty cache: ExactStability(cache, ...) throws InputError until built from a T.
+  RcStabilityCache() = default;
+  /// Throws InputError (T not a discrete SISO model), NumericalError (eigenvalues of A_T).
+  explicit RcStabilityCache(const sim::StateSpace& T);
+
+  /// True when built from a T.
+  bool Valid() const { return impl_ != nullptr; }
+  /// Samples currently held in the tables of both kinds (for tests and memory accounting).
+  long TableSamples() const;
+
+  struct Impl;  ///< defined in rc_analysis.cpp
+
+ private:
+  std::shared_ptr<Impl> impl_;
+  friend RcStability ExactStability(const RcStabilityCache&, const RcParameters&, const RcStabilityOptions&);
+};
+
+/// ExactStability(T, rc, options) for the T the cache was built from (same results, bit for
+/// bit; see RcStabilityCache). Throws as ExactStability, and InputError for an empty cache.
+RcStability ExactStability(const RcStabilityCache& cache, const RcParameters& rc,
+                           const RcStabilityOptions& options = {});
 
 }  // namespace spm::design

@@ -5,6 +5,7 @@
 // per sample for the plant, O(1) for PID and RC, independent of N), in parallel over points.
 #include <Eigen/Dense>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "spm/design/pid.h"
@@ -63,14 +64,22 @@ RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_
 /// within; -1 for an empty vector or a non-finite last value). Throws InputError (tolerance <= 0).
 int CyclesToConverge(const Eigen::VectorXd& cycle_max_abs_error, double tolerance);
 
+struct RcMarginTables;  ///< internal (rc_sweep.cpp): |Q| per Q filter and the lead per m2 on omega
+
 /// What every point of a grid sweep shares: G_p(z), the PID, T = PidLoopStateSpace(G_p, PID),
-/// T on a 0..Nyquist grid (computed once), and the settings.
+/// T on a 0..Nyquist grid (computed once), the T-only data of ExactStability and the factors
+/// of the small-gain margin that depend on one parameter (both filled as the sweep meets new
+/// N, m1, m2 and cutoffs; the results are bit-identical to computing them per point), and the
+/// settings. When T or omega is changed after MakeRcGridContext, stability_cache and
+/// margin_tables must be rebuilt (or reset to empty, which computes them per point).
 struct RcGridContext {
   sim::StateSpace plant;          ///< G_p(z), discrete SISO
   PidOptions pid;                 ///< eq. (14)
   sim::StateSpace T;              ///< complementary sensitivity of the PID loop
   Eigen::VectorXd omega;          ///< NyquistGrid(T_s, grid_points), rad/s
   Eigen::VectorXcd T_response;    ///< T(e^{j omega T_s}) on omega
+  RcStabilityCache stability_cache;  ///< RcStabilityCache(T); empty: ExactStability(T, ...) per point
+  std::shared_ptr<RcMarginTables> margin_tables;  ///< for omega; null: the factors per point
   RcStabilityOptions stability;   ///< ExactStability settings (compute_radius: the radius or the count only)
   int error_periods = 2;          ///< last periods for e_max, e_rms
   double divergence_factor = 1e3; ///< |y| > factor max|r| stops a run

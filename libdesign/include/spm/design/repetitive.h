@@ -14,6 +14,7 @@
 // so s[k] depends on w up to k - 1 and the loop is causal whenever N - m1 - m2 >= 1 (the paper's
 // 2N-element vector with two counters i, j, Fig. 11(b,c), is the same delay line).
 #include <Eigen/Dense>
+#include <utility>
 #include <vector>
 
 #include "spm/design/pid.h"
@@ -141,7 +142,8 @@ sim::StateSpace PidLoopStateSpace(const sim::StateSpace& plant, const PidOptions
 /// appended as states), PidController, RepetitiveController (optional). Per sample:
 ///   y[k] = C x[k] + D u[k],  e = r - y,  c = RC correction,  u = G_c(e + c),  x[k+1] = A x + B u,
 /// with the algebraic loop of a plant feedthrough D != 0 solved exactly (scalar).
-/// Work per sample O(n^2) for the plant (dense n x n, n = plant states), O(1) for PID and RC.
+/// Work per sample O(n^2) for the plant (dense n x n, n = plant states; the zero leading and
+/// trailing entries of each row of A and of C are skipped), O(1) for PID and RC.
 class RcLoop {
  public:
   /// RC loop. Throws InputError (options, plant not discrete SISO, sample time mismatch,
@@ -162,6 +164,8 @@ class RcLoop {
   void Init(const sim::StateSpace& plant, const PidOptions& pid);
   int n_ = 0;
   std::vector<double> A_, B_, C_, x_, xn_;  // A_ row-major n x n
+  std::vector<std::pair<int, int>> row_span_;  // [first, last + 1) of the nonzeros of row i of A
+  std::pair<int, int> c_span_{0, 0};            // the same for C
   double dp_ = 0.0, inv_loop_ = 1.0;
   PidController pid_;
   bool has_rc_ = false;
