@@ -146,9 +146,12 @@ void SurrogateCalibrationOptions::Validate() const {
   for (size_t i = 0; i < free.size(); ++i) {
     Require(lower[i] < upper[i], "SurrogateCalibrationOptions::upper", upper[i], "upper > lower");
   }
-  Require(target_settling_s > 0.0, "SurrogateCalibrationOptions::target_settling_s", target_settling_s, "> 0");
-  Require(step_um > 0.0, "SurrogateCalibrationOptions::step_um", step_um, "step_um > 0");
-  Require(target_threshold_um > 0.0, "SurrogateCalibrationOptions::target_threshold_um", target_threshold_um, "> 0");
+  // Paper values have no default (NaN, every comparison false): these also reject an unset field.
+  Require(target_settling_s > 0.0, "SurrogateCalibrationOptions::target_settling_s", target_settling_s,
+          "> 0 (required, no default)");
+  Require(step_um > 0.0, "SurrogateCalibrationOptions::step_um", step_um, "step_um > 0 (required, no default)");
+  Require(target_threshold_um > 0.0, "SurrogateCalibrationOptions::target_threshold_um", target_threshold_um,
+          "> 0 (required, no default)");
   Require(breakdown_factor > 1.0, "SurrogateCalibrationOptions::breakdown_factor", breakdown_factor, "> 1");
   Require(samples >= 10, "SurrogateCalibrationOptions::samples", samples, "samples >= 10");
   Require(max_evaluations >= 1, "SurrogateCalibrationOptions::max_evaluations", max_evaluations, ">= 1");

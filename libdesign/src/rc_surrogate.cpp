@@ -117,20 +117,30 @@ sim::StateSpace RcPlantDiscrete(const RcPlantOptions& plant) {
 }
 
 void RcPlantTargets::Validate() const {
-  Require(crossover_m2_0_hz > 0.0, "RcPlantTargets::crossover_m2_0_hz", crossover_m2_0_hz, "> 0");
-  Require(crossover_m2_7_hz > 0.0, "RcPlantTargets::crossover_m2_7_hz", crossover_m2_7_hz, "> 0");
-  Require(crossover_peak_m2 >= 1, "RcPlantTargets::crossover_peak_m2", crossover_peak_m2, ">= 1");
+  // Paper values have no default: unset doubles are NaN (every comparison false), ints -1,
+  // vectors empty, so each check below also rejects a field the study TOML left out.
+  Require(crossover_m2_0_hz > 0.0, "RcPlantTargets::crossover_m2_0_hz", crossover_m2_0_hz,
+          "> 0 (required, no default)");
+  Require(crossover_m2_7_hz > 0.0, "RcPlantTargets::crossover_m2_7_hz", crossover_m2_7_hz,
+          "> 0 (required, no default)");
+  Require(crossover_peak_m2 >= 1, "RcPlantTargets::crossover_peak_m2", crossover_peak_m2,
+          ">= 1 (required, no default)");
   Require(crossover_m2_max > crossover_peak_m2 && crossover_m2_max >= 7, "RcPlantTargets::crossover_m2_max",
           crossover_m2_max, "crossover_m2_max > crossover_peak_m2 and >= 7");
-  Require(pid_emax_1hz_pct > 0.0, "RcPlantTargets::pid_emax_1hz_pct", pid_emax_1hz_pct, "> 0");
-  Require(pid_emax_25hz_pct > 0.0, "RcPlantTargets::pid_emax_25hz_pct", pid_emax_25hz_pct, "> 0");
+  Require(pid_emax_1hz_pct > 0.0, "RcPlantTargets::pid_emax_1hz_pct", pid_emax_1hz_pct, "> 0 (required, no default)");
+  Require(pid_emax_25hz_pct > 0.0, "RcPlantTargets::pid_emax_25hz_pct", pid_emax_25hz_pct,
+          "> 0 (required, no default)");
+  Require(!table1_m2.empty(), "RcPlantTargets::table1_m2", table1_m2.size(), "at least one row (required, no default)");
+  Require(!table1_cutoff_hz.empty(), "RcPlantTargets::table1_cutoff_hz", table1_cutoff_hz.size(),
+          "at least one column (required, no default)");
   Require(table1_stable.size() == table1_m2.size() * table1_cutoff_hz.size(), "RcPlantTargets::table1_stable",
           table1_stable.size(), "one flag per (m2, cutoff) cell");
   for (int m : table1_m2) Require(m >= 0, "RcPlantTargets::table1_m2", m, "m2 >= 0");
   for (double f : table1_cutoff_hz) Require(f > 0.0, "RcPlantTargets::table1_cutoff_hz", f, "cutoff > 0");
   for (int s : table1_stable) Require(s == 0 || s == 1, "RcPlantTargets::table1_stable", s, "flags 0 or 1");
-  Require(table1_krc > 0.0, "RcPlantTargets::table1_krc", table1_krc, "krc > 0");
-  Require(table1_scan_hz > 0.0, "RcPlantTargets::table1_scan_hz", table1_scan_hz, "scan rate > 0");
+  Require(table1_krc > 0.0, "RcPlantTargets::table1_krc", table1_krc, "krc > 0 (required, no default)");
+  Require(table1_scan_hz > 0.0, "RcPlantTargets::table1_scan_hz", table1_scan_hz,
+          "scan rate > 0 (required, no default)");
 }
 
 void RcPlantCalibrationOptions::Validate() const {

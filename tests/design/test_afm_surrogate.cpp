@@ -22,6 +22,10 @@ constexpr double kTs = 4e-5;
 constexpr double kPoleTol = 1e-9;
 // Settling is interpolated between samples; NLopt stops at 1e-8 squared relative mismatch.
 constexpr double kCalibratedSettlingRelTol = 1e-3;
+// Paper values (Braker & Pao), as [surrogate.calibration] of studies/afm_clqr/lqr.toml sets them.
+constexpr double kPaperSettlingS = 0.00564;   // Table I, Lin Fdbk, sim, 0 -> y_ref^1
+constexpr double kPaperStepUm = 7.0;          // eq. (23): the first setpoint y_ref^1
+constexpr double kPaperThresholdUm = 7.5;     // Sec. III-C / Fig. 5: breakdown "beyond about 7.5 um"
 
 TEST(AfmSurrogate, HasTwelveStatesTheDcGainAndThePolesExpOfTheContinuousOnes) {
   StageSurrogateParams p;
@@ -141,8 +145,27 @@ TEST(AfmSurrogate, HinfLoopSpectralRadiusMatchesTheCharacteristicPolynomialOfAFi
   }
 }
 
+TEST(AfmSurrogate, CalibrationOptionsHaveNoPaperDefaultsSoAnUnsetTargetIsRejected) {
+  EXPECT_THROW(SurrogateCalibrationOptions{}.Validate(), InputError);
+  SurrogateCalibrationOptions o;
+  o.target_settling_s = kPaperSettlingS;
+  o.step_um = kPaperStepUm;
+  o.target_threshold_um = kPaperThresholdUm;
+  EXPECT_NO_THROW(o.Validate());
+  // Each left unset (NaN) on its own is rejected, naming its field.
+  for (double SurrogateCalibrationOptions::*field : {&SurrogateCalibrationOptions::target_settling_s,
+                                                     &SurrogateCalibrationOptions::step_um,
+                                                     &SurrogateCalibrationOptions::target_threshold_um}) {
+    SurrogateCalibrationOptions u = o;
+    u.*field = SurrogateCalibrationOptions{}.*field;
+    EXPECT_THROW(u.Validate(), InputError);
+  }
+}
+
 TEST(AfmSurrogate, CalibrationMeetsAReachableSettlingTargetAndTheSlewThreshold) {
   SurrogateCalibrationOptions o;
+  o.step_um = kPaperStepUm;
+  o.target_threshold_um = kPaperThresholdUm;
   o.free = {"real_pole_hz"};
   o.lower = {50.0};
   o.upper = {400.0};

@@ -6,7 +6,11 @@
 
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "compare_matrices.h"
 #include "rc_study_plant.h"
@@ -24,6 +28,23 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kTol = 1e-10;
 
 RcPlantOptions StudyPlant() { return spm::test::AfmRcStudyPlant(); }
+
+// The published facts of Aridogan, Shan & Leang (ASME JDSMC 2009), as [calibration.targets] of
+// studies/afm_rc/rc.toml sets them.
+RcPlantTargets PaperRcTargets() {
+  RcPlantTargets t;
+  t.crossover_m2_0_hz = 486.0;   // Sec. 4.4: "approximately 486 Hz" (m2 = 0)
+  t.crossover_m2_7_hz = 2000.0;  // Sec. 4.4: "increased to approximately 2000 Hz" (m2 = 7), Fig. 8 inset
+  t.crossover_peak_m2 = 9;       // Fig. 8 caption: "A maximum is reached when m2 = 9"
+  t.pid_emax_1hz_pct = 1.48;     // Sec. 4.3 / Fig. 7(c): 1.48 % at 1 Hz
+  t.pid_emax_25hz_pct = 10.7;    // Sec. 4.3 / Fig. 7(c): 10.70 % at 25 Hz
+  t.table1_m2 = {0, 2, 4, 6, 8};                               // Table 1 rows
+  t.table1_cutoff_hz = {250.0, 500.0, 1000.0, 2000.0, 4000.0};  // Table 1 columns (Hz)
+  t.table1_stable = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1};  // Table 1
+  t.table1_krc = 0.4;       // Sec. 4.4: "Simulations were done with krc = 0.4"
+  t.table1_scan_hz = 25.0;  // not printed: the study's assumption (the 25 Hz scan, N = 400)
+  return t;
+}
 
 TEST(PadePoles, FirstAndSecondOrderMatchTheirClosedForms) {
   const double tau = 3e-4;
@@ -93,8 +114,37 @@ TEST(RcPlant, InvalidParametersAreRejected) {
   EXPECT_THROW(RcPlantZpk(p), InputError);
 }
 
+TEST(RcPlantTargets, HaveNoDefaultsSoAnUnsetPaperValueIsRejected) {
+  EXPECT_THROW(RcPlantTargets{}.Validate(), InputError);
+  EXPECT_NO_THROW(PaperRcTargets().Validate());
+  // Each paper value left at its default (NaN, -1 or empty) on its own is rejected, naming its field.
+  const RcPlantTargets unset;
+  const std::vector<std::pair<std::string, std::function<void(RcPlantTargets&)>>> fields = {
+      {"crossover_m2_0_hz", [&](RcPlantTargets& t) { t.crossover_m2_0_hz = unset.crossover_m2_0_hz; }},
+      {"crossover_m2_7_hz", [&](RcPlantTargets& t) { t.crossover_m2_7_hz = unset.crossover_m2_7_hz; }},
+      {"crossover_peak_m2", [&](RcPlantTargets& t) { t.crossover_peak_m2 = unset.crossover_peak_m2; }},
+      {"pid_emax_1hz_pct", [&](RcPlantTargets& t) { t.pid_emax_1hz_pct = unset.pid_emax_1hz_pct; }},
+      {"pid_emax_25hz_pct", [&](RcPlantTargets& t) { t.pid_emax_25hz_pct = unset.pid_emax_25hz_pct; }},
+      {"table1_m2", [&](RcPlantTargets& t) { t.table1_m2 = unset.table1_m2; }},
+      {"table1_cutoff_hz", [&](RcPlantTargets& t) { t.table1_cutoff_hz = unset.table1_cutoff_hz; }},
+      {"table1_stable", [&](RcPlantTargets& t) { t.table1_stable = unset.table1_stable; }},
+      {"table1_krc", [&](RcPlantTargets& t) { t.table1_krc = unset.table1_krc; }},
+      {"table1_scan_hz", [&](RcPlantTargets& t) { t.table1_scan_hz = unset.table1_scan_hz; }},
+  };
+  for (const auto& [field, reset] : fields) {
+    RcPlantTargets t = PaperRcTargets();
+    reset(t);
+    try {
+      t.Validate();
+      ADD_FAILURE() << field << " left unset was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.Where(), "RcPlantTargets::" + field);
+    }
+  }
+}
+
 TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) {
-  RcPlantTargets t;
+  const RcPlantTargets t = PaperRcTargets();
   RcPlantCalibrationOptions o;
   RcPlantFacts f;
   f.pid_loop_stable = true;
@@ -119,7 +169,8 @@ TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) 
 }
 
 TEST(RcPlantFacts, TheStudyPlantReproducesTheCrossoversAndTable1) {
-  const RcPlantFacts f = EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, RcPlantTargets{}, RcPlantCalibrationOptions{});
+  const RcPlantFacts f =
+      EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, PaperRcTargets(), RcPlantCalibrationOptions{});
   ASSERT_TRUE(f.pid_loop_stable);
   // Calibration tolerance of the study (README: within 2 % of the printed 486 Hz and 2000 Hz).
   EXPECT_NEAR(f.crossover_hz[0], 486.0, 0.02 * 486.0);
@@ -135,13 +186,13 @@ TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
   o.max_evaluations = 6;
   o.grid_points = 1000;
   o.pid_periods = 3;
-  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, RcPlantTargets{}, o);
+  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, PaperRcTargets(), o);
   EXPECT_GT(c.nlopt_status, 0) << c.nlopt_status_name;
   EXPECT_LE(c.objective, c.objective_start);
   EXPECT_LE(c.evaluations, o.max_evaluations + 1);
   // The objective reported is the objective of the returned plant (recomputed independently).
-  const RcPlantFacts f = EvaluateRcPlantFacts(c.plant, PidOptions{}, RcPlantTargets{}, o, false);
-  EXPECT_NEAR(RcPlantObjective(f, RcPlantTargets{}, o), c.objective, 1e-12 * std::max(1.0, c.objective));
+  const RcPlantFacts f = EvaluateRcPlantFacts(c.plant, PidOptions{}, PaperRcTargets(), o, false);
+  EXPECT_NEAR(RcPlantObjective(f, PaperRcTargets(), o), c.objective, 1e-12 * std::max(1.0, c.objective));
 }
 
 TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {

@@ -213,6 +213,9 @@ const std::vector<BadInput>& Catalogue() {
       {"AGarbledShardSpec", "wrote --shard x", RC " --shard x", {}, 2, "--shard"},
       {"ASweepCutoffAboveNyquist", "put a sweep cutoff at 6 kHz", RC " --set 'sweep.q_cutoff_hz=[6000.0]'", {}, 2,
        "sweep.q_cutoff_hz"},
+      {"AnRcConfigWithoutThePaperTargets", "left out [calibration.targets] (the paper's values have no default)",
+       "{bin}/spm-rc --config {dir}/rc.toml --quiet", {{"rc.toml", "[plant]\ndc_gain = 0.32\n"}}, 2,
+       "calibration.targets.crossover_m2_0_hz, nan"},
       {"AnIncompleteSetOfShardsToMerge", "merged shard 0 of 2 without shard 1",
        "{bin}/spm-rc merge --quiet {dir}/shard0", {{"shard0/results.json", "{}"}}, 2, "shard"},
       // ---- spm-lqr (Braker & Pao) ----
@@ -227,6 +230,9 @@ const std::vector<BadInput>& Catalogue() {
        LQR " --set 'clqr.setpoints_um=[7.0,150.0]'", {}, 1, "150"},
       {"ASaturationBelowTheSteadyStateInput", "limited the amplifier to 0.5 V, below u_ss of the 7 um setpoint",
        LQR " --set actuator.u_max_v=0.5", {}, 1, "clqr.setpoints_um[0]"},
+      {"AnLqrConfigWithoutThePaperTargets", "left the paper's targets out of [surrogate.calibration] (no default)",
+       "{bin}/spm-lqr run --config {dir}/lqr.toml --quiet",
+       {{"lqr.toml", "[surrogate.calibration]\nenabled = true\n"}}, 2, "surrogate.calibration.target_settling_s, nan"},
       // ---- spm-report ----
       {"AMalformedReportSpec", "broke the TOML of a report.toml",
        "{bin}/spm-report --results {dir}/results --studies {dir}/studies",

@@ -6,6 +6,7 @@
 // input delay, and the calibration of its free parameters against the paper's published facts
 // with NLopt (derivative-free BOBYQA on a least-squares mismatch).
 #include <Eigen/Dense>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -74,9 +75,16 @@ struct SurrogateCalibrationOptions {
   std::vector<std::string> free = {"real_pole_hz", "real_zero_hz"};
   std::vector<double> lower = {20.0, 20.0};    ///< lower bounds, one per free parameter
   std::vector<double> upper = {400.0, 400.0};  ///< upper bounds, one per free parameter
-  double target_settling_s = 0.00564;  ///< linear-feedback 0 -> step settling in simulation (Table I), s; > 0
-  double step_um = 7.0;                ///< the first setpoint y_ref^1 (eq. (23)), um; > 0
-  double target_threshold_um = 7.5;    ///< first-step size beyond which linear feedback breaks down (Fig. 5), um; > 0
+  // Paper values: no defaults (NaN); the study TOML sets each with its source, Validate() rejects
+  // one left unset.
+  /// linear-feedback 0 -> step settling in simulation (s; surrogate.calibration.target_settling_s,
+  /// Table I); > 0
+  double target_settling_s = std::numeric_limits<double>::quiet_NaN();
+  /// the first setpoint y_ref^1 (um; surrogate.calibration.step_um, eq. (23)); > 0
+  double step_um = std::numeric_limits<double>::quiet_NaN();
+  /// first-step size beyond which linear feedback breaks down (um;
+  /// surrogate.calibration.target_threshold_um, Sec. III-C / Fig. 5); > 0
+  double target_threshold_um = std::numeric_limits<double>::quiet_NaN();
   double breakdown_factor = 2.0;       ///< a response has broken down when it settles later than this times the linear simulation (or never); > 1
   int samples = 800;                   ///< samples per setpoint (Sec. III-C); >= 10
   int max_evaluations = 200;           ///< NLopt evaluation limit; >= 1
@@ -93,9 +101,11 @@ struct SurrogateCalibrationOptions {
     v("free", free, "", "names of the parameters moved by the calibration");
     v("lower", lower, "", "lower bounds of the free parameters");
     v("upper", upper, "", "upper bounds of the free parameters");
-    v("target_settling_s", target_settling_s, "s", "target 1 % settling of the linear design, 0 -> step_um, simulation");
-    v("step_um", step_um, "um", "first setpoint of the sequence");
-    v("target_threshold_um", target_threshold_um, "um", "first-step size beyond which linear feedback breaks down");
+    v("target_settling_s", target_settling_s, "s",
+      "target 1 % settling of the linear design, 0 -> step_um, simulation (Table I); required, > 0");
+    v("step_um", step_um, "um", "first setpoint of the sequence (eq. (23)); required, > 0");
+    v("target_threshold_um", target_threshold_um, "um",
+      "first-step size beyond which linear feedback breaks down (Fig. 5); required, > 0");
     v("breakdown_factor", breakdown_factor, "", "settling later than this times the linear simulation counts as breakdown");
     v("samples", samples, "", "samples per setpoint");
     v("max_evaluations", max_evaluations, "", "NLopt evaluation limit");

@@ -8,6 +8,7 @@
 //               prod_j (s^2 + 2 zeta_zj w_zj s + w_zj^2) / w_zj^2,
 // P_n the [n/n] Pade approximant of e^{-s tau} (all-pass: n right-half-plane zeros mirroring n
 // left-half-plane poles), so G(0) = K. Output in sensor volts (96 um/V, section 4.1), input in V.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -67,35 +68,50 @@ sim::StateSpace RcPlantContinuous(const RcPlantOptions& plant);
 sim::StateSpace RcPlantDiscrete(const RcPlantOptions& plant);
 
 /// The published facts the surrogate is calibrated against (section "calibration.targets").
+/// Paper values: no defaults (NaN, -1 or empty); the study TOML sets each with its source, and
+/// Validate() rejects a field left unset.
 struct RcPlantTargets {
-  double crossover_m2_0_hz = 486.0;    ///< theta_T crosses -90 deg at m2 = 0 (Hz; section 4.4)
-  double crossover_m2_7_hz = 2000.0;   ///< crossover at m2 = 7 (Hz; section 4.4, Fig. 8 inset)
-  int crossover_peak_m2 = 9;           ///< the crossover stops growing at this m2 (Fig. 8 caption)
-  int crossover_m2_max = 12;           ///< m2 = 0..crossover_m2_max are evaluated; > crossover_peak_m2
-  double pid_emax_1hz_pct = 1.48;      ///< PID triangle e_max at 1 Hz (%, section 4.3, Fig. 7(c))
-  double pid_emax_25hz_pct = 10.7;     ///< PID triangle e_max at 25 Hz (%, section 4.3, Fig. 7(c))
-  std::vector<int> table1_m2 = {0, 2, 4, 6, 8};                            ///< Table 1 rows
-  std::vector<double> table1_cutoff_hz = {250.0, 500.0, 1000.0, 2000.0, 4000.0};  ///< Table 1 columns (Hz)
-  /// Table 1 stable (1) / unstable (0), row-major (m2 rows, cutoff columns).
-  std::vector<int> table1_stable = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1};
-  double table1_krc = 0.4;             ///< k_rc of Table 1 (section 4.4)
-  double table1_scan_hz = 25.0;        ///< scan rate giving N for Table 1 (not printed; assumption)
+  /// theta_T crosses -90 deg at m2 = 0 (Hz; calibration.targets.crossover_m2_0_hz, sec. 4.4); > 0
+  double crossover_m2_0_hz = std::numeric_limits<double>::quiet_NaN();
+  /// crossover at m2 = 7 (Hz; calibration.targets.crossover_m2_7_hz, sec. 4.4, Fig. 8 inset); > 0
+  double crossover_m2_7_hz = std::numeric_limits<double>::quiet_NaN();
+  /// the crossover stops growing at this m2 (calibration.targets.crossover_peak_m2, Fig. 8 caption); >= 1
+  int crossover_peak_m2 = -1;
+  int crossover_m2_max = 12;           ///< m2 = 0..crossover_m2_max are evaluated; > crossover_peak_m2, >= 7
+  /// PID triangle e_max at 1 Hz (%; calibration.targets.pid_emax_1hz_pct, sec. 4.3, Fig. 7(c)); > 0
+  double pid_emax_1hz_pct = std::numeric_limits<double>::quiet_NaN();
+  /// PID triangle e_max at 25 Hz (%; calibration.targets.pid_emax_25hz_pct, sec. 4.3, Fig. 7(c)); > 0
+  double pid_emax_25hz_pct = std::numeric_limits<double>::quiet_NaN();
+  /// Table 1 rows m2 (samples; calibration.targets.table1_m2); non-empty, >= 0
+  std::vector<int> table1_m2;
+  /// Table 1 columns, Q cutoff (Hz; calibration.targets.table1_cutoff_hz); non-empty, > 0
+  std::vector<double> table1_cutoff_hz;
+  /// Table 1 stable (1) / unstable (0), row-major (m2 rows, cutoff columns;
+  /// calibration.targets.table1_stable); one flag per cell
+  std::vector<int> table1_stable;
+  /// k_rc of Table 1 (calibration.targets.table1_krc, sec. 4.4); > 0
+  double table1_krc = std::numeric_limits<double>::quiet_NaN();
+  /// scan rate giving N for Table 1 (Hz; calibration.targets.table1_scan_hz; not printed: an
+  /// assumption of the study); > 0
+  double table1_scan_hz = std::numeric_limits<double>::quiet_NaN();
 
+  /// Throws InputError "Violated constraint: ..." naming RcPlantTargets::<field> (unset included).
   void Validate() const;
 
   template <class V>
   void VisitFields(V&& v) {
-    v("crossover_m2_0_hz", crossover_m2_0_hz, "Hz", "theta_T -90 deg crossover at m2 = 0 (sec. 4.4: 486 Hz)");
-    v("crossover_m2_7_hz", crossover_m2_7_hz, "Hz", "crossover at m2 = 7 (sec. 4.4: about 2000 Hz)");
-    v("crossover_peak_m2", crossover_peak_m2, "", "m2 where the crossover stops growing (Fig. 8: 9)");
+    v("crossover_m2_0_hz", crossover_m2_0_hz, "Hz", "theta_T -90 deg crossover at m2 = 0 (sec. 4.4); required, > 0");
+    v("crossover_m2_7_hz", crossover_m2_7_hz, "Hz", "crossover at m2 = 7 (sec. 4.4, Fig. 8 inset); required, > 0");
+    v("crossover_peak_m2", crossover_peak_m2, "",
+      "m2 where the crossover stops growing (Fig. 8 caption); required, >= 1");
     v("crossover_m2_max", crossover_m2_max, "", "largest m2 evaluated for the peak; > crossover_peak_m2");
-    v("pid_emax_1hz_pct", pid_emax_1hz_pct, "%", "PID triangle e_max at 1 Hz (sec. 4.3: 1.48 %)");
-    v("pid_emax_25hz_pct", pid_emax_25hz_pct, "%", "PID triangle e_max at 25 Hz (sec. 4.3: 10.70 %)");
-    v("table1_m2", table1_m2, "samples", "Table 1 rows m2");
-    v("table1_cutoff_hz", table1_cutoff_hz, "Hz", "Table 1 columns, Q cutoff");
-    v("table1_stable", table1_stable, "", "Table 1 stable (1) / unstable (0), row-major");
-    v("table1_krc", table1_krc, "", "k_rc of Table 1 (0.4)");
-    v("table1_scan_hz", table1_scan_hz, "Hz", "scan rate that sets N for Table 1 (assumption: 25 Hz)");
+    v("pid_emax_1hz_pct", pid_emax_1hz_pct, "%", "PID triangle e_max at 1 Hz (sec. 4.3, Fig. 7(c)); required, > 0");
+    v("pid_emax_25hz_pct", pid_emax_25hz_pct, "%", "PID triangle e_max at 25 Hz (sec. 4.3, Fig. 7(c)); required, > 0");
+    v("table1_m2", table1_m2, "samples", "Table 1 rows m2; required");
+    v("table1_cutoff_hz", table1_cutoff_hz, "Hz", "Table 1 columns, Q cutoff; required");
+    v("table1_stable", table1_stable, "", "Table 1 stable (1) / unstable (0), row-major; required");
+    v("table1_krc", table1_krc, "", "k_rc of Table 1 (sec. 4.4); required, > 0");
+    v("table1_scan_hz", table1_scan_hz, "Hz", "scan rate that sets N for Table 1 (assumption); required, > 0");
   }
 };
 
