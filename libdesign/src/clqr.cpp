@@ -367,7 +367,10 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     s.solve_time_ms = ipm.time_ms;
     s.kkt_residual = ipm.kkt;
     s.complementarity = ipm.complementarity;
-    if (ipm.status != 0) {
+    s.multipliers_polished = ipm.polished;
+    // Status 3 (stalled at the rounding level, the best iterate returned) is the analogue of
+    // Ipopt's Solved_To_Acceptable_Level: accepted when that iterate passes the checks below.
+    if (ipm.status != 0 && ipm.status != 3) {
       s.status = ClqrStatus::kSolverFailed;
       s.message = fmt::format("Riccati interior-point method returned {} after {} iterations", ipm.status, ipm.iterations);
     }

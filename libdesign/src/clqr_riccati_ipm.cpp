@@ -1,8 +1,10 @@
 #include "clqr_riccati_ipm.h"
 
+#include <Eigen/Sparse>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace spm::design::detail {
@@ -84,6 +86,52 @@ double MaxStep(const Rows& v, const Rows& dv) {
   return a;
 }
 
+/// Multipliers of the rows active at (s, lambda) (s_i < lambda_i) by least squares,
+///   min || g + G_A^T lambda_A ||_2  (normal equations G_A G_A^T, sparse LDL^T; G_A has entries
+/// +-1 and full row rank for any consistent active set), clamped to >= 0, the others zero.
+/// Returns false when the factorisation fails. kkt = ||g + G^T lambda||_inf / gscale and
+/// complementarity = max_i |h_i - (G u)_i| lambda_i with the slacks recomputed from u.
+bool PolishedMultipliers(const VectorXd& u, const VectorXd& g, const Rows& h, const Rows& s, const Rows& lam,
+                         double gscale, double& kkt, double& complementarity) {
+  const int N = static_cast<int>(u.size());
+  std::vector<Eigen::Triplet<double>> t;
+  std::vector<double> slack;  // h - G u of each active row
+  const Rows Gu = ApplyG(u);
+  int rows = 0;
+  auto add = [&](int k, double sign, bool difference, double h_i, double gu_i) {
+    t.emplace_back(rows, k, sign);
+    if (difference) t.emplace_back(rows, k - 1, -sign);
+    slack.push_back(h_i - gu_i);
+    ++rows;
+  };
+  for (int k = 0; k < N; ++k) {
+    if (s.hi(k) < lam.hi(k)) add(k, 1.0, false, h.hi(k), Gu.hi(k));
+    if (s.lo(k) < lam.lo(k)) add(k, -1.0, false, h.lo(k), Gu.lo(k));
+    if (k == 0) continue;
+    if (s.sp(k - 1) < lam.sp(k - 1)) add(k, 1.0, true, h.sp(k - 1), Gu.sp(k - 1));
+    if (s.sm(k - 1) < lam.sm(k - 1)) add(k, -1.0, true, h.sm(k - 1), Gu.sm(k - 1));
+  }
+  VectorXd rd = g;
+  complementarity = 0.0;
+  if (rows > 0) {
+    Eigen::SparseMatrix<double> GA(rows, N);
+    GA.setFromTriplets(t.begin(), t.end());
+    const Eigen::SparseMatrix<double> normal = GA * GA.transpose();
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(normal);
+    if (ldlt.info() != Eigen::Success) return false;
+    VectorXd lam_a = ldlt.solve(-(GA * g));
+    if (ldlt.info() != Eigen::Success || !lam_a.allFinite()) return false;
+    lam_a = lam_a.cwiseMax(0.0);
+    rd += GA.transpose() * lam_a;
+    for (int i = 0; i < rows; ++i) complementarity = std::max(complementarity, std::abs(slack[i]) * lam_a(i));
+  }
+  kkt = rd.lpNorm<Eigen::Infinity>() / gscale;
+  return true;
+}
+
+// Iterations without a better merit, with complementarity already on target, before stopping.
+constexpr int kMaxStalled = 3;
+
 }  // namespace
 
 RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const MatrixXd& Q, double r,
@@ -96,16 +144,21 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
   RiccatiIpmResult res;
   VectorXd u = VectorXd::Zero(N);
   MatrixXd x(N + 1, n);  // rows
-  auto simulate = [&](const VectorXd& uu, MatrixXd& xx) {
-    xx.row(0) = x0.transpose();
+  auto simulate = [&](const VectorXd& uu, const VectorXd& xx0, MatrixXd& xx) {
+    xx.row(0) = xx0.transpose();
     for (int k = 0; k < N; ++k) xx.row(k + 1) = (A * xx.row(k).transpose() + B * uu(k)).transpose();
   };
-  simulate(u, x);
+  simulate(u, x0, x);
   Rows h = Resize(N);
   h.hi.setConstant(hi);
   h.lo.setConstant(-lo);
   h.sp.setConstant(du);
   h.sm.setConstant(du);
+  // The slacks are iterates of their own (s + alpha ds), not h - G u recomputed: at an active
+  // slew row h - G u cancels to the rounding level of |u| (~1e-15 V) while the central path wants
+  // s ~ mu / lambda, far below it near convergence; W = lambda / s then turned to noise (the
+  // solver_failed cases of the afm_clqr real-zero scan). The primal residual r_p = G u + s - h
+  // (zero at the start, rounding afterwards) enters the Newton step instead.
   Rows s = Map(h, ApplyG(u), [](double a, double b) { return a - b; });
   const int m = s.Size();
   Rows lam = Map(s, s, [](double, double) { return 1.0; });
@@ -115,7 +168,8 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
     for (int k = 0; k < N; ++k) J += xx.row(k).dot(Q * xx.row(k).transpose()) + r * uu(k) * uu(k);
     return J;
   };
-  // Reduced gradient of J (adjoint sweep) and the dual residual grad J + G^T lambda.
+  // Reduced gradient of J (adjoint sweep) along the trajectory xx of uu; with xx the response to
+  // v from x(0) = 0 it is the reduced Hessian times v.
   auto gradient = [&](const VectorXd& uu, const MatrixXd& xx, VectorXd& g) {
     g.resize(N);
     VectorXd mu = Qp2 * xx.row(N).transpose();
@@ -125,87 +179,118 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
     }
   };
 
-  // Riccati factors of the Newton system (depend on W = lambda / s only).
+  // Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only).
+  // Stage k decides u_k on the state (x_k, z = u_{k-1}); its own barrier weights are the box rows
+  // of u_k and the slew rows of u_k - u_{k-1} (wsl(k)); the slew rows of u_{k+1} - u_k reach it
+  // through the value function (P22). On a chain of active slews wsl ~ 1e15: P22 =
+  // wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl, summed without wsl),
+  // since the difference form cancels to the rounding level of wsl and leaves the next pivot
+  // with no correct digit.
   std::vector<MatrixXd> P11(N + 1);
-  std::vector<VectorXd> Kx(N);  // feedback on dx_k
-  VectorXd Ku(N), Huu(N), Tdiag(N), Toff(N);
+  VectorXd Huu(N), Wown(N), Wsl(N);
   VectorXd p1(n), dx(n);
   std::vector<VectorXd> hxs(N);
-  VectorXd cs(N);
   auto factor = [&](const Rows& W) {
-    // T = G^T W G: diagonal and sub-diagonal (u_k, u_{k-1}).
-    Tdiag = W.hi + W.lo;
-    Toff.setZero();
-    for (int k = 1; k < N; ++k) {
-      const double w = W.sp(k - 1) + W.sm(k - 1);
-      Tdiag(k) += w;
-      Tdiag(k - 1) += w;
-      Toff(k) = -w;
-    }
+    Wown = W.hi + W.lo;
+    Wsl.setZero();
+    for (int k = 1; k < N; ++k) Wsl(k) = W.sp(k - 1) + W.sm(k - 1);
     P11[N] = Qp2;
     VectorXd P12 = VectorXd::Zero(n);
     double P22 = 0.0;
     for (int k = N - 1; k >= 0; --k) {
       const MatrixXd& P = P11[k + 1];
       const VectorXd PB = P * B;
-      const double huu = r2 + Tdiag(k) + B.dot(PB) + 2.0 * P12.dot(B) + P22;
+      const double rest = r2 + Wown(k) + B.dot(PB) + 2.0 * P12.dot(B) + P22;
+      const double huu = rest + Wsl(k);
       const VectorXd hx = At * (PB + P12);  // (B^T P11 + P12^T) A, as a column
-      const double c = Toff(k);
       Huu(k) = huu;
       hxs[k] = hx;
-      cs(k) = c;
       MatrixXd Pn = (k == 0 ? MatrixXd::Zero(n, n) : Q2) + At * P * A;
       Pn.noalias() -= hx * hx.transpose() / huu;
       P11[k] = std::move(Pn);
-      P12 = -hx * c / huu;
-      P22 = -c * c / huu;
+      P12 = hx * (Wsl(k) / huu);
+      P22 = Wsl(k) * (rest / huu);
     }
   };
-  // Solves the Newton LQ problem for the input-linear term qu (x-linear terms 2 Q x_k from the
-  // current iterate): returns du (and dx implicitly via simulation of the linear dynamics).
+  // Solves M dU = -q with the factors (the LQ problem with input-linear term q and no state-
+  // linear terms: q already holds them, mapped through the adjoint).
   std::vector<double> kff(N);
-  auto solve = [&](const VectorXd& qu, VectorXd& dU) {
-    p1 = Qp2 * x.row(N).transpose();
+  auto solve = [&](const VectorXd& q, VectorXd& dU) {
+    p1.setZero();
     double p2 = 0.0;
     for (int k = N - 1; k >= 0; --k) {
-      const double hu = qu(k) + B.dot(p1) + p2;
+      const double hu = q(k) + B.dot(p1) + p2;
       kff[k] = -hu / Huu(k);
-      const VectorXd qx = (k == 0) ? VectorXd::Zero(n) : VectorXd(Q2 * x.row(k).transpose());
-      p1 = qx + At * p1 - hxs[k] * hu / Huu(k);
-      p2 = -cs(k) * hu / Huu(k);
+      p1 = At * p1 - hxs[k] * hu / Huu(k);
+      p2 = Wsl(k) * hu / Huu(k);
     }
     dU.resize(N);
     dx.setZero();
     double du_prev = 0.0;
     for (int k = 0; k < N; ++k) {
-      dU(k) = kff[k] - (hxs[k].dot(dx) + cs(k) * du_prev) / Huu(k);
+      dU(k) = kff[k] - (hxs[k].dot(dx) - Wsl(k) * du_prev) / Huu(k);
       dx = A * dx + B * dU(k);
       du_prev = dU(k);
     }
   };
-
+  // Best iterate by the larger of the two stopping ratios: near the rounding level the dual
+  // residual stops shrinking while mu still falls (W = lambda / s reaches ~1e14 and the Newton
+  // solve loses the digits the dual update needs), and the last iterates can be worse than an
+  // earlier one; a stall or a collapsed step then returns the best one seen.
+  struct Best {
+    double merit = std::numeric_limits<double>::infinity();
+    VectorXd u;
+    double kkt = 0.0, complementarity = 0.0;
+  } best;
+  int stalled = 0;  // iterations since the merit last improved, with complementarity on target
   VectorXd g, dU_aff, dU;
   int it = 0;
   for (; it < max_iterations; ++it) {
     gradient(u, x, g);
     const VectorXd rd = g + ApplyGt(lam);
+    const Rows rp = Map(Map(ApplyG(u), s, [](double a, double b) { return a + b; }), h,
+                        [](double a, double b) { return a - b; });
     const double gscale = std::max(1.0, g.lpNorm<Eigen::Infinity>());
     res.kkt = rd.lpNorm<Eigen::Infinity>() / gscale;
     res.complementarity = Map(s, lam, [](double a, double b) { return a * b; }).Max();
     // Complementarity relative to the cost scale, as SolveClqr checks it (tighter targets only
     // drive s_i, lambda_i into the rounding level where W = lambda / s overflows).
-    if (res.kkt <= kkt_tol && res.complementarity <= compl_tol * std::max(1.0, std::abs(objective(u, x)))) break;
+    const double compl_target = compl_tol * std::max(1.0, std::abs(objective(u, x)));
+    const double merit = std::max(res.kkt / kkt_tol, res.complementarity / compl_target);
+    if (merit <= 1.0) break;
+    if (res.complementarity <= compl_target) {
+      // The primal iterate is accurate long before the dual one: once mu is small the dual update
+      // dl = W G dU - ... multiplies the rounding of G dU by W = lambda / s (~1e15 on chains of
+      // active slews). Least-squares multipliers on the active set certify u directly.
+      double kkt_p = 0.0, compl_p = 0.0;
+      if (PolishedMultipliers(u, g, h, s, lam, gscale, kkt_p, compl_p) &&
+          std::max(kkt_p / kkt_tol, compl_p / compl_target) <= 1.0) {
+        res.kkt = kkt_p;
+        res.complementarity = compl_p;
+        res.polished = true;
+        break;
+      }
+    }
+    if (merit < best.merit) {
+      best = {merit, u, res.kkt, res.complementarity};
+      stalled = 0;
+    } else if (res.complementarity <= compl_target && ++stalled >= kMaxStalled) {
+      res.status = 3;
+      break;
+    }
     const double mu = s.Dot(lam) / m;
     const Rows W = Map(lam, s, [](double l, double ss) { return l / ss; });
     factor(W);
-    // Newton step for a complementarity target rc: q_u = 2 r u + G^T (lambda - rc / s) (the
-    // 2 r u part and the state terms are the gradient of J: the LQ solve adds them).
+    // Newton step for a complementarity target rc: with ds = -r_p - G dU and
+    // dl = -(rc + lambda ds) / s, the dual row H dU + G^T dl = -r_d becomes
+    // M dU = -(g + G^T (lambda - (rc - lambda r_p) / s)).
     auto direction = [&](const Rows& rc, VectorXd& dUo, Rows& ds, Rows& dl) {
-      const VectorXd qu = r2 * u + ApplyGt(Map(lam, Map(rc, s, [](double a, double b) { return a / b; }),
-                                               [](double a, double b) { return a - b; }));
-      solve(qu, dUo);
-      const Rows Gd = ApplyG(dUo);
-      ds = Map(Gd, Gd, [](double a, double) { return -a; });
+      const Rows rc_p = Map(rc, Map(lam, rp, [](double a, double b) { return a * b; }),
+                            [](double a, double b) { return a - b; });
+      const VectorXd q = g + ApplyGt(Map(lam, Map(rc_p, s, [](double a, double b) { return a / b; }),
+                                         [](double a, double b) { return a - b; }));
+      solve(q, dUo);
+      ds = Map(rp, ApplyG(dUo), [](double a, double b) { return -a - b; });
       // dl = -(rc + lam ds) / s
       dl = Map(Map(rc, Map(lam, ds, [](double a, double b) { return a * b; }), [](double a, double b) { return a + b; }),
                s, [](double a, double b) { return -a / b; });
@@ -223,18 +308,22 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
     direction(rc, dU, ds, dl);
     // One step length for primal and dual (the dual residual then shrinks by 1 - alpha).
     const double alpha = std::min(1.0, 0.995 * std::min(MaxStep(s, ds), MaxStep(lam, dl)));
-    if (!(alpha > 1e-12) || !dU.allFinite()) {
+    if (!(alpha > 1e-12) || !dU.allFinite() || !std::isfinite(sigma)) {
       res.status = 2;
       break;
     }
     u += alpha * dU;
     lam = Map(lam, dl, [&](double a, double b) { return a + alpha * b; });
-    // s + alpha ds = h - G u exactly in exact arithmetic (ds = -G dU); recomputing it from u keeps
-    // the slacks consistent with the inputs, and the floor guards a rounding to <= 0.
-    s = Map(h, ApplyG(u), [](double a, double b) { return std::max(a - b, 1e-300); });
-    simulate(u, x);
+    s = Map(s, ds, [&](double a, double b) { return a + alpha * b; });
+    simulate(u, x0, x);
   }
   if (it == max_iterations && res.status == 0) res.status = 1;
+  if (res.status != 0 && best.u.size() == N) {
+    u = best.u;
+    simulate(u, x0, x);
+    res.kkt = best.kkt;
+    res.complementarity = best.complementarity;
+  }
   res.iterations = it;
   res.u = u;
   res.x = x;

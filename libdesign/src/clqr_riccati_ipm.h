@@ -10,10 +10,17 @@ struct RiccatiIpmResult {
   Eigen::VectorXd u;        ///< N inputs u_bar
   Eigen::MatrixXd x;        ///< (N + 1) x n states x_e(0..N) (rows), exact simulation of u
   int iterations = 0;
-  int status = 0;           ///< 0 converged, 1 iteration limit, 2 step length collapsed
+  /// 0 converged (kkt_tol and compl_tol met), 1 iteration limit, 2 step length collapsed or not
+  /// finite, 3 stalled: complementarity on target but the dual residual no longer shrinking (the
+  /// rounding level of W = lambda / s). For 1-3, u, x, kkt and complementarity are those of the
+  /// best iterate seen (smallest max(kkt / kkt_tol, complementarity / target)).
+  int status = 0;
   double kkt = 0.0;         ///< ||grad_u J + G^T lambda||_inf / max(1, ||grad_u J||_inf) (reduced gradient)
   double complementarity = 0.0;  ///< max_i s_i lambda_i
   double objective = 0.0;   ///< (28a)
+  /// true: kkt and complementarity are those of least-squares multipliers on the active set
+  /// (the interior point's own multipliers had not reached kkt_tol when u had converged).
+  bool polished = false;
   double time_ms = 0.0;
 };
 
@@ -25,7 +32,12 @@ struct RiccatiIpmResult {
 /// barrier couples consecutive inputs): O(N n^3) per iteration instead of a sparse LDL^T of the
 /// full KKT matrix. Preconditions (checked by SolveClqr): lo < 0 < hi, du > 0, r > 0, Q, Q_p >= 0.
 /// Stops when the relative reduced-gradient residual <= kkt_tol and max s_i lambda_i <=
-/// compl_tol max(1, |J|); a non-finite or vanishing step ends with status 2 at the last iterate.
+/// compl_tol max(1, |J|); a non-finite or vanishing step ends with status 2, three iterations
+/// without a better iterate once complementarity is on target with status 3 (best iterate).
+/// The slacks are iterated (primal residual G u + s - h in the step), and the slew coupling is
+/// eliminated in a cancellation-free form (see factor()); once complementarity is on target and
+/// the interior point's multipliers lag, least-squares multipliers on the active set certify u
+/// (polished = true).
 RiccatiIpmResult SolveClqrRiccatiIpm(const Eigen::MatrixXd& A, const Eigen::VectorXd& B, const Eigen::MatrixXd& Q,
                                      double r, const Eigen::MatrixXd& Q_p, const Eigen::VectorXd& x0, int N,
                                      double lo, double hi, double du, double kkt_tol, double compl_tol,

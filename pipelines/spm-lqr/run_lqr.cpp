@@ -394,7 +394,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
                      {"u_ss_v", sol.u_ss}, {"cost", sol.cost}, {"complementarity", sol.complementarity},
                      {"max_box_violation_v", sol.max_box_violation}, {"max_slew_violation_v", sol.max_slew_violation},
                      {"dynamics_residual", sol.dynamics_residual}, {"num_box_active", sol.num_box_active},
-                     {"num_slew_active", sol.num_slew_active}});
+                     {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished}});
     if (clqr_spec.cross_check) {
       design::ClqrOptions other = clqr_options;
       other.formulation = clqr_spec.formulation == "riccati" ? "sparse" : "riccati";
@@ -402,6 +402,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
       moves.back()["cross_check"] = {
           {"formulation", other.formulation}, {"status", design::ToString(alt.status)},
           {"iterations", alt.iterations}, {"solve_time_ms", alt.solve_time_ms},
+          {"kkt_residual", alt.kkt_residual}, {"multipliers_polished", alt.multipliers_polished},
           {"max_abs_u_diff_v", alt.u_bar.size() == sol.u_bar.size() ? (alt.u_bar - sol.u_bar).lpNorm<Eigen::Infinity>() : kNan},
           {"cost_rel_diff", std::abs(alt.cost - sol.cost) / std::max(1.0, std::abs(sol.cost))}};
     }

@@ -11,6 +11,7 @@
 #include "spm/design/clqr.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
+#include "clqr_stored_move.h"
 #include "test_plants.h"
 
 namespace {
@@ -76,6 +77,29 @@ void BM_ClqrDenseN400(benchmark::State& state) { RunClqr(state, "dense"); }
 // solved by a Riccati recursion on [x_k; u_{k-1}] (O(N n^3) per iteration).
 void BM_ClqrRiccatiN400(benchmark::State& state) { RunClqr(state, "riccati"); }
 
+// The afm_clqr study's own problem: move 1 of the identified model with the inverse-LQR weights
+// (tests/design/data/clqr_afm_move1_zero118hz.txt; 12 states, N = 400, 71 active slews).
+void RunStudyMove(benchmark::State& state, const char* formulation) {
+  auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
+  opt.formulation = formulation;
+  int iterations = 0, active = 0;
+  bool ok = true;
+  for (auto _ : state) {
+    const auto sol = spm::design::SolveClqr(pb, opt);
+    iterations = sol.iterations;
+    active = sol.num_slew_active;
+    ok = ok && sol.Ok();
+    benchmark::DoNotOptimize(sol.u_bar.data());
+  }
+  state.counters["ipopt_iterations"] = iterations;
+  state.counters["active_slews"] = active;
+  state.counters["ok"] = ok ? 1 : 0;
+}
+void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "riccati"); }
+void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "sparse"); }
+
+BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClqrSparseAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrRiccatiN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrDenseN400)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "clqr_stored_move.h"
 #include "compare_matrices.h"
 #include "spm/design/clqr.h"
 #include "spm/design/riccati.h"
@@ -129,6 +130,29 @@ TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithActiveBoxAndSlewLimits) 
   EXPECT_LT(ipm.kkt_residual, kKktTol);
   EXPECT_LE(ipm.max_slew_violation, kKktTol);
   EXPECT_LE(ipm.max_box_violation, kKktTol);
+}
+
+// Two moves of the afm_clqr study (identified 12-state G_1, inverse-LQR Q, r = 1, Q_p from the
+// DARE, N = 400) on which the interior point once stopped with a collapsed step: real zero at
+// 118 Hz with slew limit 0.00683 V/sample (move 1) and 130 Hz with 0.01115 V/sample (move 2),
+// from the study's real-zero scan (studies/afm_clqr/README.md); loader in clqr_stored_move.h.
+TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
+  for (const char* file : {"clqr_afm_move1_zero118hz.txt", "clqr_afm_move2_zero130hz.txt"}) {
+    auto [pb, opt] = spm::test::LoadStoredClqrMove(file);
+    const auto sparse = SolveClqr(pb, opt);
+    opt.formulation = "riccati";
+    const auto ipm = SolveClqr(pb, opt);
+    ASSERT_TRUE(sparse.Ok()) << file << ": " << sparse.message;
+    ASSERT_TRUE(ipm.Ok()) << file << ": " << ipm.message;
+    std::cout << file << ": riccati " << ipm.iterations << " iterations, KKT " << ipm.kkt_residual << ", "
+              << ipm.num_slew_active << " slews active\n";
+    EXPECT_GT(ipm.num_slew_active, 0) << file;
+    EXPECT_LT(ipm.kkt_residual, kKktTol) << file;
+    EXPECT_LE(ipm.max_slew_violation, kKktTol) << file;
+    EXPECT_LE(ipm.max_box_violation, kKktTol) << file;
+    EXPECT_TRUE(spm::test::CompareMatrices(ipm.u_bar, sparse.u_bar, kAgreementTol)) << file;
+    EXPECT_NEAR(ipm.cost, sparse.cost, kAgreementTol * std::abs(sparse.cost)) << file;
+  }
 }
 
 TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {

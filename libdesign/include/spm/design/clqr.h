@@ -76,7 +76,7 @@ const char* ToString(ClqrStatus status);
 struct ClqrSolution {
   ClqrStatus status = ClqrStatus::kSuccess;
   std::string message;           ///< reason when status != kSuccess (names setpoint, u_ss, limit)
-  int solver_return_code = 0;    ///< Ipopt::ApplicationReturnStatus (0 = Solve_Succeeded); riccati: 0 converged, 1 iteration limit, 2 step collapsed
+  int solver_return_code = 0;    ///< Ipopt::ApplicationReturnStatus (0 = Solve_Succeeded); riccati: 0 converged, 1 iteration limit, 2 step collapsed, 3 stalled at the rounding level (best iterate, accepted when the checks pass)
   int iterations = 0;            ///< Ipopt / interior-point iterations
   std::string formulation;       ///< "sparse", "dense" or "riccati"
   double y_ref = 0.0;            ///< setpoint
@@ -89,6 +89,9 @@ struct ClqrSolution {
   double cost = 0.0;             ///< (28a)
   double kkt_residual = 0.0;     ///< ||grad f + J^T lambda - z_L + z_U||_inf / max(1, ||grad f||_inf)
   double complementarity = 0.0;  ///< max |multiplier * slack| over the inequalities
+  /// riccati: kkt_residual and complementarity are those of least-squares multipliers on the
+  /// active set (the interior point's own had not reached the tolerance when u had converged)
+  bool multipliers_polished = false;
   double max_box_violation = 0.0;   ///< max violation of (28d) (V)
   double max_slew_violation = 0.0;  ///< max violation of (28e) (V)
   double dynamics_residual = 0.0;   ///< max |x_e(k+1) - A x_e(k) - B u_bar(k)|
