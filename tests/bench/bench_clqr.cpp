@@ -1,5 +1,6 @@
-// One N = 400 constrained-LQR solve (Braker & Pao (28)) on a 12-state lightly damped G_1 at
-// 25 kHz: Ipopt sparse (states as variables) vs Ipopt dense (condensed (29)-(30)) vs the
+// One N = 400 constrained-LQR solve (Braker & Pao (28)): the afm_clqr study's own move (stored
+// problem, tests/design/data/) and a synthetic 12-state lightly damped G_1 at 25 kHz, by Ipopt
+// sparse (states as variables), Ipopt dense (condensed (29)-(30), synthetic only) and the
 // structured Riccati interior-point method. Target: < 50 ms median (met by "riccati"; Ipopt
 // spends ~18 ms per iteration in MUMPS). Counters: solver iterations (all paths, counter name
 // kept), active slew constraints.
@@ -51,12 +52,8 @@ spm::design::ClqrProblem BenchProblem() {
   return pb;
 }
 
-void RunClqr(benchmark::State& state, const char* formulation) {
-  const auto pb = BenchProblem();
-  spm::design::ClqrOptions opt;
-  opt.horizon = 400;
-  opt.slew_max_v_per_sample = 0.05;
-  opt.formulation = formulation;
+// Solves (pb, opt) in every iteration; counters: iterations, active slews, all solves Ok.
+void RunClqr(benchmark::State& state, const spm::design::ClqrProblem& pb, const spm::design::ClqrOptions& opt) {
   int iterations = 0, active = 0;
   bool ok = true;
   for (auto _ : state) {
@@ -71,29 +68,23 @@ void RunClqr(benchmark::State& state, const char* formulation) {
   state.counters["ok"] = ok ? 1 : 0;
 }
 
-void BM_ClqrSparseN400(benchmark::State& state) { RunClqr(state, "sparse"); }
-void BM_ClqrDenseN400(benchmark::State& state) { RunClqr(state, "dense"); }
-// Structured alternative (no Ipopt): Mehrotra interior point, each Newton system an LQ problem
-// solved by a Riccati recursion on [x_k; u_{k-1}] (O(N n^3) per iteration).
-void BM_ClqrRiccatiN400(benchmark::State& state) { RunClqr(state, "riccati"); }
+void RunSynthetic(benchmark::State& state, const char* formulation) {
+  spm::design::ClqrOptions opt;
+  opt.horizon = 400;
+  opt.slew_max_v_per_sample = 0.05;
+  opt.formulation = formulation;
+  RunClqr(state, BenchProblem(), opt);
+}
+void BM_ClqrSparseN400(benchmark::State& state) { RunSynthetic(state, "sparse"); }
+void BM_ClqrDenseN400(benchmark::State& state) { RunSynthetic(state, "dense"); }
+void BM_ClqrRiccatiN400(benchmark::State& state) { RunSynthetic(state, "riccati"); }
 
 // The afm_clqr study's own problem: move 1 of the identified model with the inverse-LQR weights
 // (tests/design/data/clqr_afm_move1_zero118hz.txt; 12 states, N = 400, 71 active slews).
 void RunStudyMove(benchmark::State& state, const char* formulation) {
   auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
   opt.formulation = formulation;
-  int iterations = 0, active = 0;
-  bool ok = true;
-  for (auto _ : state) {
-    const auto sol = spm::design::SolveClqr(pb, opt);
-    iterations = sol.iterations;
-    active = sol.num_slew_active;
-    ok = ok && sol.Ok();
-    benchmark::DoNotOptimize(sol.u_bar.data());
-  }
-  state.counters["ipopt_iterations"] = iterations;
-  state.counters["active_slews"] = active;
-  state.counters["ok"] = ok ? 1 : 0;
+  RunClqr(state, pb, opt);
 }
 void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "riccati"); }
 void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "sparse"); }
