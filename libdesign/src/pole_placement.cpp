@@ -10,10 +10,15 @@
 
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/observability.h"
 
 namespace spm::design {
 
 namespace {
+
+// Relative rank tolerance of the controllability (PBH) check on the balanced pair, as
+// sim::UnobservableModes reads it: sigma_min([A - lambda I, b]) <= tol max(1, ||[A b]||_F).
+constexpr double kPlacementPbhTol = 1e-11;
 
 using Complex = std::complex<double>;
 using Eigen::MatrixXd;
@@ -175,18 +180,8 @@ PolePlacementResult PlacePoles(const Eigen::MatrixXd& A, const Eigen::MatrixXd& 
   VectorXd bb = B.col(0);
   const VectorXd dbal = Balance(Ab, bb);
   // Controllability (PBH) at every eigenvalue of A.
-  {
-    const double scale = std::max(1.0, std::sqrt(Ab.squaredNorm() + bb.squaredNorm()));
-    Eigen::EigenSolver<MatrixXd> es(Ab, false);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Complex lambda = es.eigenvalues()(i);
-      Eigen::MatrixXcd M(n, n + 1);
-      M << Ab.cast<Complex>() - lambda * Eigen::MatrixXcd::Identity(n, n), bb.cast<Complex>();
-      Eigen::JacobiSVD<Eigen::MatrixXcd> svd(M);
-      if (svd.singularValues()(n - 1) <= 1e-11 * scale) {
-        throw InputError("(A, B) not controllable (PBH test)", "PlacePoles(A, B)", "mode " + Fmt(lambda));
-      }
-    }
+  if (const auto modes = sim::UncontrollableModes(Ab, bb, kPlacementPbhTol); !modes.empty()) {
+    throw InputError("(A, B) not controllable (PBH test)", "PlacePoles(A, B)", "mode " + Fmt(modes.front().lambda));
   }
   PolePlacementResult res;
   const Eigen::RowVectorXd K_bal = Deflate(Ab, bb, blocks, 0);

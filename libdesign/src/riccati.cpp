@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "spm/sim/errors.h"
+#include "spm/sim/observability.h"
 
 namespace spm::design {
 
@@ -179,30 +180,19 @@ void CheckPbh(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::M
 
 bool PbhFullRank(const Eigen::MatrixXd& A, const Eigen::MatrixXd& E, bool right, bool discrete,
                  const RiccatiOptions& options, sim::Complex* bad) {
-  const auto n = A.rows();
-  const double scale = std::max(1.0, std::sqrt(A.squaredNorm() + E.squaredNorm()));
-  for (const auto& lambda : SortedEigenvalues(A)) {
-    const bool critical = discrete ? std::abs(lambda) >= 1.0 - options.stability_margin
-                                   : lambda.real() >= -options.stability_margin;
+  // right: [A - lambda I, E] (stabilizability), else [A - lambda I; E] (detectability); only the
+  // modes on or beyond the stability boundary (within stability_margin) matter.
+  const auto modes = right ? sim::UncontrollableModes(A, E, options.pbh_tol) : sim::UnobservableModes(A, E, options.pbh_tol);
+  bool full_rank = true;
+  for (const auto& m : modes) {
+    const bool critical = discrete ? std::abs(m.lambda) >= 1.0 - options.stability_margin
+                                   : m.lambda.real() >= -options.stability_margin;
     if (!critical) continue;
-    Eigen::MatrixXcd Al = A.cast<Complex>();
-    Al.diagonal().array() -= lambda;
-    Eigen::MatrixXcd M;
-    if (right) {
-      M.resize(n, n + E.cols());
-      M << Al, E.cast<Complex>();
-    } else {
-      M.resize(n + E.rows(), n);
-      M << Al, E.cast<Complex>();
-    }
-    Eigen::JacobiSVD<Eigen::MatrixXcd> svd(M);
-    const double smin = svd.singularValues()(n - 1);
-    if (smin <= options.pbh_tol * scale) {
-      if (bad) *bad = lambda;
-      return false;
-    }
+    // Report the one with the smallest real part, as in the order of SortedEigenvalues.
+    if (bad && (full_rank || m.lambda.real() < bad->real())) *bad = m.lambda;
+    full_rank = false;
   }
-  return true;
+  return full_rank;
 }
 
 RiccatiResult Finish(RiccatiResult res, const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,

@@ -28,7 +28,8 @@ struct ActuatorSpec {
   }
 };
 
-/// [ident]: the simulated swept-sine experiment on the surrogate and ERA (Sec. II-B).
+/// [ident]: the simulated swept-sine experiment on the surrogate and ERA (Sec. II-B), or a given
+/// model in its place (model_file).
 struct IdentSpec {
   double freq_min_hz = 10.0;      ///< lowest excitation frequency, Hz, > 0 (paper: 10 Hz)
   double freq_max_hz = 12000.0;   ///< highest excitation frequency, Hz, below Nyquist (12.5 kHz)
@@ -42,6 +43,15 @@ struct IdentSpec {
   int order = 12;                 ///< n_s of ERA (paper: 12), >= 1
   int hankel_size = 200;          ///< block rows = block columns of the Hankel matrix, >= order
   bool refine = true;             ///< refine ERA's model by least squares on the measured FRF
+  /// G_1 from this model JSON file instead of the experiment and ERA ("" = identify). A path
+  /// relative to the config file's folder (also when given by --set). The file holds G_1 = {A, B,
+  /// C, 0} of eq. (3) (discrete at surrogate.sample_time_s, SISO, D = 0) with input_delay_samples
+  /// 0 or surrogate.delay_samples: n_d is always the surrogate's. The other [ident] keys are then
+  /// unused except freq_min_hz/freq_max_hz (grid of the model-versus-truth Bode comparison).
+  std::string model_file;
+  /// Key of the model inside model_file when that is a results.json (spm-lqr and spm-ident write
+  /// G_1 as "model_g1"); "" = the file is the model object of the conventions itself.
+  std::string model_key = "model_g1";
 
   template <class V>
   void VisitFields(V&& v) {
@@ -57,6 +67,8 @@ struct IdentSpec {
     v("order", order, "", "ERA model order n_s, >= 1");
     v("hankel_size", hankel_size, "", "block rows and columns of the ERA Hankel matrix, >= order");
     v("refine", refine, "", "refine the ERA model on the measured FRF");
+    v("model_file", model_file, "", "G_1 from this model JSON file instead of identifying it (\"\" = identify)");
+    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
   }
   void Validate() const {
     Require(freq_min_hz > 0.0, "IdentSpec::freq_min_hz", freq_min_hz, "freq_min_hz > 0");
@@ -74,7 +86,7 @@ struct ClqrSpec {
   std::vector<double> setpoints_um = {7.0, -7.0};  ///< sequence visited from rest at 0 (eq. (23)), um
   int samples_per_setpoint = 800;                ///< samples spent on each setpoint (Sec. III-C, V), >= horizon
   std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
-  bool cross_check = true;                       ///< also solve each move with the riccati path and report the difference
+  bool cross_check = true;                       ///< also solve each move by the other path (riccati <-> sparse Ipopt) and report the difference
 
   template <class V>
   void VisitFields(V&& v) {
@@ -82,7 +94,7 @@ struct ClqrSpec {
     v("setpoints_um", setpoints_um, "um", "setpoints visited in order from rest at 0");
     v("samples_per_setpoint", samples_per_setpoint, "", "samples spent on each setpoint, >= horizon");
     v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
-    v("cross_check", cross_check, "", "solve each move with the riccati path too and report the difference");
+    v("cross_check", cross_check, "", "solve each move by the other path too (riccati <-> sparse) and report the difference");
   }
   void Validate() const {
     Require(horizon > 0, "ClqrSpec::horizon", horizon, "horizon > 0");

@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 
+#include "given_model.h"
 #include "lqr_specs.h"
 #include "spm/design/afm_surrogate.h"
 #include "spm/design/clqr.h"
@@ -51,7 +53,8 @@ Json FieldsToJson(Options options) {
   return j;
 }
 
-/// The identified model: swept sines on the truth, FRF estimate, delay removal, ERA, refinement.
+/// G_1 and G_2 of the design: identified (swept sines on the truth, FRF estimate, delay removal,
+/// ERA, refinement) or given (ident.model_file; then frf is empty and era_order 0).
 struct Identified {
   ident::FrfData frf;
   sim::StateSpace g1;  ///< with input_delay_samples = n_d
@@ -100,6 +103,14 @@ Identified Identify(const sim::StateSpace& truth, const IdentSpec& spec) {
   id.g1.D.setZero();  // G_1 = {A, B, C, 0} (eq. (21))
   id.g1.input_delay_samples = d.delay_samples;
   id.g2 = sim::AppendDelayStates(id.g1);
+  return id;
+}
+
+/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended.
+Identified FromGivenModel(const sim::StateSpace& g1) {
+  Identified id;
+  id.g1 = g1;
+  id.g2 = sim::AppendDelayStates(g1);
   return id;
 }
 
@@ -175,6 +186,19 @@ void RunLqr(const pipeline::CommonOptions& options) {
   config.CheckAllConsumed();
   Require(std::abs(recipe.sample_time_s - surrogate.sample_time_s) <= 1e-12 * surrogate.sample_time_s,
           config.Where("place.sample_time_s"), recipe.sample_time_s, "equal to surrogate.sample_time_s");
+  // The observer DARE is not preceded by the library's PBH pre-check (for the stable G_1 of an
+  // identification it tests no mode and changes no number): a given model's unobservable mode on
+  // or outside the unit circle reaches the DARE, which reports "no stabilizing solution" (exit 1);
+  // those strictly inside are rejected on entry by ReadGivenG1 (exit 2). See given_model.h.
+  observer_options.riccati.check_pbh = false;
+  // A given G_1 (ident.model_file) is read and checked on entry, before the calibration runs.
+  const bool given = !ident_spec.model_file.empty();
+  const std::string model_where = given ? config.Where("ident.model_file") : "";
+  std::optional<sim::StateSpace> given_g1;
+  if (given) {
+    given_g1 = ReadGivenG1(config, ident_spec, surrogate.sample_time_s, surrogate.delay_samples,
+                           observer_options.riccati.pbh_tol, observer_options.riccati.boundary_tol);
+  }
 
   pipeline::Progress progress("spm-lqr", "afm_clqr pipeline", 7, options.quiet);
   Json results = pipeline::StartResults("spm-lqr run", config.Resolved());
@@ -187,14 +211,16 @@ void RunLqr(const pipeline::CommonOptions& options) {
   const auto actuator = design::MakeActuatorChain(actuator_spec.u_max_v, actuator_spec.slew_max_v_per_sample);
   progress.Update(1);
 
-  // 2. Identification.
-  const Identified id = Identify(truth, ident_spec);
+  // 2. Identification, or the given G_1 (the truth still plays "experiment").
+  const Identified id = given ? FromGivenModel(*given_g1) : Identify(truth, ident_spec);
   const sim::StateSpace& g1 = id.g1;
   const sim::StateSpace& g2 = id.g2;
   const int n_s = g1.NumStates(), n_d = g1.input_delay_samples;
   results["model_g1"] = pipeline::ModelToJson(g1);
   results["model_g2"] = pipeline::ModelToJson(g2);
-  results["ident"] = {{"era_order", id.era_order}, {"delay_samples", n_d}, {"refine_status", id.refine_status},
+  results["ident"] = {{"source", given ? "model_file" : "identified"},
+                      {"era_order", given ? Json(nullptr) : Json(id.era_order)},
+                      {"delay_samples", n_d}, {"refine_status", id.refine_status},
                       {"poles_g1", pipeline::ComplexListToJson(sim::Poles(g1))},
                       {"zeros_g1", pipeline::ComplexListToJson(sim::TransmissionZerosQz(g1))},
                       {"poles_truth", pipeline::ComplexListToJson(sim::Poles(truth))}};
@@ -213,7 +239,13 @@ void RunLqr(const pipeline::CommonOptions& options) {
       if (f(i) <= 5000.0) max_rel = std::max(max_rel, std::abs(gi(i) - gt(i)) / std::abs(gt(i)));
     }
     results["ident"]["max_rel_frf_error_to_5khz"] = max_rel;
+    if (given) {
+      results["ident"]["model_file"] = config.ResolvePath(ident_spec.model_file).string();
+      results["ident"]["model_key"] = ident_spec.model_key;
+    }
     out.AddCsv("bode_ident_vs_truth.csv", bode);
+  }
+  if (!given) {  // the measured FRF of the experiment (none for a given model)
     pipeline::CsvTable meas{{"freq_hz", "mag_db", "phase_deg"}, std::vector<std::vector<double>>(3)};
     const VectorXd pm = sim::UnwrappedPhaseDeg(id.frf.response);
     for (Eigen::Index i = 0; i < id.frf.freq_hz.size(); ++i) {
@@ -226,7 +258,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
   // Feasibility of every setpoint (u_ss within the saturation) before the design: an infeasible
   // QP of (28) in Sec. IV (exit 1, nothing written).
   for (size_t i = 0; i < clqr_spec.setpoints_um.size(); ++i) {
-    const double y = clqr_spec.setpoints_um[i], u_ss = design::SteadyStateOf(g1, y).u_ss_v;
+    const double y = clqr_spec.setpoints_um[i];
+    const double u_ss =
+        BlamingGivenModel(model_where, "steady state of G_1", [&] { return design::SteadyStateOf(g1, y); }).u_ss_v;
     if (std::abs(u_ss) > actuator_spec.u_max_v) {
       throw NumericalError("infeasible QP: setpoint needs a steady-state input beyond the saturation",
                            config.Where("clqr.setpoints_um") + "[" + std::to_string(i) + "]",
@@ -238,8 +272,11 @@ void RunLqr(const pipeline::CommonOptions& options) {
 
   // 3. Integral augmentation (8)-(12), III-B recipe, robust placement.
   const sim::StateSpace g3 = design::IntegralAugment(g2);
-  const auto recipe_poles = design::BrakerPaoPoleRecipe(g1, recipe);
-  const design::PolePlacementResult place = design::PlacePoles(g3.A, g3.B, design::RecipePoles(recipe_poles));
+  const auto recipe_poles =
+      BlamingGivenModel(model_where, "III-B pole recipe on G_1", [&] { return design::BrakerPaoPoleRecipe(g1, recipe); });
+  const design::PolePlacementResult place =
+      BlamingGivenModel(model_where, "III-B placement on (Phi_aug, Gamma_aug) of G_3",
+                        [&] { return design::PlacePoles(g3.A, g3.B, design::RecipePoles(recipe_poles)); });
   {
     Json rp = Json::array();
     for (const auto& p : recipe_poles) {
@@ -265,7 +302,8 @@ void RunLqr(const pipeline::CommonOptions& options) {
   }
 
   // Observer (Sec. III-B) and the estimator check (Sec. III-A).
-  const design::ObserverDesign obs = design::DesignObserver(g1, observer_options);
+  const design::ObserverDesign obs = BlamingGivenModel(model_where, "observer: DARE of the dual of G_1",
+                                                       [&] { return design::DesignObserver(g1, observer_options); });
   {
     std::mt19937_64 rng(estimator_check.seed);
     std::normal_distribution<double> normal(0.0, 1.0);
@@ -318,9 +356,12 @@ void RunLqr(const pipeline::CommonOptions& options) {
   progress.Update(4);
 
   // 5. Inverse LQR (37)-(39) from K_lqr placed on G_1 with the real pole-zero cancellation (Fig. 7).
-  const sim::ComplexVector lqr_poles = design::LqrRecipePoles(g1, recipe);
-  const design::PolePlacementResult lqr_place = design::PlacePoles(g1.A, g1.B, lqr_poles);
-  const design::InverseLqrResult inv = design::InverseLqr(g1.A, g1.B, lqr_place.K, inverse_options);
+  const sim::ComplexVector lqr_poles =
+      BlamingGivenModel(model_where, "LQR pole recipe on G_1", [&] { return design::LqrRecipePoles(g1, recipe); });
+  const design::PolePlacementResult lqr_place =
+      BlamingGivenModel(model_where, "placement on (A, B) of G_1", [&] { return design::PlacePoles(g1.A, g1.B, lqr_poles); });
+  const design::InverseLqrResult inv = BlamingGivenModel(
+      model_where, "inverse LQR of K_lqr on G_1", [&] { return design::InverseLqr(g1.A, g1.B, lqr_place.K, inverse_options); });
   {
     // Fig. 7: poles of G_1 (kind 0), its zeros (1), the requested eig(A - B K_lqr) (2) and the
     // eigenvalues the found (Q, R) place (3).

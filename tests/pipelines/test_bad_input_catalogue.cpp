@@ -39,6 +39,8 @@ struct BadInput {
 #define IMAGE "{bin}/spm-image --config {src}/studies/stm_preview/image.toml --quiet"
 #define RC "{bin}/spm-rc --config {src}/studies/afm_rc/rc.toml --quiet"
 #define LQR "{bin}/spm-lqr run --config {src}/studies/afm_clqr/lqr.toml --quiet"
+// spm-lqr with G_1 given as the model object {dir}/g1.json (ident.model_file, no results key).
+#define LQR_MODEL LQR " --set ident.model_file={dir}/g1.json --set 'ident.model_key=\"\"'"
 #define AFM_IMAGE "{bin}/spm-image afm --config {src}/studies/afm_rc/image.toml --quiet --set 'afm_image.controllers=[\"pid\"]'"
 #define AFM_HEADER "t_s,x_ref_um,x_pid_um\n"
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
@@ -53,6 +55,13 @@ std::string TruncatedMat() {
   file += std::string("\x0f\x00\x00\x00\x00\x10\x00\x00", 8);  // type 15, 4096 bytes
   file += std::string("\x78\x9c\x00\x00\x00\x00\x00\x00", 8);
   return file;
+}
+
+// A model object of the conventions (G_1 for ident.model_file), by default at the 25 kHz of the
+// afm_clqr surrogate and without feedthrough.
+std::string ModelJson(const std::string& a, const std::string& b, const std::string& c,
+                      const std::string& d = "[[0.0]]", const std::string& ts_s = "4e-05") {
+  return "{\"a\": " + a + ", \"b\": " + b + ", \"c\": " + c + ", \"d\": " + d + ", \"ts_s\": " + ts_s + "}";
 }
 
 const std::vector<BadInput>& Catalogue() {
@@ -230,6 +239,40 @@ const std::vector<BadInput>& Catalogue() {
        LQR " --set 'clqr.setpoints_um=[7.0,150.0]'", {}, 1, "150"},
       {"ASaturationBelowTheSteadyStateInput", "limited the amplifier to 0.5 V, below u_ss of the 7 um setpoint",
        LQR " --set actuator.u_max_v=0.5", {}, 1, "clqr.setpoints_um[0]"},
+      // ---- spm-lqr with a given G_1 (ident.model_file) ----
+      {"AMissingModelFile", "named an ident.model_file that does not exist", LQR " --set ident.model_file={dir}/nope.json",
+       {}, 2, "cannot read model file, --set ident.model_file"},
+      {"AMalformedModelFile", "gave a model file cut off in the middle of a matrix", LQR_MODEL,
+       {{"g1.json", "{\"a\": [[0.9]], \"b\": [[1.0]"}}, 2, "malformed JSON, --set ident.model_file"},
+      {"AResultsFileWithoutTheModelKey", "pointed ident.model_file at a model object but kept model_key = model_g1",
+       LQR " --set ident.model_file={dir}/g1.json", {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2,
+       "results file lacks the model, --set ident.model_file"},
+      {"AGivenModelAtAnotherSampleTime", "gave a model sampled at 1 kHz to the 25 kHz stage", LQR_MODEL,
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}}, 2,
+       "surrogate.sample_time_s = 4e-05 s, --set ident.model_file"},
+      {"AGivenModelWithTwoOutputs", "gave a model with two outputs to the single-axis stage", LQR_MODEL,
+       {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, 0.5]]", "[[1.0], [1.0]]", "[[1.0, 0.0], [0.0, 1.0]]", "[[0.0], [0.0]]")}},
+       2, "SISO model"},
+      {"AGivenModelWithFeedthrough", "gave a G_1 with D = 0.5 (eq. (3): G_1 = {A, B, C, 0})", LQR_MODEL,
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.5]]")}}, 2, "D = 0"},
+      {"AGivenModelWithAnotherDelay", "gave a G_1 with a 3-sample delay to the 9-sample stage", LQR_MODEL,
+       {{"g1.json", "{\"a\": [[0.9]], \"b\": [[1.0]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 4e-05, "
+                    "\"input_delay_samples\": 3}"}},
+       2, "0 or surrogate.delay_samples = 9"},
+      // diag(0.9, 0.5) with B = [1; 0]: the input does not reach the mode at 0.5, so neither does
+      // the III-B placement on (Phi_aug, Gamma_aug).
+      {"AnUncontrollableGivenModel", "gave a G_1 whose input does not reach the mode at z = 0.5", LQR_MODEL,
+       {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, 0.5]]", "[[1.0], [0.0]]", "[[1.0, 1.0]]")}}, 2,
+       "not controllable (PBH test), --set ident.model_file"},
+      // C = [1 0]: the stable mode at 0.5 is unseen (the DARE would still have a solution).
+      {"AnUnobservableGivenModel", "gave a G_1 whose output does not see the mode at z = 0.5", LQR_MODEL,
+       {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, 0.5]]", "[[1.0], [1.0]]", "[[1.0, 0.0]]")}}, 2,
+       "not observable (PBH test): the observer cannot estimate this mode, --set ident.model_file"},
+      // C = [1 0] on the mode at z = -1: on the unit circle, so the observer DARE of the dual has no
+      // stabilizing solution (a numerical failure, exit 1; z = 1 is rejected earlier: no steady state).
+      {"AGivenModelWithoutAStabilizingObserverDare", "gave a G_1 whose output does not see its mode at z = -1",
+       LQR_MODEL, {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, -1.0]]", "[[1.0], [1.0]]", "[[1.0, 0.0]]")}}, 1,
+       "ident.model_file (observer: DARE of the dual of G_1), no_stabilizing_solution"},
       {"AnLqrConfigWithoutThePaperTargets", "left the paper's targets out of [surrogate.calibration] (no default)",
        "{bin}/spm-lqr run --config {dir}/lqr.toml --quiet",
        {{"lqr.toml", "[surrogate.calibration]\nenabled = true\n"}}, 2, "surrogate.calibration.target_settling_s, nan"},

@@ -222,7 +222,9 @@ TEST_F(SpmLqr, PoleZeroKindCsvsHoldThePolesAndNoFarValues) {
     const auto cols = ReadCsv(*scratch_ / "out" / ("pole_zero_lqr_k" + std::to_string(k) + ".csv"));
     const auto& re = cols.at("re");
     const auto& im = cols.at("im");
-    if (k == 0) EXPECT_EQ(re.size(), 12u);
+    if (k == 0) {
+      EXPECT_EQ(re.size(), 12u);
+    }
     for (size_t i = 0; i < re.size(); ++i) EXPECT_LE(std::hypot(re[i], im[i]), 1.5);
   }
 }
@@ -278,6 +280,30 @@ TEST_F(SpmLqr, TheSlewThresholdLiesInTheSweepRange) {
     }
   }
   EXPECT_DOUBLE_EQ(first, a);
+}
+
+// ident.model_file: the model_g1 of the suite's run given back skips the experiment and ERA and
+// designs the same controller (a JSON round trip of %.17g numbers is exact; 1e-12 leaves room for
+// nothing but the last bits) and the same observer; the model-versus-truth comparison is kept.
+TEST_F(SpmLqr, TheModelG1OfAPreviousRunGivenAsModelFileReproducesItsPlacement) {
+  constexpr double kSameModelTol = 1e-12;
+  const auto out = *scratch_ / "given";
+  const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
+                                " --quiet --set estimator_check.samples=5000 --set sweep.step_inc_um=0.5"
+                                " --set ident.model_file=" + (*scratch_ / "out" / "results.json").string() +
+                                " --out " + out.string(),
+                            *scratch_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(ReadText(out / "results.json"));
+  EXPECT_EQ(j["ident"]["source"], "model_file");
+  EXPECT_EQ(J()["ident"]["source"], "identified");
+  EXPECT_EQ(j["ident"]["delay_samples"], 9);
+  EXPECT_TRUE(CompareMatrices(M(j["place"]["k"]), M(J()["place"]["k"]), kSameModelTol));
+  EXPECT_TRUE(CompareMatrices(V(j["observer"]["l1"]), V(J()["observer"]["l1"]), kSameModelTol));
+  EXPECT_NEAR(j["ident"]["max_rel_frf_error_to_5khz"].get<double>(),
+              J()["ident"]["max_rel_frf_error_to_5khz"].get<double>(), kSameModelTol);
+  EXPECT_TRUE(std::filesystem::exists(out / "bode_ident_vs_truth.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frf_measured.csv")) << "no measurement without the experiment";
 }
 
 TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {

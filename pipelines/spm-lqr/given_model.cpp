@@ -1,0 +1,53 @@
+#include "given_model.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "spm/pipeline/json_io.h"
+#include "spm/sim/observability.h"
+
+namespace spm::lqr_stage {
+
+namespace {
+
+/// "z = 0.5+0i (|z| = 0.5, 2758.1 Hz)": a discrete mode with its natural frequency |ln z| / (2 pi ts).
+std::string DescribeMode(sim::Complex z, double ts_s) {
+  return fmt::format("z = {:.9g}{:+.9g}i (|z| = {:.9g}, {:.6g} Hz)", z.real(), z.imag(), std::abs(z),
+                     std::abs(std::log(z)) / (2.0 * std::numbers::pi * ts_s));
+}
+
+}  // namespace
+
+sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s,
+                            int delay_samples, double pbh_tol, double boundary_tol) {
+  const std::string key_where = config.Where("ident.model_file");
+  const std::string path = config.ResolvePath(spec.model_file).string();
+  sim::StateSpace g1;
+  try {
+    g1 = pipeline::ReadModelFile(path, spec.model_key);
+  } catch (const InputError& e) {
+    throw e.WithWhere(key_where + " (" + e.Where() + ")");
+  }
+  const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
+  auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
+  Require(std::abs(g1.ts_s - sample_time_s) <= 1e-12 * sample_time_s, where("ts_s"), g1.ts_s,
+          fmt::format("discrete model at surrogate.sample_time_s = {:g} s", sample_time_s));
+  Require(g1.NumInputs() == 1 && g1.NumOutputs() == 1, where("b, c"),
+          fmt::format("{} inputs, {} outputs", g1.NumInputs(), g1.NumOutputs()), "SISO model");
+  Require(g1.NumStates() >= 1, where("a"), g1.NumStates(), "at least one state");
+  Require(g1.D(0, 0) == 0.0, where("d"), g1.D(0, 0), "D = 0 (G_1 = {A, B, C, 0}, eq. (3))");
+  Require(g1.input_delay_samples == 0 || g1.input_delay_samples == delay_samples, where("input_delay_samples"),
+          g1.input_delay_samples, "0 or surrogate.delay_samples = " + std::to_string(delay_samples));
+  g1.input_delay_samples = delay_samples;
+  for (const auto& mode : sim::UnobservableModes(g1.A, g1.C, pbh_tol)) {
+    // Modes on or outside the unit circle: the observer DARE reports them (no stabilizing solution).
+    if (std::abs(mode.lambda) >= 1.0 - boundary_tol) continue;
+    throw InputError("(A, C) not observable (PBH test): the observer cannot estimate this mode", where("a, c"),
+                     DescribeMode(mode.lambda, g1.ts_s));
+  }
+  return g1;
+}
+
+}  // namespace spm::lqr_stage

@@ -1,0 +1,54 @@
+#pragma once
+// G_1 given by a model file (`ident.model_file`) in place of the simulated identification: the
+// reading with the checks of eq. (3)'s assumptions, and the errors of later design steps that
+// name `ident.model_file` (the stage's input that broke them).
+//
+// Which failure of a given model is reported where (README "Troubleshooting"):
+//  - on entry, exit 2: unreadable or malformed file, wrong sample time, not SISO, D != 0, a delay
+//    other than 0 or surrogate.delay_samples, an unobservable mode strictly inside the unit
+//    circle (PBH test; the observer DARE would still have a stabilizing solution, eq. (13) would
+//    just not see that mode);
+//  - at the III-B placement, exit 2: (Phi_aug, Gamma_aug) of G_3 not controllable (PBH test of
+//    design::PlacePoles);
+//  - at the observer, exit 1: an unobservable mode on or outside the unit circle (within
+//    RiccatiOptions::boundary_tol of it or beyond), for which the DARE of the dual problem has no
+//    stabilizing solution; the DARE reports it with its own status (no_stabilizing_solution).
+//    A pole at z = 1 is rejected before, by the steady-state computation (exit 2).
+#include <string>
+#include <utility>
+
+#include "lqr_specs.h"
+#include "spm/pipeline/config.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/state_space.h"
+
+namespace spm::lqr_stage {
+
+/// Reads G_1 from `spec.model_file` (resolved by Config::ResolvePath against the config file's
+/// folder), key `spec.model_key` ("" = the file is the model object), and checks it on entry:
+/// discrete with ts_s = sample_time_s (1e-12 relative), SISO, D = 0 (G_1 = {A, B, C, 0},
+/// eq. (3)), input_delay_samples 0 or delay_samples, and every mode with |z| < 1 - boundary_tol
+/// observable through C (sim::UnobservableModes with pbh_tol). Returns G_1 with
+/// input_delay_samples = delay_samples (n_d of the surrogate, whatever the file said).
+/// Preconditions: spec.model_file non-empty. Throws InputError with where
+/// "<config key ident.model_file> (<file and field>)" and the offending value.
+sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s,
+                            int delay_samples, double pbh_tol, double boundary_tol);
+
+/// Runs the design step `step` (a callable) on G_1 and returns its result. When G_1 is a given
+/// model (`model_where` = the config's place of ident.model_file; "" for an identified G_1), an
+/// InputError or NumericalError of the step is re-thrown with where "<model_where> (<label>)",
+/// what and value unchanged (same exit code), so that the one-line message names the model file.
+template <class Step>
+decltype(auto) BlamingGivenModel(const std::string& model_where, const std::string& label, Step&& step) {
+  if (model_where.empty()) return std::forward<Step>(step)();
+  try {
+    return std::forward<Step>(step)();
+  } catch (const InputError& e) {
+    throw e.WithWhere(model_where + " (" + label + ")");
+  } catch (const NumericalError& e) {
+    throw NumericalError(e.What(), model_where + " (" + label + ")", e.Value());
+  }
+}
+
+}  // namespace spm::lqr_stage
