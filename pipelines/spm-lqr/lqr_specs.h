@@ -84,7 +84,9 @@ struct IdentSpec {
 struct ClqrSpec {
   int horizon = 400;                             ///< N, samples (paper: 400), > 0
   std::vector<double> setpoints_um = {7.0, -7.0};  ///< sequence visited from rest at 0 (eq. (23)), um
-  int samples_per_setpoint = 800;                ///< samples spent on each setpoint (Sec. III-C, V), >= horizon
+  /// samples spent on each setpoint (Sec. III-C, V), >= 2; a horizon longer than this is cut
+  /// there (the next setpoint's trajectory starts; Sec. IV-B switching applies only when shorter)
+  int samples_per_setpoint = 800;
   std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
   bool cross_check = true;                       ///< also solve each move by the other path (riccati <-> sparse Ipopt) and report the difference
 
@@ -92,7 +94,7 @@ struct ClqrSpec {
   void VisitFields(V&& v) {
     v("horizon", horizon, "", "constrained-LQR horizon N in samples, > 0");
     v("setpoints_um", setpoints_um, "um", "setpoints visited in order from rest at 0");
-    v("samples_per_setpoint", samples_per_setpoint, "", "samples spent on each setpoint, >= horizon");
+    v("samples_per_setpoint", samples_per_setpoint, "", "samples spent on each setpoint, >= 2 (a longer horizon is cut there)");
     v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
     v("cross_check", cross_check, "", "solve each move by the other path too (riccati <-> sparse) and report the difference");
   }
@@ -100,8 +102,8 @@ struct ClqrSpec {
     Require(horizon > 0, "ClqrSpec::horizon", horizon, "horizon > 0");
     Require(!setpoints_um.empty(), "ClqrSpec::setpoints_um", setpoints_um.size(), "at least one setpoint");
     for (double s : setpoints_um) Require(std::isfinite(s), "ClqrSpec::setpoints_um", s, "finite setpoints");
-    Require(samples_per_setpoint >= horizon, "ClqrSpec::samples_per_setpoint", samples_per_setpoint,
-            "samples_per_setpoint >= horizon");
+    Require(samples_per_setpoint >= 2, "ClqrSpec::samples_per_setpoint", samples_per_setpoint,
+            "samples_per_setpoint >= 2");
     Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrSpec::formulation",
             formulation, "sparse, dense or riccati");
   }

@@ -155,6 +155,23 @@ TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
   }
 }
 
+// With Q_p the DARE solution, (28) over N samples equals the infinite-horizon constrained
+// problem once no constraint is active at the tail: a longer horizon then appends the
+// unconstrained LQR continuation and leaves the first N inputs as they were (Bellman's
+// principle with the exact cost-to-go). The study's move 1 settles well within 400 samples.
+TEST(Clqr, ALongerHorizonLeavesTheInputsUnchangedOnceTheTailIsUnconstrained) {
+  auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
+  opt.formulation = "riccati";
+  const auto short_horizon = SolveClqr(pb, opt);
+  opt.horizon = 700;
+  const auto long_horizon = SolveClqr(pb, opt);
+  ASSERT_TRUE(short_horizon.Ok()) << short_horizon.message;
+  ASSERT_TRUE(long_horizon.Ok()) << long_horizon.message;
+  const Eigen::Index n = short_horizon.u_bar.size();
+  EXPECT_TRUE(spm::test::CompareMatrices(long_horizon.u_bar.head(n), short_horizon.u_bar, kAgreementTol));
+  EXPECT_NEAR(long_horizon.cost, short_horizon.cost, kAgreementTol * short_horizon.cost);
+}
+
 TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {
   const auto g = SmallG1(0);
   auto pb = MakeProblem(g, 1.0);

@@ -306,10 +306,11 @@ TEST_F(SpmLqr, TheModelG1OfAPreviousRunGivenAsModelFileReproducesItsPlacement) {
   EXPECT_FALSE(std::filesystem::exists(out / "frf_measured.csv")) << "no measurement without the experiment";
 }
 
+// clqr.horizon = 900 > samples_per_setpoint = 800: the buffer is cut when the next setpoint comes.
 TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
   const auto scratch = FreshTempDir("lqr_overrides");
   const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
-                                " --quiet --set clqr.horizon=300 --set 'clqr.setpoints_um=[5.0,-3.0]'"
+                                " --quiet --set clqr.horizon=900 --set 'clqr.setpoints_um=[5.0,-3.0]'"
                                 " --set 'clqr.formulation=\"riccati\"' --set ident.noise_snr_db=50"
                                 " --set observer.q_scale=30 --set actuator.u_max_v=9.0"
                                 " --set actuator.slew_max_v_per_sample=0.02 --set estimator_check.samples=1000"
@@ -317,7 +318,7 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
                             scratch);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(ReadText(scratch / "out" / "results.json"));
-  EXPECT_EQ(j["config"]["clqr"]["horizon"], 300);
+  EXPECT_EQ(j["config"]["clqr"]["horizon"], 900);
   EXPECT_EQ(j["config"]["observer"]["q_scale"], 30.0);
   EXPECT_EQ(j["config"]["ident"]["noise_snr_db"], 50.0);
   const auto& moves = j["clqr"]["moves"];
