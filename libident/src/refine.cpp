@@ -49,7 +49,10 @@ const char* LmStatusName(int code) {
 
 // Residuals e_k = c_k G_1(z_k) - t_k, c_k = w_k e^{-j w_k ts n_d} / s_k, t_k = w_k G_k / s_k,
 // stacked [Re e; Im e]. Parameters: per pair (omega_n / omega_n0, zeta, Re R, Im R), per real
-// pole (p, r), then d when fitted.
+// pole (theta, r), then d when fitted. Stability-preserving where the start is stable: a pair's
+// zeta = (1 + tanh(phi)) / 2 in (0, 1), a real pole p = tanh(theta) in (-1, 1) (a free p was
+// seen to run off to z ~ 1e5 with a vanishing residue on a plant whose fast roll-off pole sits
+// near z = 0.06); an unstable start pole keeps the plain parameter.
 struct ModalFunctor {
   using Scalar = double;
   enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
@@ -59,6 +62,8 @@ struct ModalFunctor {
 
   Eigen::VectorXcd z, c, t;
   std::vector<double> wn0;
+  std::vector<char> bounded;       // per real pole: p = tanh(theta)
+  std::vector<char> bounded_pair;  // per pair: zeta = (1 + tanh(phi)) / 2
   int np = 0, nr = 0;
   bool fit_d = false;
   double d_fixed = 0.0, ts = 0.0;
@@ -71,12 +76,12 @@ struct ModalFunctor {
     int k = 0;
     for (int i = 0; i < np; ++i) {
       x(k++) = m.pairs[i].omega_n_rad_s / wn0[i];
-      x(k++) = m.pairs[i].zeta;
+      x(k++) = bounded_pair[i] ? std::atanh(2.0 * m.pairs[i].zeta - 1.0) : m.pairs[i].zeta;
       x(k++) = m.pairs[i].residue.real();
       x(k++) = m.pairs[i].residue.imag();
     }
     for (int i = 0; i < nr; ++i) {
-      x(k++) = m.reals[i].pole_z;
+      x(k++) = bounded[i] ? std::atanh(m.reals[i].pole_z) : m.reals[i].pole_z;
       x(k++) = m.reals[i].residue;
     }
     if (fit_d) x(k++) = m.d;
@@ -88,26 +93,45 @@ struct ModalFunctor {
     int k = 0;
     for (int i = 0; i < np; ++i) {
       m.pairs[i].omega_n_rad_s = x(k++) * wn0[i];
-      m.pairs[i].zeta = x(k++);
+      m.pairs[i].zeta = Zeta(x, i);
+      k++;
       const double rr = x(k++);
       m.pairs[i].residue = cd(rr, x(k++));
     }
     for (int i = 0; i < nr; ++i) {
-      m.reals[i].pole_z = x(k++);
+      m.reals[i].pole_z = RealPole(x, i);
+      k++;
       m.reals[i].residue = x(k++);
     }
     m.d = fit_d ? x(k++) : d_fixed;
     return m;
   }
 
-  // Pole lambda of pair i and its derivatives with respect to x = omega_n / omega_n0 and zeta.
+  // Real pole i and its derivative with respect to its parameter theta.
+  double RealPole(const Eigen::VectorXd& x, int i, double* dp_dtheta = nullptr) const {
+    const double theta = x(4 * np + 2 * i);
+    const double p = bounded[i] ? std::tanh(theta) : theta;
+    if (dp_dtheta) *dp_dtheta = bounded[i] ? 1.0 - p * p : 1.0;
+    return p;
+  }
+
+  // Damping of pair i and its derivative with respect to its parameter phi.
+  double Zeta(const Eigen::VectorXd& x, int i, double* dzeta_dphi = nullptr) const {
+    const double phi = x(4 * i + 1);
+    const double zeta = bounded_pair[i] ? 0.5 * (1.0 + std::tanh(phi)) : phi;
+    if (dzeta_dphi) *dzeta_dphi = bounded_pair[i] ? 2.0 * zeta * (1.0 - zeta) : 1.0;
+    return zeta;
+  }
+
+  // Pole lambda of pair i and its derivatives with respect to x = omega_n / omega_n0 and phi.
   void Pole(const Eigen::VectorXd& x, int i, cd& lam, cd& dl_dx, cd& dl_dz) const {
-    const double wn = x(4 * i) * wn0[i], zeta = x(4 * i + 1);
+    double dzeta = 1.0;
+    const double wn = x(4 * i) * wn0[i], zeta = Zeta(x, i, &dzeta);
     const double sq = std::sqrt(std::max(1.0 - zeta * zeta, 1e-12));
     const cd s = wn * cd(-zeta, sq);
     lam = std::exp(s * ts);
     dl_dx = ts * lam * (s / wn) * wn0[i];
-    dl_dz = ts * lam * wn * cd(-1.0, -zeta / sq);
+    dl_dz = ts * lam * wn * cd(-1.0, -zeta / sq) * dzeta;
   }
 
   int operator()(const Eigen::VectorXd& x, Eigen::VectorXd& fvec) const {
@@ -122,7 +146,7 @@ struct ModalFunctor {
         const cd R(x(4 * i + 2), x(4 * i + 3));
         g += R / (z(k) - lam[i]) + std::conj(R) / (z(k) - std::conj(lam[i]));
       }
-      for (int i = 0; i < nr; ++i) g += x(4 * np + 2 * i + 1) / (z(k) - x(4 * np + 2 * i));
+      for (int i = 0; i < nr; ++i) g += x(4 * np + 2 * i + 1) / (z(k) - RealPole(x, i));
       const cd e = c(k) * g - t(k);
       fvec(k) = e.real();
       fvec(m + k) = e.imag();
@@ -149,9 +173,10 @@ struct ModalFunctor {
         put(k, 4 * i + 3, c(k) * cd(0, 1) * (q1 - q2));
       }
       for (int i = 0; i < nr; ++i) {
-        const double p = x(4 * np + 2 * i), r = x(4 * np + 2 * i + 1);
+        double dp = 1.0;
+        const double p = RealPole(x, i, &dp), r = x(4 * np + 2 * i + 1);
         const cd q = 1.0 / (z(k) - p);
-        put(k, 4 * np + 2 * i, c(k) * r * q * q);
+        put(k, 4 * np + 2 * i, c(k) * r * q * q * dp);
         put(k, 4 * np + 2 * i + 1, c(k) * q);
       }
       if (fit_d) put(k, inputs() - 1, c(k));
@@ -223,6 +248,8 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
   f.d_fixed = modal0.d;
   f.ts = ts;
   for (const auto& p : modal0.pairs) f.wn0.push_back(p.omega_n_rad_s > 0 ? p.omega_n_rad_s : 1.0);
+  for (const auto& p : modal0.reals) f.bounded.push_back(std::abs(p.pole_z) < 1.0 - 1e-12 ? 1 : 0);
+  for (const auto& p : modal0.pairs) f.bounded_pair.push_back(p.zeta > 1e-12 && p.zeta < 1.0 - 1e-12 ? 1 : 0);
   const auto m = static_cast<Eigen::Index>(idx.size());
   res.points = static_cast<int>(m);
   if (2 * m < f.inputs()) {

@@ -18,6 +18,7 @@
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
 #include "synthetic_model.h"
+#include "test_plants.h"
 
 namespace {
 
@@ -26,11 +27,11 @@ using spm::test::kTs;
 
 // 300 frequencies log-spaced 10 Hz .. Nyquist; each point times (1 + n), n complex Gaussian of
 // RMS 0.01 (40 dB SNR per point), seeded.
-spm::ident::FrfData NoisyData(unsigned seed) {
+spm::ident::FrfData NoisyData(unsigned seed, const spm::sim::StateSpace& truth = spm::test::TruthDiscrete()) {
   spm::ident::FrfData d;
   d.source = "synthetic 40 dB";
   d.freq_hz = spm::sim::LogSpace(10.0, 0.5 / kTs, 300);
-  d.response = spm::sim::FrequencyResponseSiso(spm::test::TruthDiscrete(), 2.0 * std::numbers::pi * d.freq_hz);
+  d.response = spm::sim::FrequencyResponseSiso(truth, 2.0 * std::numbers::pi * d.freq_hz);
   std::mt19937_64 gen(seed);
   std::normal_distribution<double> nd(0.0, 0.01 / std::sqrt(2.0));
   for (Eigen::Index k = 0; k < d.response.size(); ++k) d.response(k) *= std::complex<double>(1.0 + nd(gen), nd(gen));
@@ -129,6 +130,34 @@ TEST(RoundTrip, RefinementOnExactDataFromAPerturbedStartReturnsTheTruth) {
   for (Eigen::Index i = 0; i < e.size(); ++i) poles.push_back(e(i));
   EXPECT_TRUE(spm::test::CompareComplexSets(poles, spm::test::TruthPolesZ(), 1e-8));
   EXPECT_LT(ref.final_cost, 1e-16);
+}
+
+// A 12-state stage whose real roll-off pole (11.16 kHz) sits at z = 0.061, nearly a pure
+// one-sample lag: ERA at n_s = 12 puts that state on a spurious 60 Hz real pole, and with the
+// real pole a free parameter the least-squares fit drove it to z ~ 8.6e4 (a vanishing residue, an
+// unstable model: PlacePoles then reported an uncontrollable mode). With p = tanh(theta) a stable
+// start stays stable and the fit recovers the truth. (A D(z)-stable candidate of the afm_clqr
+// surrogate search, studies/afm_clqr/README.md.)
+TEST(RoundTrip, RealPolesOfAStableStartStayInsideTheUnitCircle) {
+  auto truth = spm::sim::C2dZoh(
+      spm::sim::ZpkToStateSpace(spm::test::UnitDcGainZpk(
+          {185.55, 11160.0}, {{350.0, 0.02}, {699.3, 0.03956}, {1000.0, 0.015}, {3839.0, 0.04435}, {8681.0, 0.03264}},
+          {335.5}, {{353.85, 0.04463}, {945.6, 0.02598}, {3714.0, 0.3972}})),
+      kTs);
+  truth.input_delay_samples = kDelaySamples;
+  const auto data = NoisyData(7, truth);
+  spm::ident::EraOptions eo;
+  eo.hankel_rows = eo.hankel_cols = 200;
+  eo.order = 12;
+  const auto era = spm::ident::EraFromFrf(spm::ident::RemoveDelay(data, kTs, kDelaySamples), kTs, kDelaySamples, eo);
+  ASSERT_LT(era.g1.A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+  const auto ref = spm::ident::Refine(data, era.g1, kDelaySamples, spm::ident::RefineOptions{});
+  EXPECT_NE(ref.status, spm::ident::RefineStatus::kFailed) << ref.optimizer_message;
+  EXPECT_LT(ref.g1.A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_LE(ref.final_cost, ref.initial_cost);
+  spm::ident::FrfData clean = data;
+  clean.response = spm::sim::FrequencyResponseSiso(truth, 2.0 * std::numbers::pi * data.freq_hz);
+  EXPECT_LT(spm::ident::CompareFrf(ref.g2, clean).rms_rel_error, 0.01);  // below the 40 dB noise
 }
 
 TEST(RoundTrip, RefineRejectsBadOptionsAndTooFewPoints) {
