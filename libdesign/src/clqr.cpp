@@ -342,9 +342,11 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   Require(std::abs(dc) > 1e-13 * dc_terms, "ClqrProblem(C (I - A)^-1 B)", dc, "nonzero DC gain");
   s.u_ss = pb.y_ref / dc;
   s.x_ss = xb * s.u_ss;
-  if (std::abs(s.u_ss) > opt.u_max_v) {
+  // |u_ss| = u_max leaves no interior to (28d) around the steady state (the interior point
+  // needs lo < 0 < hi): infeasible too.
+  if (std::abs(s.u_ss) >= opt.u_max_v) {
     s.status = ClqrStatus::kInfeasibleSetpoint;
-    s.message = fmt::format("setpoint y_ref = {} needs steady-state input u_ss = {} V beyond the limit u_max_v = {} V",
+    s.message = fmt::format("setpoint y_ref = {} needs steady-state input u_ss = {} V at or beyond the limit u_max_v = {} V",
                             pb.y_ref, s.u_ss, opt.u_max_v);
     return s;
   }

@@ -88,8 +88,9 @@ double MaxStep(const Rows& v, const Rows& dv) {
 
 /// Multipliers of the rows active at (s, lambda) (s_i < lambda_i) by least squares,
 ///   min || g + G_A^T lambda_A ||_2  (normal equations G_A G_A^T, sparse LDL^T; G_A has entries
-/// +-1 and full row rank for any consistent active set), clamped to >= 0, the others zero.
-/// Returns false when the factorisation fails. kkt = ||g + G^T lambda||_inf / gscale and
+/// +-1 and full row rank unless the active rows are degenerate, e.g. a chain of active slews
+/// between two active bounds with hi - lo a multiple of du), clamped to >= 0, the others zero.
+/// Returns false when the factorisation fails (no certificate then: the caller keeps iterating). kkt = ||g + G^T lambda||_inf / gscale and
 /// complementarity = max_i |h_i - (G u)_i| lambda_i with the slacks recomputed from u.
 bool PolishedMultipliers(const VectorXd& u, const VectorXd& g, const Rows& h, const Rows& s, const Rows& lam,
                          double gscale, double& kkt, double& complementarity) {
@@ -131,6 +132,10 @@ bool PolishedMultipliers(const VectorXd& u, const VectorXd& g, const Rows& h, co
 
 // Iterations without a better merit, with complementarity already on target, before stopping.
 constexpr int kMaxStalled = 3;
+// Fraction of the step to the boundary of s, lambda >= 0 taken (Mehrotra's usual 0.995) ...
+constexpr double kFractionToBoundary = 0.995;
+// ... and the step length below which the iteration counts as collapsed (status 2).
+constexpr double kMinStep = 1e-12;
 
 }  // namespace
 
@@ -144,11 +149,11 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
   RiccatiIpmResult res;
   VectorXd u = VectorXd::Zero(N);
   MatrixXd x(N + 1, n);  // rows
-  auto simulate = [&](const VectorXd& uu, const VectorXd& xx0, MatrixXd& xx) {
-    xx.row(0) = xx0.transpose();
+  auto simulate = [&](const VectorXd& uu, MatrixXd& xx) {
+    xx.row(0) = x0.transpose();
     for (int k = 0; k < N; ++k) xx.row(k + 1) = (A * xx.row(k).transpose() + B * uu(k)).transpose();
   };
-  simulate(u, x0, x);
+  simulate(u, x);
   Rows h = Resize(N);
   h.hi.setConstant(hi);
   h.lo.setConstant(-lo);
@@ -168,8 +173,7 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
     for (int k = 0; k < N; ++k) J += xx.row(k).dot(Q * xx.row(k).transpose()) + r * uu(k) * uu(k);
     return J;
   };
-  // Reduced gradient of J (adjoint sweep) along the trajectory xx of uu; with xx the response to
-  // v from x(0) = 0 it is the reduced Hessian times v.
+  // Reduced gradient of J (adjoint sweep) along the trajectory xx of uu.
   auto gradient = [&](const VectorXd& uu, const MatrixXd& xx, VectorXd& g) {
     g.resize(N);
     VectorXd mu = Qp2 * xx.row(N).transpose();
@@ -307,20 +311,20 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
                         [&](double a, double b) { return a + b - sigma * mu; });
     direction(rc, dU, ds, dl);
     // One step length for primal and dual (the dual residual then shrinks by 1 - alpha).
-    const double alpha = std::min(1.0, 0.995 * std::min(MaxStep(s, ds), MaxStep(lam, dl)));
-    if (!(alpha > 1e-12) || !dU.allFinite() || !std::isfinite(sigma)) {
+    const double alpha = std::min(1.0, kFractionToBoundary * std::min(MaxStep(s, ds), MaxStep(lam, dl)));
+    if (!(alpha > kMinStep) || !dU.allFinite() || !std::isfinite(sigma)) {
       res.status = 2;
       break;
     }
     u += alpha * dU;
     lam = Map(lam, dl, [&](double a, double b) { return a + alpha * b; });
     s = Map(s, ds, [&](double a, double b) { return a + alpha * b; });
-    simulate(u, x0, x);
+    simulate(u, x);
   }
   if (it == max_iterations && res.status == 0) res.status = 1;
   if (res.status != 0 && best.u.size() == N) {
     u = best.u;
-    simulate(u, x0, x);
+    simulate(u, x);
     res.kkt = best.kkt;
     res.complementarity = best.complementarity;
   }

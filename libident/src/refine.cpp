@@ -29,6 +29,12 @@ void RefineOptions::Validate() const {
 
 namespace {
 
+// Bounded parametrization (ModalFunctor): real poles stay within this radius (tanh rounds to
+// +-1 for |theta| > ~19, the factor keeps them off the unit circle) ...
+constexpr double kRealPoleRadius = 1.0 - 1e-12;
+// ... and a start pair is bounded when its zeta lies in (kZetaMargin, 1 - kZetaMargin).
+constexpr double kZetaMargin = 1e-12;
+
 using cd = std::complex<double>;
 
 const char* LmStatusName(int code) {
@@ -50,7 +56,8 @@ const char* LmStatusName(int code) {
 // Residuals e_k = c_k G_1(z_k) - t_k, c_k = w_k e^{-j w_k ts n_d} / s_k, t_k = w_k G_k / s_k,
 // stacked [Re e; Im e]. Parameters: per pair (omega_n / omega_n0, zeta, Re R, Im R), per real
 // pole (theta, r), then d when fitted. Stability-preserving where the start is stable: a pair's
-// zeta = (1 + tanh(phi)) / 2 in (0, 1), a real pole p = tanh(theta) in (-1, 1) (a free p was
+// zeta = 1 / (1 + e^(-2 phi)) in (0, 1), a real pole p = kRealPoleRadius tanh(theta) inside the
+// unit circle even where tanh rounds to +-1 (a free p was
 // seen to run off to z ~ 1e5 with a vanishing residue on a plant whose fast roll-off pole sits
 // near z = 0.06); an unstable start pole keeps the plain parameter.
 struct ModalFunctor {
@@ -62,8 +69,8 @@ struct ModalFunctor {
 
   Eigen::VectorXcd z, c, t;
   std::vector<double> wn0;
-  std::vector<char> bounded;       // per real pole: p = tanh(theta)
-  std::vector<char> bounded_pair;  // per pair: zeta = (1 + tanh(phi)) / 2
+  std::vector<char> bounded_real;  // per real pole: p = kRealPoleRadius tanh(theta)
+  std::vector<char> bounded_pair;  // per pair: zeta = 1 / (1 + e^(-2 phi))
   int np = 0, nr = 0;
   bool fit_d = false;
   double d_fixed = 0.0, ts = 0.0;
@@ -76,12 +83,13 @@ struct ModalFunctor {
     int k = 0;
     for (int i = 0; i < np; ++i) {
       x(k++) = m.pairs[i].omega_n_rad_s / wn0[i];
-      x(k++) = bounded_pair[i] ? std::atanh(2.0 * m.pairs[i].zeta - 1.0) : m.pairs[i].zeta;
+      const double zeta = m.pairs[i].zeta;
+      x(k++) = bounded_pair[i] ? 0.5 * std::log(zeta / (1.0 - zeta)) : zeta;
       x(k++) = m.pairs[i].residue.real();
       x(k++) = m.pairs[i].residue.imag();
     }
     for (int i = 0; i < nr; ++i) {
-      x(k++) = bounded[i] ? std::atanh(m.reals[i].pole_z) : m.reals[i].pole_z;
+      x(k++) = bounded_real[i] ? std::atanh(m.reals[i].pole_z / kRealPoleRadius) : m.reals[i].pole_z;
       x(k++) = m.reals[i].residue;
     }
     if (fit_d) x(k++) = m.d;
@@ -110,15 +118,15 @@ struct ModalFunctor {
   // Real pole i and its derivative with respect to its parameter theta.
   double RealPole(const Eigen::VectorXd& x, int i, double* dp_dtheta = nullptr) const {
     const double theta = x(4 * np + 2 * i);
-    const double p = bounded[i] ? std::tanh(theta) : theta;
-    if (dp_dtheta) *dp_dtheta = bounded[i] ? 1.0 - p * p : 1.0;
-    return p;
+    const double t = std::tanh(theta);
+    if (dp_dtheta) *dp_dtheta = bounded_real[i] ? kRealPoleRadius * (1.0 - t * t) : 1.0;
+    return bounded_real[i] ? kRealPoleRadius * t : theta;
   }
 
   // Damping of pair i and its derivative with respect to its parameter phi.
   double Zeta(const Eigen::VectorXd& x, int i, double* dzeta_dphi = nullptr) const {
     const double phi = x(4 * i + 1);
-    const double zeta = bounded_pair[i] ? 0.5 * (1.0 + std::tanh(phi)) : phi;
+    const double zeta = bounded_pair[i] ? 1.0 / (1.0 + std::exp(-2.0 * phi)) : phi;
     if (dzeta_dphi) *dzeta_dphi = bounded_pair[i] ? 2.0 * zeta * (1.0 - zeta) : 1.0;
     return zeta;
   }
@@ -248,8 +256,8 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
   f.d_fixed = modal0.d;
   f.ts = ts;
   for (const auto& p : modal0.pairs) f.wn0.push_back(p.omega_n_rad_s > 0 ? p.omega_n_rad_s : 1.0);
-  for (const auto& p : modal0.reals) f.bounded.push_back(std::abs(p.pole_z) < 1.0 - 1e-12 ? 1 : 0);
-  for (const auto& p : modal0.pairs) f.bounded_pair.push_back(p.zeta > 1e-12 && p.zeta < 1.0 - 1e-12 ? 1 : 0);
+  for (const auto& p : modal0.reals) f.bounded_real.push_back(std::abs(p.pole_z) < kRealPoleRadius ? 1 : 0);
+  for (const auto& p : modal0.pairs) f.bounded_pair.push_back(p.zeta > kZetaMargin && p.zeta < 1.0 - kZetaMargin ? 1 : 0);
   const auto m = static_cast<Eigen::Index>(idx.size());
   res.points = static_cast<int>(m);
   if (2 * m < f.inputs()) {

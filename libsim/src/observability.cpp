@@ -37,10 +37,11 @@ std::vector<UnobservableMode> UnobservableModes(const Eigen::MatrixXd& A, const 
 }
 
 std::vector<UnobservableMode> UncontrollableModes(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double rel_tol) {
-  if (B.rows() != A.rows()) {
+  if (A.cols() != A.rows() || B.rows() != A.rows()) {
     throw InputError("inconsistent sizes", "UncontrollableModes(A, B)",
                      fmt::format("A {}x{}, B {}x{}", A.rows(), A.cols(), B.rows(), B.cols()));
   }
+  if (!A.allFinite() || !B.allFinite()) throw InputError("non-finite entry", "UncontrollableModes(A, B)", "NaN or Inf");
   return UnobservableModes(A.transpose(), B.transpose(), rel_tol);
 }
 

@@ -11,6 +11,12 @@
 namespace spm::lqr_stage {
 
 namespace {
+// A given model's sample time must equal the surrogate's to this relative tolerance (a JSON
+// round trip keeps 17 digits; 1e-12 also accepts a value typed as 4e-5 against 1 / 25000).
+constexpr double kSampleTimeRelTol = 1e-12;
+}  // namespace
+
+namespace {
 
 /// "z = 0.5+0i (|z| = 0.5, 2758.1 Hz)": a discrete mode with its natural frequency |ln z| / (2 pi ts).
 std::string DescribeMode(sim::Complex z, double ts_s) {
@@ -32,7 +38,7 @@ sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spe
   }
   const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
   auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
-  Require(std::abs(g1.ts_s - sample_time_s) <= 1e-12 * sample_time_s, where("ts_s"), g1.ts_s,
+  Require(std::abs(g1.ts_s - sample_time_s) <= kSampleTimeRelTol * sample_time_s, where("ts_s"), g1.ts_s,
           fmt::format("discrete model at surrogate.sample_time_s = {:g} s", sample_time_s));
   Require(g1.NumInputs() == 1 && g1.NumOutputs() == 1, where("b, c"),
           fmt::format("{} inputs, {} outputs", g1.NumInputs(), g1.NumOutputs()), "SISO model");

@@ -37,17 +37,18 @@ sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spe
 
 /// Runs the design step `step` (a callable) on G_1 and returns its result. When G_1 is a given
 /// model (`model_where` = the config's place of ident.model_file; "" for an identified G_1), an
-/// InputError or NumericalError of the step is re-thrown with where "<model_where> (<label>)",
-/// what and value unchanged (same exit code), so that the one-line message names the model file.
+/// InputError or NumericalError of the step is re-thrown with where "<model_where> (<label>:
+/// <the library's where>)", what and value unchanged (same exit code), so that the one-line
+/// message names the model file and still says which function or key failed.
 template <class Step>
 decltype(auto) BlamingGivenModel(const std::string& model_where, const std::string& label, Step&& step) {
   if (model_where.empty()) return std::forward<Step>(step)();
   try {
     return std::forward<Step>(step)();
   } catch (const InputError& e) {
-    throw e.WithWhere(model_where + " (" + label + ")");
+    throw e.WithWhere(model_where + " (" + label + ": " + e.Where() + ")");
   } catch (const NumericalError& e) {
-    throw NumericalError(e.What(), model_where + " (" + label + ")", e.Value());
+    throw NumericalError(e.What(), model_where + " (" + label + ": " + e.Where() + ")", e.Value());
   }
 }
 

@@ -84,8 +84,10 @@ struct IdentSpec {
 struct ClqrSpec {
   int horizon = 400;                             ///< N, samples (paper: 400), > 0
   std::vector<double> setpoints_um = {7.0, -7.0};  ///< sequence visited from rest at 0 (eq. (23)), um
-  /// samples spent on each setpoint (Sec. III-C, V), >= 2; a horizon longer than this is cut
-  /// there (the next setpoint's trajectory starts; Sec. IV-B switching applies only when shorter)
+  /// samples spent on each setpoint (Sec. III-C, V), >= 2 (a settling time needs two). A horizon
+  /// longer than this is cut there: the next setpoint's trajectory starts, its QP still from the
+  /// previous steady state (Sec. IV-B: x^2(0) = x^1_ss), which a cut trajectory has not quite
+  /// reached; clqr.moves[] peaks are over all N planned inputs, settling.table's over the applied.
   int samples_per_setpoint = 800;
   std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
   bool cross_check = true;                       ///< also solve each move by the other path (riccati <-> sparse Ipopt) and report the difference

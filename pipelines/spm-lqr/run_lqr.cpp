@@ -421,7 +421,8 @@ void RunLqr(const pipeline::CommonOptions& options) {
     }
     if (!sol.Ok()) {
       throw NumericalError("constrained LQR failed (" + std::string(design::ToString(sol.status)) + ": " + sol.message + ")",
-                           config.Where("clqr.setpoints_um"), "Ipopt code " + std::to_string(sol.solver_return_code));
+                           config.Where("clqr.setpoints_um"),
+                           sol.formulation + " solver code " + std::to_string(sol.solver_return_code));
     }
     const design::SetpointTrajectory traj = design::BuildSetpointTrajectory(g1, sol, x0, u_before, controller.gain.K);
     clqr_segments.push_back(design::TrajectorySegment(traj, samples));

@@ -1,5 +1,5 @@
-// One N = 400 constrained-LQR solve (Braker & Pao (28)): the afm_clqr study's own move (stored
-// problem, tests/design/data/) and a synthetic 12-state lightly damped G_1 at 25 kHz, by Ipopt
+// One N = 400 constrained-LQR solve (Braker & Pao (28)): a stored afm_clqr study move
+// (tests/design/data/) and a synthetic 12-state lightly damped G_1 at 25 kHz, by Ipopt
 // sparse (states as variables), Ipopt dense (condensed (29)-(30), synthetic only) and the
 // structured Riccati interior-point method. Target: < 50 ms median (met by "riccati"; Ipopt
 // spends ~18 ms per iteration in MUMPS). Counters: solver iterations (all paths, counter name
@@ -79,8 +79,9 @@ void BM_ClqrSparseN400(benchmark::State& state) { RunSynthetic(state, "sparse");
 void BM_ClqrDenseN400(benchmark::State& state) { RunSynthetic(state, "dense"); }
 void BM_ClqrRiccatiN400(benchmark::State& state) { RunSynthetic(state, "riccati"); }
 
-// The afm_clqr study's own problem: move 1 of the identified model with the inverse-LQR weights
-// (tests/design/data/clqr_afm_move1_zero118hz.txt; 12 states, N = 400, 71 active slews).
+// An afm_clqr study problem: move 1 of the real-zero scan at 118 Hz (identified model, the
+// inverse-LQR weights, slew limit 0.00683 V/sample; tests/design/data/clqr_afm_move1_zero118hz.txt;
+// 12 states, N = 400, 71 active slews).
 void RunStudyMove(benchmark::State& state, const char* formulation) {
   auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
   opt.formulation = formulation;

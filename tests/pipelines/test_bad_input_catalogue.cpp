@@ -272,7 +272,7 @@ const std::vector<BadInput>& Catalogue() {
       // stabilizing solution (a numerical failure, exit 1; z = 1 is rejected earlier: no steady state).
       {"AGivenModelWithoutAStabilizingObserverDare", "gave a G_1 whose output does not see its mode at z = -1",
        LQR_MODEL, {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, -1.0]]", "[[1.0], [1.0]]", "[[1.0, 0.0]]")}}, 1,
-       "ident.model_file (observer: DARE of the dual of G_1), no_stabilizing_solution"},
+       "ident.model_file (observer: DARE of the dual of G_1: DesignObserver), no_stabilizing_solution"},
       {"AnLqrConfigWithoutThePaperTargets", "left the paper's targets out of [surrogate.calibration] (no default)",
        "{bin}/spm-lqr run --config {dir}/lqr.toml --quiet",
        {{"lqr.toml", "[surrogate.calibration]\nenabled = true\n"}}, 2, "surrogate.calibration.target_settling_s, nan"},

@@ -33,7 +33,7 @@ struct ClqrOptions {
   /// Mehrotra interior-point method, each Newton step an LQ problem solved by a Riccati recursion)
   std::string formulation = "sparse";
   double tol = 1e-10;                   ///< Ipopt tol (scaled NLP error); (0, 1e-4]
-  int max_iterations = 200;             ///< Ipopt max_iter; >= 1
+  int max_iterations = 200;             ///< Ipopt max_iter, or the riccati interior point's limit; >= 1
   double kkt_tol = 1e-8;                ///< accepted relative KKT residual (checked after the solve); > 0
   double feasibility_tol = 1e-8;        ///< accepted constraint violation (V, and dynamics residual); > 0
   int print_level = 0;                  ///< Ipopt print_level; [0, 12]

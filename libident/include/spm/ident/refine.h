@@ -66,7 +66,8 @@ struct RefineResult {
 /// (delay NOT removed): minimizes sum_k |w_k (G_1(e^{j w_k ts}) e^{-j w_k ts n_d} - G_k) / s_k|^2
 /// over the points in the band, s_k = |G_k| ("relative") or 1, with G_1 in the modal form of
 /// ModalModel, parameters per pair (omega_n / omega_n0, zeta, Re R, Im R), per real pole (p, r)
-/// (stable start poles stay stable: zeta = (1 + tanh(phi)) / 2, p = tanh(theta)),
+/// (for a stable start pole: zeta = 1 / (1 + e^(-2 phi)) in (0, 1), p = (1 - 1e-12) tanh(theta);
+/// omega_n / omega_n0 is not bounded, so a pair could still turn unstable by a sign change),
 /// and d when fit_feedthrough. Solver: Eigen's unsupported LevenbergMarquardt (MINPACK lmder)
 /// with the analytic Jacobian. `rel_std` (FrfEstimate::rel_std) is needed for "noise" weighting.
 /// Preconditions: start discrete SISO with distinct poles, delay_samples >= 0.

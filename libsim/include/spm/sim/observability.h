@@ -19,8 +19,9 @@ struct UnobservableMode {
 /// Unobservable modes of (A, C) by the PBH test: lambda (an eigenvalue of A, Eigen::EigenSolver)
 /// is unobservable when [A - lambda I; C] is rank deficient, i.e. its smallest singular value
 /// (complex Jacobi SVD) is <= rel_tol max(1, ||[A; C]||_F) (the tolerance convention of
-/// design::RiccatiOptions::pbh_tol). A repeated eigenvalue with more Jordan blocks than outputs
-/// is found too. Sizes: A n x n, C p x n (n = 0: no modes).
+/// design::RiccatiOptions::pbh_tol). A repeated eigenvalue with more (non-defective) eigenvectors
+/// than outputs is found too; a defective one (a Jordan block of size k) is computed only to
+/// ~eps^(1/k), far above rel_tol, and its unobservability can then be missed. Sizes: A n x n, C p x n (n = 0: no modes).
 /// Returns the unobservable modes, one per computed eigenvalue (a conjugate pair once), sorted by
 /// decreasing |lambda|.
 /// Throws InputError: sizes, non-finite entries, rel_tol outside (0, 1e-3].
