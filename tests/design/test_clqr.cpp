@@ -145,7 +145,13 @@ TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
     ASSERT_TRUE(sparse.Ok()) << file << ": " << sparse.message;
     ASSERT_TRUE(ipm.Ok()) << file << ": " << ipm.message;
     std::cout << file << ": riccati " << ipm.iterations << " iterations, KKT " << ipm.kkt_residual << ", "
-              << ipm.num_slew_active << " slews active\n";
+              << ipm.num_slew_active << " slews active, return code " << ipm.solver_return_code
+              << (ipm.multipliers_polished ? ", polished multipliers" : "") << "\n";
+    EXPECT_EQ(ipm.solver_return_code, 0) << file << ": converged, not a stall (3) or a collapse (2)";
+    // On these moves the interior point's own multipliers lag when u has converged (why they once
+    // failed): the certificate is the least-squares one on the active set; its inputs are checked
+    // against Ipopt's below.
+    EXPECT_TRUE(ipm.multipliers_polished) << file;
     EXPECT_GT(ipm.num_slew_active, 0) << file;
     EXPECT_LT(ipm.kkt_residual, kKktTol) << file;
     EXPECT_LE(ipm.max_slew_violation, kKktTol) << file;
