@@ -114,7 +114,7 @@ pid_t Spawn(const std::vector<std::string>& args) {
   return rc == 0 ? pid : -1;
 }
 
-TEST(AtomicResults, AStageKilledAtAnyMomentLeavesThePreviousResultsIntact) {
+TEST(AtomicResults, AStageKilledAtAnyMomentLeavesThePreviousOrTheNewResultsWhole) {
   const auto dir = FreshTempDir("killed");
   const fs::path out = dir / "out";
   const std::string config = std::string(SPM_SOURCE_DIR) + "/studies/ident_synthetic/ident.toml";
@@ -137,10 +137,18 @@ TEST(AtomicResults, AStageKilledAtAnyMomentLeavesThePreviousResultsIntact) {
     const std::string now = ReadText(out / "results.json");
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
       // The run finished before the signal: its results are complete JSON.
-      EXPECT_NO_THROW((void)Json::parse(now)) << "fraction " << fraction;
+      Json finished;
+      EXPECT_NO_THROW(finished = Json::parse(now)) << "fraction " << fraction;
       break;  // later fractions would only find finished runs as well
     }
-    EXPECT_EQ(now, previous) << "killed at " << fraction << " of a run";
+    if (now != previous) {
+      // Killed after its atomic commit but before it exited (the teardown window, wide under
+      // ASan): then the new results are there whole, never a mix or a truncated file.
+      Json j;
+      ASSERT_NO_THROW(j = Json::parse(now)) << "killed at " << fraction << " of a run: partial results";
+      EXPECT_EQ(j["config"]["experiment"]["sine"]["seed"], 8) << "killed at " << fraction << " of a run";
+      break;
+    }
   }
   fs::remove_all(dir);
 }
