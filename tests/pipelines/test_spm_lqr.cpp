@@ -134,19 +134,22 @@ TEST_F(SpmLqr, TheStudyRunsQuietlyAndFastAndWritesEveryKeyOfTheIssue) {
   }
 }
 
-TEST_F(SpmLqr, PlacedGainGivesTheRequestedPolesOnTheIdentifiedG3) {
-  // G_3 of eqs. (11)-(12) built here from model_g2, eigenvalues by Eigen.
-  const Eigen::MatrixXd Phi = M(J()["model_g2"]["a"]), Gamma = M(J()["model_g2"]["b"]), H = M(J()["model_g2"]["c"]);
+// Eigenvalues of Phi_aug - Gamma_aug K_aug with G_3 of eqs. (11)-(12) built here from a results'
+// model_g2 and place.k (Eigen), independently of the stage's placement code.
+std::vector<std::complex<double>> ClosedLoopPolesOfG3(const nlohmann::json& j) {
+  const Eigen::MatrixXd Phi = M(j["model_g2"]["a"]), Gamma = M(j["model_g2"]["b"]), H = M(j["model_g2"]["c"]);
   const int n = Phi.rows();
   Eigen::MatrixXd Pa = Eigen::MatrixXd::Zero(n + 1, n + 1), Ga = Eigen::MatrixXd::Zero(n + 1, 1);
   Pa(0, 0) = 1.0;
   Pa.block(0, 1, 1, n) = H;
   Pa.block(1, 1, n, n) = Phi;
   Ga.block(1, 0, n, 1) = Gamma;
-  const Eigen::MatrixXd K = M(J()["place"]["k"]);
-  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(Pa - Ga * K).eigenvalues();
-  std::vector<std::complex<double>> achieved(eig.data(), eig.data() + eig.size());
-  EXPECT_TRUE(CompareComplexSets(achieved, Cs(J()["place"]["requested_poles"]), kPlacementTol));
+  const Eigen::VectorXcd eig = Eigen::EigenSolver<Eigen::MatrixXd>(Pa - Ga * M(j["place"]["k"])).eigenvalues();
+  return {eig.data(), eig.data() + eig.size()};
+}
+
+TEST_F(SpmLqr, PlacedGainGivesTheRequestedPolesOnTheIdentifiedG3) {
+  EXPECT_TRUE(CompareComplexSets(ClosedLoopPolesOfG3(J()), Cs(J()["place"]["requested_poles"]), kPlacementTol));
   EXPECT_TRUE(J()["place"]["eigenvector_condition"].get<double>() > 1.0);
   // The recipe: 8 delay poles on |z| = 0.5 and one at the origin.
   int on_circle = 0, at_origin = 0;
@@ -299,6 +302,8 @@ TEST_F(SpmLqr, TheModelG1OfAPreviousRunGivenAsModelFileReproducesItsPlacement) {
   EXPECT_EQ(J()["ident"]["source"], "identified");
   EXPECT_EQ(j["ident"]["delay_samples"], 9);
   EXPECT_TRUE(CompareMatrices(M(j["place"]["k"]), M(J()["place"]["k"]), kSameModelTol));
+  // And on its own terms: the gain places the recipe's poles on the G_3 of the given model.
+  EXPECT_TRUE(CompareComplexSets(ClosedLoopPolesOfG3(j), Cs(j["place"]["requested_poles"]), kPlacementTol));
   EXPECT_TRUE(CompareMatrices(V(j["observer"]["l1"]), V(J()["observer"]["l1"]), kSameModelTol));
   EXPECT_NEAR(j["ident"]["max_rel_frf_error_to_5khz"].get<double>(),
               J()["ident"]["max_rel_frf_error_to_5khz"].get<double>(), kSameModelTol);
