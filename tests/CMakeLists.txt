@@ -3,7 +3,7 @@ include(GoogleTest)
 add_library(spm_test_common INTERFACE)
 target_include_directories(spm_test_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_definitions(spm_test_common INTERFACE
-  SPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SPM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+  SPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SPM_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
   SPM_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(spm_test_common INTERFACE GTest::gtest GTest::gtest_main Eigen3::Eigen)
 

@@ -6,5 +6,5 @@ if(bench_sources)
     spm_design spm_ident spm_sim spm_pipeline)
   target_include_directories(spm_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
   target_compile_definitions(spm_bench PRIVATE SPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    SPM_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+    SPM_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
 endif()

@@ -1,5 +1,5 @@
 // libFuzzer target: the MATLAB .mat FRF reader (libident/frf_mat.h, matio) with the field names
-// of the real data file; seed the corpus with ../shared/data/real/afm_z_axis_frf_long.mat.
+// of the real data file; seed the corpus with data/real/afm_z_axis_frf_long.mat.
 #include "fuzz_input.h"
 #include "spm/ident/frf_mat.h"
 

@@ -20,8 +20,8 @@ namespace {
 using spm::InputError;
 using spm::ident::FrfData;
 
-const std::string kCsv = std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.csv";
-const std::string kMat = std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.mat";
+const std::string kCsv = std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.csv";
+const std::string kMat = std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.mat";
 
 // Half a unit in the last printed digit of a decimal number as written in the CSV
 // ("-3.08901843988" -> 5e-12): the precision the CSV was printed to.
@@ -70,7 +70,7 @@ TEST(FrfReaders, RealDataRepeats230HzSoTheStrictDefaultNamesTheLine) {
 
 TEST(FrfReaders, CsvOfRealDataHas273DistinctFrequenciesFrom10HzTo10kHz) {
   const FrfData d = spm::ident::ReadFrfCsv(kCsv, Policy("average"));
-  ASSERT_EQ(d.freq_hz.size(), 273);  // ../shared/README.md: 274 rows, 10 Hz .. 10 kHz, one repeat
+  ASSERT_EQ(d.freq_hz.size(), 273);  // data/real/PROVENANCE.md: 274 rows, 10 Hz .. 10 kHz, one repeat
   EXPECT_EQ(d.freq_hz(0), 10.0);
   EXPECT_EQ(d.freq_hz(272), 10000.0);
   EXPECT_EQ(d.coherence.size(), 273);

@@ -75,7 +75,7 @@ void ExpectRejected(const std::string& path, const std::string& needle) {
 }
 
 TEST(MatFileCheck, AcceptsTheRealMeasuredFile) {
-  const auto check = ident::CheckMatFile(std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.mat");
+  const auto check = ident::CheckMatFile(std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.mat");
   EXPECT_EQ(check.version, 5);
   EXPECT_GE(check.variables, 1);
   EXPECT_GT(check.inflated_bytes, 0);  // its variables are compressed
@@ -99,7 +99,7 @@ TEST(MatFileCheck, RejectsAStructArrayWithMoreFieldsThanData) {
 }
 
 TEST(MatFileCheck, RejectsATruncatedCopyOfTheRealFile) {
-  std::ifstream in(std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.mat", std::ios::binary);
+  std::ifstream in(std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.mat", std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto path = std::filesystem::temp_directory_path() / "spm_matcheck_cut.mat";
   std::ofstream(path, std::ios::binary) << bytes.substr(0, bytes.size() / 2);

@@ -26,7 +26,7 @@ struct Fixture {
 struct BadInput {
   std::string name;                ///< test name (a sentence in CamelCase)
   std::string user_error;          ///< what the user did wrong
-  std::string command;             ///< {bin} {src} {shared} {dir} are substituted; --out is appended
+  std::string command;             ///< {bin} {src} {data} {dir} are substituted; --out is appended
   std::vector<Fixture> fixtures;   ///< files written before the run
   int exit_code;                   ///< 2 bad input, 1 numerical or feasibility failure
   std::string needle;              ///< must appear in the one error line
@@ -44,7 +44,7 @@ struct BadInput {
 #define AFM_IMAGE "{bin}/spm-image afm --config {src}/studies/afm_rc/image.toml --quiet --set 'afm_image.controllers=[\"pid\"]'"
 #define AFM_HEADER "t_s,x_ref_um,x_pid_um\n"
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
-#define REAL_MAT "{shared}/data/real/afm_z_axis_frf_long.mat"
+#define REAL_MAT "{data}/real/afm_z_axis_frf_long.mat"
 
 // A Level-5 MAT-file header (version 0x0100, little-endian mark "IM") and one miCOMPRESSED
 // element tag that declares 4096 bytes of which 8 are present: a file cut off by a copy.
@@ -288,7 +288,7 @@ const std::vector<BadInput>& Catalogue() {
 
 std::string Substitute(std::string s, const fs::path& dir) {
   const std::pair<std::string, std::string> keys[] = {
-      {"{bin}", SPM_BIN_DIR}, {"{src}", SPM_SOURCE_DIR}, {"{shared}", SPM_SHARED_DIR}, {"{dir}", dir.string()}};
+      {"{bin}", SPM_BIN_DIR}, {"{src}", SPM_SOURCE_DIR}, {"{data}", SPM_DATA_DIR}, {"{dir}", dir.string()}};
   for (const auto& [key, value] : keys) {
     for (size_t at = s.find(key); at != std::string::npos; at = s.find(key, at + value.size())) {
       s.replace(at, key.size(), value);

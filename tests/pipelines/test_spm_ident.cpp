@@ -10,8 +10,8 @@ namespace spm::test {
 namespace {
 
 const std::string kRealToml = std::string(SPM_SOURCE_DIR) + "/studies/afm_z_frf/ident.toml";
-const std::string kRealCsv = std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.csv";
-const std::string kRealMat = std::string(SPM_SHARED_DIR) + "/data/real/afm_z_axis_frf_long.mat";
+const std::string kRealCsv = std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.csv";
+const std::string kRealMat = std::string(SPM_DATA_DIR) + "/real/afm_z_axis_frf_long.mat";
 
 class SpmIdent : public ::testing::Test {
  protected:
