@@ -17,10 +17,14 @@ studies: $(STUDY_TARGETS)
 # with a studies/<study>/report.toml (pipelines/spm-report/README.md); one line with its time.
 # A file target (reports/index.md is rewritten on every run), so a second `make reports` with no
 # newer results, report.toml or spm-report does nothing.
+# Reports name the revision they were made from and must name a clean one: spm-report refuses
+# results made from uncommitted changes (commit, then `make clean-results reproduce`);
+# `make reports ALLOW_DIRTY=1` writes them anyway with a warning at the top of each.
 REPORT_SPECS := $(wildcard studies/*/report.toml)
 reports: reports/index.md
 reports/index.md: $(STUDY_TARGETS) $(REPORT_SPECS) $(BIN)/spm-report
-	@start=$$(date +%s%N); $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports --quiet && \
+	@start=$$(date +%s%N); $(BIN)/spm-report --results $(RESULTS) --studies studies --out reports --quiet \
+	  $(if $(ALLOW_DIRTY),--allow-dirty) && \
 	  touch reports/index.md && \
 	  echo "reports: spm-report $$(( ($$(date +%s%N) - start) / 1000000 )) ms"
 

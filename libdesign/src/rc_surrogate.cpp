@@ -212,6 +212,17 @@ RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const PidOptions&
   return facts;
 }
 
+bool IsFittedRcFact(const RcPlantCalibrationOptions& options, const std::string& target_key) {
+  const std::pair<const char*, double> weights[] = {
+      {"crossover_m2_0_hz", options.weight_crossover}, {"crossover_m2_7_hz", options.weight_crossover},
+      {"crossover_peak_m2", options.weight_peak},      {"pid_emax_1hz_pct", options.weight_pid_1hz},
+      {"pid_emax_25hz_pct", options.weight_pid_25hz},  {"table1_stable", options.weight_table1}};
+  for (const auto& [key, weight] : weights) {
+    if (target_key == key) return weight > 0.0;
+  }
+  throw InputError("not a fact of the calibration", "IsFittedRcFact", target_key);
+}
+
 double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets,
                           const RcPlantCalibrationOptions& options) {
   if (!facts.pid_loop_stable) return 1e6;

@@ -126,11 +126,15 @@ ClosedLoopRun SimulateSetpoints(const sim::StateSpace& plant, const sim::Actuato
     levels.initial_value = y_prev_ref;
     levels.final_value = s.y_ref;
     std::optional<double> settle;
+    double overshoot_pct = 0.0;
     if (s.y_ref != y_prev_ref && s.samples >= 2) {
       const VectorXd t = run.t_s.segment(start, s.samples).array() - run.t_s(start);
-      settle = sim::StepMetrics(t, run.y.segment(start, s.samples), levels, mo).settling_time;
+      const sim::StepMetricsResult m = sim::StepMetrics(t, run.y.segment(start, s.samples), levels, mo);
+      settle = m.settling_time;
+      overshoot_pct = m.overshoot_pct;
     }
     run.settling_time_s.push_back(settle);
+    run.overshoot_pct.push_back(overshoot_pct);
     y_prev_ref = s.y_ref;
   }
   return run;

@@ -259,6 +259,36 @@ std::vector<double> PhaseCrossings(const StateSpace& sys, const Eigen::VectorXd&
   return FindPhaseCrossings(sys, omega, phase_deg, false);
 }
 
+std::vector<double> MagnitudeCrossings(const StateSpace& sys, const Eigen::VectorXd& omega, double level,
+                                       const StateSpace* divisor) {
+  Validate(sys, "MagnitudeCrossings(sys)");
+  RequireSiso(sys, "MagnitudeCrossings(sys)");
+  if (divisor) {
+    Validate(*divisor, "MagnitudeCrossings(divisor)");
+    RequireSiso(*divisor, "MagnitudeCrossings(divisor)");
+    Require((divisor->ts_s == 0.0) == (sys.ts_s == 0.0), "MagnitudeCrossings(divisor)", divisor->ts_s,
+            "same time domain as sys");
+  }
+  RequireIncreasingPositiveGrid(omega, "MagnitudeCrossings(omega)");
+  Require(std::isfinite(level) && level > 0.0, "MagnitudeCrossings(level)", level, "level > 0 and finite");
+  FrfEvaluator num(sys);
+  std::optional<FrfEvaluator> den;
+  if (divisor) den.emplace(*divisor);
+  // log |G / H| - log level: a sign change brackets a crossing.
+  auto f = [&](double w) {
+    const double g = std::abs(num.Eval(w)(0, 0)), h = den ? std::abs(den->Eval(w)(0, 0)) : 1.0;
+    return std::log(g) - std::log(h) - std::log(level);
+  };
+  std::vector<double> out;
+  double f0 = f(omega(0));
+  for (Eigen::Index i = 0; i + 1 < omega.size(); ++i) {
+    const double f1 = f(omega(i + 1));
+    if (f0 == 0.0 || ((f0 > 0.0) != (f1 > 0.0) && f1 != 0.0)) out.push_back(Bisect(f, omega(i), omega(i + 1)));
+    f0 = f1;
+  }
+  return out;
+}
+
 Eigen::VectorXd LogSpace(double lo, double hi, int n) {
   Require(std::isfinite(lo) && lo > 0.0, "LogSpace(lo)", lo, "lo > 0 and finite");
   Require(std::isfinite(hi) && hi > lo, "LogSpace(hi)", hi, "hi > lo and finite");

@@ -133,6 +133,23 @@ struct SweepSpec {
   }
 };
 
+/// [fitted_offline]: the Table I rows (settling.table labels) that a surrogate parameter was
+/// tuned to outside the run, by a scan (studies/afm_clqr/README.md). Their computed values are
+/// fitted, not predictions (issue 13): results mark them kind "fitted" with `parameter` as the key.
+struct OfflineFitSpec {
+  std::string parameter;            ///< the config key that was tuned, e.g. "surrogate.real_zero_hz"
+  std::vector<std::string> rows;    ///< settling.table labels it was tuned to, e.g. "clqr_sim_1"
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("parameter", parameter, "", "config key of the surrogate parameter tuned by an offline scan");
+    v("rows", rows, "", "Table I rows (settling.table labels) it was tuned to");
+  }
+  void Validate() const {
+    Require(rows.empty() || !parameter.empty(), "OfflineFitSpec::parameter", "\"\"", "named when rows are given");
+  }
+};
+
 /// [estimator_check]: the long simulation comparing the estimators (13) and (19)-(20).
 struct EstimatorCheckSpec {
   int samples = 20000;   ///< samples of the random-input record, >= 1

@@ -1,5 +1,8 @@
 #include "run_lqr.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -20,6 +23,7 @@
 #include "spm/ident/refine.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/output.h"
+#include "spm/pipeline/value_kind.h"
 #include "spm/pipeline/progress.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
@@ -114,11 +118,17 @@ Identified FromGivenModel(const sim::StateSpace& g1) {
   return id;
 }
 
+/// The label of a Table I row (settling.table): controller_mode_move, e.g. "clqr_sim_1".
+std::string SettlingLabel(const std::string& controller, const std::string& mode, size_t move) {
+  return fmt::format("{}_{}_{}", controller, mode, move);
+}
+
 Json RunToJson(const design::ClosedLoopRun& run, size_t j) {
   Json r = Json::object();
   r["settling_time_s"] = OptionalToJson(run.settling_time_s[j]);
   r["max_abs_u_v"] = run.max_abs_u_v[j];
   r["max_abs_du_v"] = run.max_abs_du_v[j];
+  r["overshoot_pct"] = run.overshoot_pct[j];
   return r;
 }
 
@@ -173,6 +183,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   SweepSpec sweep_spec;
   design::InverseLqrOptions inverse_options;
   ClqrSpec clqr_spec;
+  OfflineFitSpec offline_fit;
   config.Bind("surrogate", surrogate);
   config.Bind("surrogate.calibration", calibration);
   config.Bind("actuator", actuator_spec);
@@ -183,7 +194,19 @@ void RunLqr(const pipeline::CommonOptions& options) {
   config.Bind("sweep", sweep_spec);
   config.Bind("inverse_lqr", inverse_options);
   config.Bind("clqr", clqr_spec);
+  config.Bind("fitted_offline", offline_fit);
   config.CheckAllConsumed();
+  for (const auto& label : offline_fit.rows) {
+    bool known = false;
+    for (const char* controller : {"linear", "clqr"}) {
+      for (const char* mode : {"sim", "experiment"}) {
+        for (size_t j = 1; j <= clqr_spec.setpoints_um.size(); ++j) {
+          known = known || label == SettlingLabel(controller, mode, j);
+        }
+      }
+    }
+    Require(known, config.Where("fitted_offline.rows"), label, "a settling.table label (controller_mode_move)");
+  }
   Require(std::abs(recipe.sample_time_s - surrogate.sample_time_s) <= 1e-12 * surrogate.sample_time_s,
           config.Where("place.sample_time_s"), recipe.sample_time_s, "equal to surrogate.sample_time_s");
   // The observer DARE is not preceded by the library's PBH pre-check (for the stable G_1 of an
@@ -458,49 +481,73 @@ void RunLqr(const pipeline::CommonOptions& options) {
   out.AddCsv("step_response_clqr.csv", ResponseCsv(clqr_sim, clqr_exp, setpoints, 0.01, &y_star));
   progress.Update(6);
 
-  // 7. Table I mirror and the surrogate's target-versus-achieved table.
+  // 7. Table I mirror and the surrogate's target-versus-achieved table, each row with its kind
+  // (value_kind.h): fitted where the run's calibration or an offline scan ([fitted_offline]) tuned
+  // a parameter to it, else derived from the fitted surrogate (a held-out prediction).
+  auto offline_fitted = [&](const std::string& label) {
+    return std::find(offline_fit.rows.begin(), offline_fit.rows.end(), label) != offline_fit.rows.end();
+  };
+  const Json& paper_table1 = config.Resolved().value("paper", Json::object()).value("table1", Json::object());
   Json table = Json::array();
   const std::pair<const char*, const design::ClosedLoopRun*> runs[] = {
       {"linear", &lin_sim}, {"linear", &lin_exp}, {"clqr", &clqr_sim}, {"clqr", &clqr_exp}};
   for (int r = 0; r < 4; ++r) {
     for (size_t j = 0; j < setpoints.size(); ++j) {
       const char* mode = r % 2 == 0 ? "sim" : "experiment";
-      Json row = {{"label", std::string(runs[r].first) + "_" + mode + "_" + std::to_string(j + 1)},
+      Json row = {{"label", SettlingLabel(runs[r].first, mode, j + 1)},
                   {"controller", runs[r].first}, {"move", static_cast<int>(j) + 1}, {"mode", mode}};
       row.update(RunToJson(*runs[r].second, j));
       row["violates_limits"] = runs[r].second->max_abs_u_v[j] > actuator_spec.u_max_v ||
                                runs[r].second->max_abs_du_v[j] > actuator_spec.slew_max_v_per_sample;
+      const std::string& label = row["label"].get_ref<const std::string&>();
+      if (r == 0 && j == 0 && calibration.enabled) {
+        pipeline::SetKind(row, pipeline::ValueKind::kFitted, "surrogate.calibration.target_settling_s");
+      } else if (offline_fitted(label)) {
+        pipeline::SetKind(row, pipeline::ValueKind::kFitted, offline_fit.parameter);
+      } else {
+        pipeline::SetKind(row, pipeline::ValueKind::kDerived);
+      }
       table.push_back(row);
     }
   }
   results["settling"] = {{"band", 0.01}, {"samples_per_setpoint", samples}, {"table", table}};
 
   Json rows = Json::array(), targets = Json::object();
+  // fitted_key: the config key the value was tuned to ("" = not fitted: derived).
   auto add_row = [&](const std::string& fact, const std::string& source, double target, double achieved,
-                     const std::string& unit, bool calibrated) {
+                     const std::string& unit, const std::string& fitted_key) {
     const std::string id = "fact_" + std::to_string(rows.size() + 1);
     targets[id] = target;
-    rows.push_back({{"id", id}, {"fact", fact}, {"source", source}, {"target", target},
-                    {"achieved", std::isnan(achieved) ? Json(nullptr) : Json(achieved)}, {"unit", unit},
-                    {"calibrated", calibrated}});
+    Json row = {{"id", id}, {"fact", fact}, {"source", source}, {"target", target},
+                {"achieved", std::isnan(achieved) ? Json(nullptr) : Json(achieved)}, {"unit", unit},
+                {"calibrated", !fitted_key.empty()}};
+    rows.push_back(fitted_key.empty() ? pipeline::SetKind(row, pipeline::ValueKind::kDerived)
+                                      : pipeline::SetKind(row, pipeline::ValueKind::kFitted, fitted_key));
   };
-  for (const auto& r : cal.rows) add_row(r.fact, r.source, r.target, r.achieved, r.unit, r.calibrated);
+  for (const auto& r : cal.rows) {
+    add_row(r.fact, r.source, r.target, r.achieved, r.unit,
+            r.calibrated && calibration.enabled ? "surrogate.calibration." + r.target_field : "");
+  }
   add_row("first-step size beyond which linear feedback breaks down (sweep, experiment)", "Fig. 5, Sec. III-C",
-          calibration.target_threshold_um, sweep.threshold.value_or(kNan), "um", true);
+          calibration.target_threshold_um, sweep.threshold.value_or(kNan), "um",
+          "surrogate.calibration.target_threshold_um");
   auto settle = [&](const design::ClosedLoopRun& run, size_t j) {
     return j < run.settling_time_s.size() ? run.settling_time_s[j].value_or(kNan) : kNan;
   };
-  add_row("linear feedback 0 -> y_ref^1 settles within 800 samples, experiment (slew limit)", "Fig. 5", 1.0,
-          std::isnan(settle(lin_exp, 0)) ? 0.0 : 1.0, "bool", false);
+  add_row(fmt::format("linear feedback 0 -> y_ref^1 settles within {} samples, experiment (slew limit)", samples),
+          "Fig. 5", 1.0, std::isnan(settle(lin_exp, 0)) ? 0.0 : 1.0, "bool", "");
   if (setpoints.size() >= 2) {
     add_row("linear feedback y_ref^1 -> y_ref^2 breaks down, experiment (settling / sim settling >= breakdown factor)",
             "Fig. 5", sweep_spec.breakdown_factor,
-            std::isnan(settle(lin_exp, 1)) ? kNan : settle(lin_exp, 1) / settle(lin_sim, 1), "", false);
+            std::isnan(settle(lin_exp, 1)) ? kNan : settle(lin_exp, 1) / settle(lin_sim, 1), "", "");
   }
-  const double paper_clqr[] = {0.00492, 0.0074};
+  // The targets of the constrained-LQR rows are Table I's, from [paper.table1] of the study.
   for (size_t j = 0; j < std::min<size_t>(2, setpoints.size()); ++j) {
-    add_row("constrained LQR move " + std::to_string(j + 1) + " settling (1 %), simulation", "Table I", paper_clqr[j],
-            settle(clqr_sim, j), "s", false);
+    const std::string label = "clqr_sim_" + std::to_string(j + 1);
+    const Json& paper_value = paper_table1.contains(label) ? paper_table1[label] : Json();
+    add_row("constrained LQR move " + std::to_string(j + 1) + " settling (1 %), simulation", "Table I",
+            paper_value.is_number() ? paper_value.get<double>() : kNan, settle(clqr_sim, j), "s",
+            offline_fitted(label) ? offline_fit.parameter : "");
   }
   results["surrogate"] = {{"params", FieldsToJson(cal.params)},
                           {"calibration", {{"nlopt_status", cal.nlopt_status}, {"nlopt_code", cal.nlopt_code},

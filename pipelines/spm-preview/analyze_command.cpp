@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <numbers>
 
 #include "analyze_specs.h"
 #include "preview_commands.h"
@@ -15,6 +16,7 @@
 #include "spm/pipeline/model_spec.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
+#include "spm/pipeline/value_kind.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
 
@@ -55,6 +57,47 @@ struct AxisRun {
   std::vector<design::PreviewEngine::Finite> cases;  // [preview].cases_ms
   Eigen::VectorXd y_dc;                              // G (y_d / G(0))
 };
+
+// s is in rad/ms: f (Hz) = 1000 w / (2 pi).
+constexpr double kHzPerRadPerMs = 1000.0 / (2.0 * std::numbers::pi);
+
+// The Fig. 3 claims about the weights of eq. (28) (Sec. IV-A): |q| > 10 |r| for f <= 1 kHz and
+// |r| > 10 |q| for f >= 10 kHz, r = rho r_o. Rows: the ratios at 1 and 10 kHz and the
+// frequencies where each ratio reaches 10 (the edges of the two claims), computed from the
+// published weights (kind predicted).
+Json WeightClaims(const design::InverseWeights& w, double rho) {
+  sim::StateSpace r = w.R_o;
+  r.C *= rho;
+  r.D *= rho;
+  const Eigen::VectorXd grid = sim::LogSpace(1e-2, 1e4, 2000);  // rad/ms: 1.6 Hz .. 1.6 MHz
+  auto ratio_at = [](const sim::StateSpace& num, const sim::StateSpace& den, double f_hz) {
+    const Eigen::VectorXd wv = Eigen::VectorXd::Constant(1, f_hz / kHzPerRadPerMs);
+    return std::abs(sim::FrequencyResponseSiso(num, wv)(0)) / std::abs(sim::FrequencyResponseSiso(den, wv)(0));
+  };
+  auto edge_hz = [&](const sim::StateSpace& num, const sim::StateSpace& den) {
+    const auto c = sim::MagnitudeCrossings(num, grid, 10.0, &den);
+    return c.empty() ? Json(nullptr) : Json(c.front() * kHzPerRadPerMs);
+  };
+  Json rows = Json::object();
+  auto row = [&](const std::string& key, Json value) {
+    Json j = {{"amount", std::move(value)}};
+    rows[key] = pipeline::SetKind(j, pipeline::ValueKind::kPredicted);
+  };
+  row("q_over_r_at_1khz", ratio_at(w.Q, r, 1000.0));
+  row("r_over_q_at_10khz", ratio_at(r, w.Q, 10000.0));
+  row("q_10r_edge_hz", edge_hz(w.Q, r));
+  row("r_10q_edge_hz", edge_hz(r, w.Q));
+  return rows;
+}
+
+// The -3 dB bandwidth of G (Sec. IV-A: "the operating bandwidth of 444 Hz for the x-dynamics";
+// the paper does not define it: the first frequency where |G| = |G(0)| / sqrt(2) is assumed), Hz.
+Json BandwidthJson(const sim::StateSpace& g) {
+  const double dc = std::abs(sim::DcGain(g)(0, 0));
+  const auto c = sim::MagnitudeCrossings(g, sim::LogSpace(1e-3, 1e3, 4000), dc / std::sqrt(2.0));
+  Json j = {{"bandwidth_hz", c.empty() ? Json(nullptr) : Json(c.front() * kHzPerRadPerMs)}};
+  return pipeline::SetKind(j, pipeline::ValueKind::kPredicted);
+}
 
 }  // namespace
 
@@ -109,6 +152,8 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   results["split"] = Json::object();
   results["root_locus"] = Json::object();
   results["preview"] = Json::object();
+  results["weight_claims"] = WeightClaims(weights, weights_opt.rho);
+  results["bandwidth"] = Json::object();
   constexpr int kStepsPerAxis = 5;
   pipeline::Progress progress("spm-preview", "analyze", kStepsPerAxis * static_cast<long>(axes.size()),
                               options.quiet);
@@ -151,6 +196,7 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
     oi["min_axis_distance"] = run.inv.min_axis_distance;
     oi["dc_gain_angstrom_per_v"] = sim::DcGain(run.g)(0, 0);
     results["optinv"][axis] = oi;
+    results["bandwidth"][axis] = BandwidthJson(run.g);
     Json sp = Json::object();
     sp["stable_states"] = run.split.stable.NumStates();
     sp["unstable_states"] = run.split.unstable.NumStates();

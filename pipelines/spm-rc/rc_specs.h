@@ -94,6 +94,38 @@ struct M1SweepSpec {
   }
 };
 
+/// [fig9]: the simulated RC cases of Fig. 9 (linear model, +-amplitude triangle of [tracking],
+/// prefiltered as there): one case per index of the arrays. Paper values in [paper.fig9].
+struct Fig9Spec {
+  std::vector<std::string> cases;      ///< row labels, e.g. "a1"; empty = no Fig. 9 table
+  std::vector<int> m1;                 ///< m1 of each case (samples); >= 0
+  std::vector<int> m2;                 ///< m2 of each case (samples); >= 0
+  std::vector<double> krc;             ///< k_rc of each case; > 0
+  std::vector<double> q_cutoff_hz;     ///< Q(z) cutoff of each case (Hz); > 0
+  double scan_hz = 25.0;               ///< scan rate (Hz; Fig. 9: 25)
+  int periods = 40;                    ///< periods simulated per case; > tracking.error_periods
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("cases", cases, "", "labels of the Fig. 9 cases (empty = none)");
+    v("m1", m1, "samples", "m1 of each case; >= 0");
+    v("m2", m2, "samples", "m2 of each case; >= 0");
+    v("krc", krc, "", "k_rc of each case; > 0");
+    v("q_cutoff_hz", q_cutoff_hz, "Hz", "Q(z) cutoff of each case; below Nyquist");
+    v("scan_hz", scan_hz, "Hz", "scan rate of the Fig. 9 simulations (paper: 25)");
+    v("periods", periods, "", "periods simulated per case; > tracking.error_periods");
+  }
+  void Validate() const {
+    const size_t n = cases.size();
+    Require(m1.size() == n, "Fig9Spec::m1", m1.size(), "one m1 per case");
+    Require(m2.size() == n, "Fig9Spec::m2", m2.size(), "one m2 per case");
+    Require(krc.size() == n, "Fig9Spec::krc", krc.size(), "one krc per case");
+    Require(q_cutoff_hz.size() == n, "Fig9Spec::q_cutoff_hz", q_cutoff_hz.size(), "one q_cutoff_hz per case");
+    Require(std::isfinite(scan_hz) && scan_hz > 0.0, "Fig9Spec::scan_hz", scan_hz, "scan_hz > 0");
+    Require(periods >= 3, "Fig9Spec::periods", periods, "periods >= 3");
+  }
+};
+
 /// [sweep]: the grid over (m1, m2, krc, Q cutoff) and scan rates, streamed to sweep.csv.
 struct SweepSpec {
   bool enabled = true;                       ///< run the sweep in this invocation

@@ -33,6 +33,7 @@ struct StageInputs {
   TrackingSpec tracking;
   AnalysisSpec analysis;
   M1SweepSpec m1_sweep;
+  Fig9Spec fig9;
   SweepSpec sweep;
   sim::PrandtlIshlinskiiOptions hysteresis;
   sim::LogCreepOptions creep;

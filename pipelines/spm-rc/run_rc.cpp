@@ -2,10 +2,12 @@
 // arranges their results into results.json and the CSV figures.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <mutex>
 #include <numbers>
 #include <thread>
@@ -15,6 +17,7 @@
 #include "spm/design/rc_tracking.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
+#include "spm/pipeline/value_kind.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
 
@@ -93,14 +96,38 @@ void RunCase(const StageInputs& in, const sim::StateSpace& gp, const sim::StateS
   }
 }
 
-Json CalibrationTable(const design::RcPlantFacts& f, const design::RcPlantTargets& t) {
-  Json rows = Json::array();
+// What a value tied to the published fact `target_key` (a key of calibration.targets) is: fitted
+// when the calibration is fitted on that fact (its weight > 0), else derived from the fitted
+// surrogate, a held-out prediction (value_kind.h).
+Json& SetFactKind(Json& row, const design::RcPlantCalibrationOptions& calibration, const std::string& target_key) {
+  return design::IsFittedRcFact(calibration, target_key)
+             ? pipeline::SetKind(row, pipeline::ValueKind::kFitted, "calibration.targets." + target_key)
+             : pipeline::SetKind(row, pipeline::ValueKind::kDerived);
+}
+
+// The crossover of Fig. 8 at m2 speaks of the fact it was fitted on: m2 = 0 and 7 of the two
+// printed crossovers, the peak and its neighbours (where the crossover stops growing) of the peak.
+Json& SetCrossoverKind(Json& row, int m2, const design::RcPlantCalibrationOptions& calibration,
+                       const design::RcPlantTargets& targets) {
+  if (m2 == 0) return SetFactKind(row, calibration, "crossover_m2_0_hz");
+  if (m2 == 7) return SetFactKind(row, calibration, "crossover_m2_7_hz");
+  if (std::abs(m2 - targets.crossover_peak_m2) <= 1) return SetFactKind(row, calibration, "crossover_peak_m2");
+  return pipeline::SetKind(row, pipeline::ValueKind::kDerived);
+}
+
+// The calibration's target-versus-achieved table ("table", one row per fact with its kind) and
+// the targets keyed by fact ("targets", the table's paper column in the report).
+Json CalibrationTable(const design::RcPlantFacts& f, const design::RcPlantTargets& t,
+                      const design::RcPlantCalibrationOptions& calibration) {
+  Json rows = Json::array(), targets = Json::object();
   auto row = [&](const std::string& fact, const std::string& source, double target, double achieved) {
+    targets[fact] = target;
     Json r = Json::object();
     r["fact"] = fact;
     r["source"] = source;
     r["target"] = target;
     r["achieved"] = achieved;
+    SetFactKind(r, calibration, fact.rfind("table1_", 0) == 0 ? "table1_stable" : fact);
     rows.push_back(r);
   };
   row("crossover_m2_0_hz", "Sec. 4.4, Fig. 8", t.crossover_m2_0_hz, f.crossover_hz.empty() ? NAN : f.crossover_hz[0]);
@@ -113,7 +140,104 @@ Json CalibrationTable(const design::RcPlantFacts& f, const design::RcPlantTarget
       f.table1_small_gain_matches);
   row("table1_exact_matches", "Table 1 (25 cells)", static_cast<double>(t.table1_stable.size()),
       f.table1_exact_matches);
-  return rows;
+  return {{"table", rows}, {"targets", targets}};
+}
+
+Json BoundJson(const design::KrcBound& b) {
+  Json j = Json::object();
+  j["krc_max"] = b.krc_max;
+  j["at_freq_hz"] = b.at_freq_hz;
+  j["satisfiable"] = b.satisfiable;
+  return j;
+}
+
+// The k_rc bounds of eqs. (9) and (12) for a lead m2 over the pass band of Q (below its cutoff,
+// where |Q| ~ 1 and eq. (6) applies), capped at the +-90 deg crossover of m2, beyond which eq. (10)
+// fails: {m2, band_hz, eq9, gamma, eq12}.
+Json KrcBoundJson(const sim::StateSpace& T, int m2, double q_cutoff_hz, const Eigen::VectorXd& omega, double ts,
+                  double gamma) {
+  const design::PhaseCrossover c = design::LeadPhaseCrossover(T, m2, omega);
+  const double band_hz = std::min(q_cutoff_hz, c.freq_hz.value_or(0.5 / ts));
+  std::vector<double> w_band;
+  for (Eigen::Index i = 1; i < omega.size(); ++i) {
+    if (omega(i) / (2 * std::numbers::pi) < band_hz) w_band.push_back(omega(i));
+  }
+  const Eigen::VectorXd wb = Eigen::Map<const Eigen::VectorXd>(w_band.data(), static_cast<Eigen::Index>(w_band.size()));
+  Json kb = Json::object();
+  kb["m2"] = m2;
+  kb["band_hz"] = band_hz;
+  kb["eq9"] = BoundJson(design::KrcBoundEq9(T, m2, wb, 0.0));
+  kb["gamma"] = gamma;
+  kb["eq12"] = BoundJson(design::KrcBoundEq9(T, m2, wb, gamma));
+  return kb;
+}
+
+// The RC settings of the [fig9] cases (the other RcOptions fields from [rc]).
+std::vector<design::RcOptions> Fig9Points(const StageInputs& in) {
+  std::vector<design::RcOptions> points;
+  for (size_t i = 0; i < in.fig9.cases.size(); ++i) {
+    design::RcOptions p = in.rc;
+    p.m1 = in.fig9.m1[i];
+    p.m2 = in.fig9.m2[i];
+    p.krc = in.fig9.krc[i];
+    p.q_cutoff_hz = in.fig9.q_cutoff_hz[i];
+    points.push_back(p);
+  }
+  return points;
+}
+
+// Fig. 9: e_max / e_rms of eqs. (16)-(17) of each [fig9] case on the linear surrogate (the
+// triangle of [tracking] at fig9.scan_hz, last tracking.error_periods periods), with the eq. (9)
+// bound of its k_rc over its Q pass band (k_rc / bound < 1: eq. (9) holds). Rows derived.
+Json Fig9Table(const StageInputs& in, const sim::StateSpace& gp, const sim::StateSpace& T, const Eigen::VectorXd& omega,
+               const std::vector<design::RcOptions>& points, int n, int threads) {
+  const double ts = in.plant.sample_time_s;
+  const Eigen::VectorXd r = design::PrefilteredTriangle(in.tracking.amplitude_um / in.plant.sensor_um_per_v,
+                                                        in.fig9.scan_hz, ts, in.fig9.periods,
+                                                        in.tracking.prefilter_cutoff_hz);
+  design::RcSweepOptions so;
+  so.error_periods = in.tracking.error_periods;
+  so.threads = threads;
+  const auto res = design::SweepRcLoops(gp, in.pid, r, n, points, so);
+  Json rows = Json::array();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Json bound = KrcBoundJson(T, points[i].m2, points[i].q_cutoff_hz, omega, ts, in.analysis.gamma);
+    const double krc_max = bound["eq9"]["krc_max"].get<double>();
+    Json row = {{"case", in.fig9.cases[i]},      {"m1", points[i].m1},
+                {"m2", points[i].m2},            {"krc", points[i].krc},
+                {"q_cutoff_hz", points[i].q_cutoff_hz}, {"e_max_pct", res[i].e_max_pct},
+                {"e_rms_pct", res[i].e_rms_pct}, {"diverged", res[i].diverged},
+                {"diverged_flag", res[i].diverged ? 1 : 0},
+                {"krc_max_eq9", krc_max},        {"krc_over_bound_eq9", points[i].krc / krc_max},
+                {"band_hz", bound["band_hz"]}};
+    rows.push_back(pipeline::SetKind(row, pipeline::ValueKind::kDerived));
+  }
+  return {{"scan_hz", in.fig9.scan_hz}, {"periods", in.fig9.periods}, {"table", rows}};
+}
+
+// The reductions of e_max that Sec. 5 states, from the Table 2 cases of one plant (truth when it
+// was simulated): per scan rate, RC against PID, RC + leads against RC and against PID, each
+// 100 (e_before - e_after) / e_before (%). Rows derived; labels "RC vs PID 5 Hz" and so on.
+Json ReductionTable(const std::vector<TrackingCase>& cases, bool truth, int error_periods) {
+  std::map<std::pair<double, std::string>, double> e_max;
+  std::vector<double> rates;
+  for (const auto& c : cases) {
+    if (c.truth != truth) continue;
+    e_max[{c.scan_hz, c.controller->name}] = design::LastPeriodsErrors(c.y, c.r, c.n, error_periods).e_max_pct;
+    if (std::find(rates.begin(), rates.end(), c.scan_hz) == rates.end()) rates.push_back(c.scan_hz);
+  }
+  const std::pair<const char*, const char*> pairs[] = {{"RC", "PID"}, {"RC+leads", "RC"}, {"RC+leads", "PID"}};
+  Json rows = Json::array();
+  for (double f : rates) {
+    for (const auto& [after, before] : pairs) {
+      const double b = e_max.at({f, before}), a = e_max.at({f, after});
+      Json row = {{"pair", fmt::format("{} vs {} {} Hz", after, before, HzLabel(f))},
+                  {"scan_hz", f},
+                  {"reduction_pct", 100.0 * (b - a) / b}};
+      rows.push_back(pipeline::SetKind(row, pipeline::ValueKind::kDerived));
+    }
+  }
+  return {{"plant", truth ? "truth" : "linear"}, {"table", rows}};
 }
 
 std::string PlantToml(const design::RcPlantOptions& p) {
@@ -151,6 +275,7 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.Bind("tracking", in.tracking);
   cfg.Bind("analysis", in.analysis);
   cfg.Bind("m1_sweep", in.m1_sweep);
+  cfg.Bind("fig9", in.fig9);
   cfg.Bind("sweep", in.sweep);
   cfg.Bind("truth.hysteresis", in.hysteresis);
   cfg.Bind("truth.creep", in.creep);
@@ -237,6 +362,17 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
     throw InputError("Violated constraint: m1 + m2 < N (causal delay z^(m1+m2-N))", cfg.Where("m1_sweep.m1_max"),
                      fmt::format("m1_max + m2 = {}, N = {}", in.m1_sweep.m1_max + in.rc.m2, n_m1));
   }
+  const std::vector<design::RcOptions> fig9_points = Fig9Points(in);
+  const int n_fig9 = fig9_points.empty() ? 0 : CheckedSamples(cfg, in.fig9.scan_hz, ts, "fig9.scan_hz");
+  Require(fig9_points.empty() || in.fig9.periods > in.tracking.error_periods, cfg.Where("fig9.periods"),
+          in.fig9.periods, "periods > tracking.error_periods");
+  for (const auto& p : fig9_points) {
+    try {
+      p.ValidateFor(n_fig9, ts);
+    } catch (const InputError& e) {
+      RethrowRc(e, cfg, "fig9", "fig9.cases");
+    }
+  }
   for (double fc : in.targets.table1_cutoff_hz) {
     Require(fc < 0.5 / ts, cfg.Where("calibration.targets.table1_cutoff_hz"), fc, "cutoff below Nyquist");
   }
@@ -304,6 +440,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
       r["m2"] = m;
       r["hz"] = cross[m].freq_hz ? Json(*cross[m].freq_hz) : Json(nullptr);
       r["boundary_deg"] = cross[m].boundary_deg;
+      SetCrossoverKind(r, static_cast<int>(m), in.calibration, in.targets);
       cj.push_back(r);
       csv.columns[0].push_back(static_cast<double>(m));
       csv.columns[1].push_back(cross[m].freq_hz.value_or(NAN));
@@ -325,27 +462,8 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   // |Q| ~ 1 and eq. (6) applies; capped at the crossover of [rc].m2, beyond which eq. (10) fails).
   {
     const design::RcParameters par = design::MakeRcParameters(in.rc, n_analysis, ts);
-    design::PhaseCrossover c = design::LeadPhaseCrossover(T, in.rc.m2, omega);
-    const double band_hz = std::min(in.rc.q_cutoff_hz, c.freq_hz.value_or(0.5 / ts));
-    std::vector<double> w_band;
-    for (Eigen::Index i = 1; i < omega.size(); ++i) {
-      if (omega(i) / (2 * std::numbers::pi) < band_hz) w_band.push_back(omega(i));
-    }
-    const Eigen::VectorXd wb = Eigen::Map<const Eigen::VectorXd>(w_band.data(), static_cast<Eigen::Index>(w_band.size()));
-    auto bound_json = [](const design::KrcBound& b) {
-      Json j = Json::object();
-      j["krc_max"] = b.krc_max;
-      j["at_freq_hz"] = b.at_freq_hz;
-      j["satisfiable"] = b.satisfiable;
-      return j;
-    };
-    Json kb = Json::object();
-    kb["m2"] = in.rc.m2;
-    kb["band_hz"] = band_hz;
-    kb["eq9"] = bound_json(design::KrcBoundEq9(T, in.rc.m2, wb, 0.0));
-    kb["gamma"] = in.analysis.gamma;
-    kb["eq12"] = bound_json(design::KrcBoundEq9(T, in.rc.m2, wb, in.analysis.gamma));
-    kb["small_gain_with_q"] = bound_json(design::KrcBoundSmallGain(T, par, omega));
+    Json kb = KrcBoundJson(T, in.rc.m2, in.rc.q_cutoff_hz, omega, ts, in.analysis.gamma);
+    kb["small_gain_with_q"] = BoundJson(design::KrcBoundSmallGain(T, par, omega));
     kb["krc"] = in.rc.krc;
     kb["krc_satisfies_eq9"] = in.rc.krc < kb["eq9"]["krc_max"].get<double>();
     results["krc_bound"] = kb;
@@ -361,9 +479,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   // --- Calibration facts and Table 1 (exact and small-gain stability).
   const design::RcPlantFacts facts = design::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
   {
-    Json cal = Json::object();
-    cal["table"] = CalibrationTable(facts, in.targets);
-    results["calibration"] = cal;
+    results["calibration"] = CalibrationTable(facts, in.targets, in.calibration);
     Json rows = Json::array();
     size_t cell = 0;
     for (int m2 : in.targets.table1_m2) {
@@ -379,6 +495,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
         r["exact_stable_flag"] = facts.table1_exact_stable[cell];
         r["small_gain_stable_flag"] = facts.table1_margin[cell] > 0.0 ? 1 : 0;
         r["paper_stable_flag"] = in.targets.table1_stable[cell];
+        SetFactKind(r, in.calibration, "table1_stable");
         rows.push_back(r);
         ++cell;
       }
@@ -458,6 +575,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
       r["e_max_pct"] = e.e_max_pct;
       r["e_rms_pct"] = e.e_rms_pct;
       r["max_abs_error_um"] = e.max_abs_error * sensor;
+      pipeline::SetKind(r, pipeline::ValueKind::kDerived);  // Table 2 is held out of every calibration
       rows.push_back(r);
       // Convergence: max |e| per cycle in % of the reference range 2 A.
       const Eigen::MatrixXd pc = design::ErrorPerCycle(c.y, c.r, c.n);
@@ -473,6 +591,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
     tr["error_periods"] = in.tracking.error_periods;
     tr["periods"] = in.tracking.periods;
     tr["table"] = rows;
+    tr["reductions"] = ReductionTable(cases, in.tracking.truth, in.tracking.error_periods);
     tr["error_per_cycle_csv"] = "tracking_error_per_cycle.csv";
     results["tracking"] = tr;
     out.AddCsv("tracking_error_per_cycle.csv", conv);
@@ -578,6 +697,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
       r2["e_max_pct"] = res[i].e_max_pct;
       r2["e_max_normalized"] = worst > 0.0 ? res[i].e_max_pct / worst : NAN;
       r2["diverged"] = res[i].diverged;
+      pipeline::SetKind(r2, pipeline::ValueKind::kDerived);
       rows.push_back(r2);
       csv.columns[0].push_back(static_cast<double>(i));
       csv.columns[1].push_back(res[i].e_max_pct);
@@ -588,8 +708,11 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
     }
     results["m1_sweep"] = rows;
     results["m1_best"] = best;
+    Json optimum = {{"m1", best}};
+    results["m1_optimum"] = {{"m1_best", pipeline::SetKind(optimum, pipeline::ValueKind::kDerived)}};
     out.AddCsv("m1_sweep.csv", csv);
   }
+  if (!fig9_points.empty()) results["fig9"] = Fig9Table(in, gp, T, omega, fig9_points, n_fig9, threads);
   progress.Update(++step);
 
   // --- The grid sweep.
@@ -623,7 +746,7 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
   c["evaluations"] = cal.evaluations;
   c["objective_start"] = cal.objective_start;
   c["objective"] = cal.objective;
-  c["table"] = CalibrationTable(cal.facts, in.targets);
+  c.update(CalibrationTable(cal.facts, in.targets, in.calibration));
   c["plant"] = pipeline::OptionsToJson(cal.plant);
   c["plant_toml"] = PlantToml(cal.plant);
   results["calibration"] = c;

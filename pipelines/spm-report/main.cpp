@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   bool no_figures = false;
   app.add_flag("--no-figures", no_figures, "do not run gnuplot (keep existing PNGs)");
   app.add_option("--gnuplot", o.gnuplot, "gnuplot command (default: gnuplot)");
+  app.add_flag("--allow-dirty", o.allow_dirty,
+               "write reports although the results (or spm-report) come from a tree with uncommitted "
+               "changes; each report then says so at its top (default: refuse, exit 2)");
   return spm::pipeline::RunStage("spm-report", app, argc, argv, [&] {
     o.figures = !no_figures;
     spm::report::RunReports(o);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <set>
 #include <sstream>
@@ -152,13 +153,98 @@ std::string ImagesMarkdown(const FigureSpec& f, const std::string& study, const 
   return md + "\n\n";
 }
 
+// The counts of one table in the list at the top of a report: "predictions 3 of 4 hold; checks
+// 2 of 2 hold; 5 fitted values" (only the parts that are there).
+std::string TableCountsText(const RenderedTable& t) {
+  std::vector<std::string> parts;
+  if (t.predictions_total > 0) parts.push_back(fmt::format("predictions {} of {} hold", t.predictions_hold, t.predictions_total));
+  if (t.checks_total > 0) parts.push_back(fmt::format("checks {} of {} hold", t.checks_hold, t.checks_total));
+  if (t.fitted_rows > 0) parts.push_back(fmt::format("{} fitted value{}", t.fitted_rows, t.fitted_rows == 1 ? "" : "s"));
+  return parts.empty() ? "no trend rules" : fmt::format("{}", fmt::join(parts, "; "));
+}
+
+// A study's totals, written into the report's summary comment and read back for the index.
+struct StudyCounts {
+  int predictions_hold = 0, predictions_total = 0, checks_hold = 0, checks_total = 0, fitted = 0;
+  void Add(const RenderedTable& t) {
+    predictions_hold += t.predictions_hold;
+    predictions_total += t.predictions_total;
+    checks_hold += t.checks_hold;
+    checks_total += t.checks_total;
+    fitted += t.fitted_rows;
+  }
+  void ToJson(Json& j) const {
+    j["predictions_hold"] = predictions_hold;
+    j["predictions_total"] = predictions_total;
+    j["checks_hold"] = checks_hold;
+    j["checks_total"] = checks_total;
+    j["fitted"] = fitted;
+  }
+  static StudyCounts FromJson(const Json& j) {
+    return {j.value("predictions_hold", 0), j.value("predictions_total", 0), j.value("checks_hold", 0),
+            j.value("checks_total", 0), j.value("fitted", 0)};
+  }
+};
+
+// The results files a report reads (its tables' and settings' `results`), each with the git
+// revision it was made from when that revision names a tree with uncommitted changes.
+std::vector<std::pair<std::string, std::string>> DirtyResults(const ReportSpec& spec, const fs::path& results_dir) {
+  std::set<std::string> files;
+  for (const auto& t : spec.tables) files.insert(t.results);
+  for (const auto& s : spec.settings) files.insert(s.results);
+  ResultsCache cache(results_dir);
+  std::vector<std::pair<std::string, std::string>> dirty;
+  for (const auto& f : files) {
+    std::string error;
+    const Json* doc = cache.Get(f, error);
+    if (!doc || !doc->contains("version") || !(*doc)["version"].is_object()) continue;
+    const std::string git = (*doc)["version"].value("git", std::string());
+    if (pipeline::IsDirtyRevision(git)) dirty.emplace_back((results_dir / f).string(), git);
+  }
+  return dirty;
+}
+
+// Committed reports must name a clean revision (issue 13, part 7): a report of results made from
+// uncommitted changes, or by an spm-report built from them, is refused unless --allow-dirty, and
+// then says so at its top. Returns the warning text for each study ("" when clean).
+std::map<std::string, std::string> CheckCleanTree(const std::vector<ReportSpec>& specs, const RunOptions& options,
+                                                  const std::function<bool(const ReportSpec&)>& selected) {
+  std::map<std::string, std::string> warnings;
+  const std::string own = pipeline::GitRevision();
+  const bool own_dirty = pipeline::IsDirtyRevision(own);
+  if (own_dirty && !options.allow_dirty) {
+    throw InputError("spm-report runs from a tree with uncommitted changes to code or studies (commit first, "
+                     "or --allow-dirty)", "the source tree's git status", own);
+  }
+  for (const auto& spec : specs) {
+    if (!selected(spec)) continue;
+    std::vector<std::string> items;
+    if (own_dirty) items.push_back(fmt::format("spm-report itself (git `{}`)", own));
+    for (const auto& [file, git] : DirtyResults(spec, fs::path(options.results_dir) / spec.study)) {
+      if (!options.allow_dirty) {
+        throw InputError("results made from a tree with uncommitted changes (commit, rerun the study: "
+                         "make clean-results reproduce; or --allow-dirty)",
+                         file + " version.git", git);
+      }
+      items.push_back(fmt::format("{} (git `{}`)", file, git));
+    }
+    if (!items.empty()) {
+      warnings[spec.study] = fmt::format(
+          "> **Warning: not a committed state.** Made with `--allow-dirty` from a tree with uncommitted changes: "
+          "{}. Regenerate from a clean tree before committing this report.\n\n", fmt::join(items, "; "));
+    }
+  }
+  return warnings;
+}
+
 struct StudyOutcome {
   std::string markdown;
   std::vector<RenderedTable> tables;
   int figures_drawn = 0;
 };
 
-StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const Gnuplot* gnuplot) {
+StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const Gnuplot* gnuplot,
+                        const std::string& warning = "") {
   StudyOutcome out;
   const fs::path results_dir = fs::path(options.results_dir) / spec.study;
   ResultsCache results(results_dir);
@@ -173,25 +259,25 @@ StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const
   std::string md = fmt::format("# {}\n\n", spec.title);
   md += fmt::format("<!-- Generated by spm-report from results/{0}/ and studies/{0}/report.toml; do not edit, "
                     "run `make reports`. -->\n\n", spec.study);
+  md += warning;
   if (!spec.paper.empty()) md += fmt::format("**Paper:** {}\n\n", spec.paper);
   if (!spec.summary.empty()) md += spec.summary + "\n\n";
-  int hold = 0, total = 0;
+  StudyCounts counts;
   Json failing = Json::array();
   if (!out.tables.empty()) {
-    md += "**Verdicts**\n\n";
+    md += "**Verdicts** (predictions: trends on predicted or derived values; checks: internal consistency; "
+          "fitted values are calibration targets and never count as predictions)\n\n";
     for (const auto& t : out.tables) {
-      hold += t.trends_hold;
-      total += t.trends_total;
-      if (t.trends_hold < t.trends_total || !t.unavailable.empty()) failing.push_back(t.title);
-      std::string verdict = !t.unavailable.empty() ? "not available" : t.verdict.empty() ? "no trend rules" : t.verdict;
-      // Only the count in the summary list; the rules themselves are under the table.
-      if (t.unavailable.empty() && t.trends_total > 0) {
-        verdict = fmt::format("{} of {} trends hold", t.trends_hold, t.trends_total);
-      }
-      md += fmt::format("- {}: {}\n", t.title, verdict);
+      counts.Add(t);
+      const bool fails = t.predictions_hold < t.predictions_total || t.checks_hold < t.checks_total;
+      if (fails || !t.unavailable.empty()) failing.push_back(t.title);
+      md += fmt::format("- {}: {}\n", t.title, !t.unavailable.empty() ? "not available" : TableCountsText(t));
     }
     md += "\n## Tables\n\n";
-    md += "Paper values are printed beside the computed ones; Δ = computed − paper, Δ % = 100 Δ / |paper|.\n\n";
+    md += "Paper values are printed beside the computed ones; Δ = computed − paper, Δ % = 100 Δ / |paper|. "
+          "The kind column says what each value is: predicted (by the method from a published model or inputs), "
+          "fitted (a calibration target, with its key), derived (computed on a fitted surrogate, not itself "
+          "fitted), assumed (a modelling choice), check (internal consistency).\n\n";
     for (const auto& t : out.tables) md += TableMarkdown(t);
   }
   if (!spec.figures.empty()) {
@@ -230,8 +316,7 @@ StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const
   summary["study"] = spec.study;
   summary["title"] = spec.title;
   summary["paper"] = spec.paper;
-  summary["trends_hold"] = hold;
-  summary["trends_total"] = total;
+  counts.ToJson(summary);
   summary["failing_tables"] = failing;
   summary["tables"] = static_cast<int>(out.tables.size());
   summary["figures"] = static_cast<int>(spec.figures.size());
@@ -261,20 +346,27 @@ std::string IndexMarkdown(const std::vector<ReportSpec>& specs, const fs::path& 
   md += "One report per study: the tables it mirrors beside the paper's values with the deviations, the "
         "trend verdicts, the figures, the settings and the version. `make check-reports` regenerates the "
         "tables from `results/` and compares every number with these files (1e-9 relative).\n\n";
-  md += "| study | report | paper | trends | tables not holding |\n|:--|:--|:--|--:|:--|\n";
+  md += "Predictions are trends on values the method computed from published models or inputs, or on a "
+        "calibrated surrogate's values that were not fitted (held out); checks are internal consistency "
+        "checks; fitted values are the calibration targets of a surrogate and are never counted as "
+        "predictions that hold.\n\n";
+  md += "| study | report | paper | predictions hold | checks hold | fitted values | tables not holding |\n"
+        "|:--|:--|:--|--:|--:|--:|:--|\n";
+  auto of = [](int hold, int total) { return total ? fmt::format("{} of {}", hold, total) : std::string("—"); };
   for (const auto& s : specs) {
     const fs::path md_path = out_dir / (s.study + ".md");
     const Json summary = fs::exists(md_path) ? ReadSummary(md_path) : Json();
     if (summary.is_null()) {
-      md += fmt::format("| {} | not generated (no results: `make study-{}`) | {} | — | — |\n", s.study, s.study, s.paper);
+      md += fmt::format("| {} | not generated (no results: `make study-{}`) | {} | — | — | — | — |\n", s.study, s.study,
+                        s.paper);
       continue;
     }
     std::vector<std::string> failing;
     for (const auto& f : summary["failing_tables"]) failing.push_back(f.get<std::string>());
-    const int hold = summary.value("trends_hold", 0), total = summary.value("trends_total", 0);
-    md += fmt::format("| {} | [{}]({}.md) | {} | {} | {} |\n", s.study, summary.value("title", s.study), s.study,
-                      summary.value("paper", std::string()),
-                      total ? fmt::format("{} of {} hold", hold, total) : std::string("—"),
+    const StudyCounts c = StudyCounts::FromJson(summary);
+    md += fmt::format("| {} | [{}]({}.md) | {} | {} | {} | {} | {} |\n", s.study, summary.value("title", s.study),
+                      s.study, summary.value("paper", std::string()), of(c.predictions_hold, c.predictions_total),
+                      of(c.checks_hold, c.checks_total), c.fitted ? std::to_string(c.fitted) : std::string("—"),
                       failing.empty() ? std::string("—") : fmt::format("{}", fmt::join(failing, "; ")));
   }
   return md + "\n";
@@ -340,6 +432,7 @@ void RunReports(const RunOptions& options) {
     return;
   }
 
+  const auto warnings = CheckCleanTree(specs, options, selected);
   const Gnuplot gnuplot = options.figures ? DetectGnuplot(options.gnuplot) : Gnuplot{options.gnuplot, false, "", "figures disabled"};
   if (options.figures && !gnuplot.available) Note("figures not drawn: " + gnuplot.message);
   fs::create_directories(options.out_dir, ec);
@@ -353,7 +446,8 @@ void RunReports(const RunOptions& options) {
                        results_dir.string(), spec.study));
       continue;
     }
-    const auto outcome = BuildStudy(spec, options, &gnuplot);
+    const auto warning = warnings.find(spec.study);
+    const auto outcome = BuildStudy(spec, options, &gnuplot, warning == warnings.end() ? "" : warning->second);
     const fs::path md_path = fs::path(options.out_dir) / (spec.study + ".md");
     pipeline::WriteFileAtomically(md_path.string(), outcome.markdown);
     if (!options.quiet) {

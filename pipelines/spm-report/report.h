@@ -49,9 +49,15 @@ struct RenderedTable {
   std::vector<std::string> column_names;  ///< unique names (messages, --check), [0] = label column
   std::vector<std::string> row_labels;
   std::vector<std::vector<Cell>> cells;   ///< [row][column - 1]
-  std::string verdict;                    ///< "N of M trends hold: ..." or "" without trends
-  int trends_hold = 0;
-  int trends_total = 0;
+  std::string verdict;                    ///< "predictions: N of M hold: ...; checks: ...; fitted ..." or "" without trends
+  /// Trends on predicted or derived rows only (README "Kinds"): what the verdicts count.
+  int predictions_hold = 0;
+  int predictions_total = 0;
+  /// Trends on consistency checks (rows of kind check).
+  int checks_hold = 0;
+  int checks_total = 0;
+  /// Rows of kind fitted (calibration targets): shown, never counted as a prediction.
+  int fitted_rows = 0;
   std::string note;
   std::string unavailable;                ///< non-empty: why the table could not be built
 };
@@ -125,6 +131,9 @@ struct RunOptions {
   bool check = false;
   bool quiet = false;
   bool figures = true;                    ///< false with --no-figures
+  /// Write reports from results (or by an spm-report) of a tree with uncommitted changes, with a
+  /// warning at the top of each report; without it such a run is refused (exit 2).
+  bool allow_dirty = false;
   std::string gnuplot = "gnuplot";
 };
 

@@ -11,6 +11,7 @@
 
 #include "spm/pipeline/fields.h"
 #include "spm/pipeline/toml_fields.h"
+#include "spm/pipeline/value_kind.h"
 
 namespace spm::report {
 
@@ -132,6 +133,8 @@ void TableSpec::Validate() const {
   Check(match == "index" || match == "nearest", where + ".match", match, "match is index or nearest");
   Check(!columns.empty(), where + ".columns", "none", "a table has >= 1 column");
   Check(title.find('|') == std::string::npos, where + ".title", title, "no | in a table title");
+  Check(kind.empty() || pipeline::ParseValueKind(kind).has_value(), where + ".kind", kind,
+        "kind is " + pipeline::ValueKindNames());
 }
 
 void SeriesSpec::Validate() const {

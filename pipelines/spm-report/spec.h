@@ -74,6 +74,9 @@ struct TableSpec {
   std::string match = "index";       ///< value rows: pair paper values by "index" or "nearest"
   std::string key_header = "";       ///< header of the label column (default "row")
   std::string note;                  ///< paragraph under the table (source of the paper values, assumptions)
+  /// Kind of the rows that carry no `kind` field of their own (value rows such as poles computed
+  /// from a published model): predicted | fitted | derived | assumed | check; empty = none.
+  std::string kind;
   std::map<std::string, std::string> labels;  ///< row key -> printed label (optional [table.labels])
   std::vector<ColumnSpec> columns;
   std::vector<TrendSpec> trends;
@@ -90,6 +93,7 @@ struct TableSpec {
     v("match", match, "", "index | nearest");
     v("key_header", key_header, "", "header of the label column");
     v("note", note, "", "text under the table");
+    v("kind", kind, "", "kind of the rows without a kind field: predicted | fitted | derived | assumed | check");
   }
   void Validate() const;
 };

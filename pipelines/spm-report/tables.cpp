@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "report.h"
+#include "spm/pipeline/value_kind.h"
 
 namespace spm::report {
 
@@ -129,12 +130,16 @@ std::string KeyText(const Json& j) {
   return j.dump();
 }
 
+using pipeline::ValueKind;
+
 struct Row {
   std::string key;        // key used by trends and paper matching
   std::string label;      // printed
   const Json* data = nullptr;   // computed row (nullptr: paper-only row)
   const Json* paper = nullptr;  // its paper entry
   bool object = false;          // object row (fields by path) or value row
+  std::optional<ValueKind> kind;  // the row's `kind` field, else the table's (README "Kinds")
+  std::string fitted_key;         // the row's `fitted_key` (the calibration target it was tuned to)
 };
 
 double Distance(const Json& a, const Json& b) {
@@ -190,8 +195,15 @@ std::string ValueText(const Value& v) {
   return FormatNumber("%.10g", v.z.real()) + (v.z.imag() < 0 ? " - " : " + ") + FormatNumber("%.10g", std::abs(v.z.imag())) + "i";
 }
 
-// Evaluates one trend; returns whether it holds and the verdict entry.
-std::pair<bool, std::string> EvaluateTrend(const TrendSpec& t, const std::vector<Row>& rows) {
+// One evaluated trend: whether it holds, its text and, when it does not, why.
+struct TrendOutcome {
+  bool holds = true;
+  std::string text;
+  std::string failures;  // "values 1.1, 2.5" (empty when it holds)
+};
+
+// Evaluates one trend on the computed values.
+TrendOutcome EvaluateTrend(const TrendSpec& t, const std::vector<Row>& rows) {
   auto find = [&](const std::string& key) -> const Row* {
     for (const auto& r : rows) {
       if (r.key == key && r.data) return &r;
@@ -290,14 +302,125 @@ std::pair<bool, std::string> EvaluateTrend(const TrendSpec& t, const std::vector
   }
   if (!failures.empty()) holds = false;
   if (!t.label.empty()) text = t.label;
-  std::string entry = (holds ? "✓ " : "✗ ") + text;
+  TrendOutcome out{holds, text, ""};
   if (!holds && !failures.empty()) {
     const size_t shown = std::min<size_t>(failures.size(), 3);
     std::vector<std::string> head(failures.begin(), failures.begin() + static_cast<long>(shown));
-    entry += fmt::format(" (fails: {}{})", fmt::join(head, "; "),
-                         failures.size() > shown ? fmt::format("; {} more", failures.size() - shown) : "");
+    out.failures = fmt::format("{}{}", fmt::join(head, "; "),
+                               failures.size() > shown ? fmt::format("; {} more", failures.size() - shown) : "");
   }
-  return {holds, entry};
+  return out;
+}
+
+// The rows a trend speaks of: its `order` (or every computed row) for increasing/decreasing, its
+// `row` (or every computed row) otherwise. Rows it names that do not exist are left out (the
+// trend fails on them anyway).
+std::vector<const Row*> TrendRows(const TrendSpec& t, const std::vector<Row>& rows) {
+  std::vector<const Row*> out;
+  const bool ordered = t.relation == "increasing" || t.relation == "decreasing";
+  std::vector<std::string> keys = ordered ? t.order : std::vector<std::string>();
+  if (!ordered && !t.row.empty()) keys.push_back(t.row);
+  for (const auto& r : rows) {
+    if (!r.data) continue;
+    if (keys.empty() || std::find(keys.begin(), keys.end(), r.key) != keys.end()) out.push_back(&r);
+  }
+  return out;
+}
+
+// What a trend is about (README "Kinds"): a fitted value when any of its rows is fitted (it then
+// restates the calibration), a check when all its rows are checks, an assumption when all are
+// assumed, else a prediction (predicted or derived rows).
+ValueKind TrendKind(const std::vector<const Row*>& rows) {
+  auto all = [&](ValueKind k) {
+    return !rows.empty() && std::all_of(rows.begin(), rows.end(), [&](const Row* r) { return r->kind == k; });
+  };
+  if (std::any_of(rows.begin(), rows.end(), [](const Row* r) { return r->kind == ValueKind::kFitted; })) {
+    return ValueKind::kFitted;
+  }
+  if (all(ValueKind::kCheck)) return ValueKind::kCheck;
+  if (all(ValueKind::kAssumed)) return ValueKind::kAssumed;
+  return ValueKind::kPredicted;
+}
+
+// Reads each computed row's kind (its `kind` field, else the table's `kind`) and `fitted_key`.
+// Returns an error text when a kind is not one of the names, or when a table with paper values or
+// trends has a computed row of no kind (every number compared with a paper must say what it is).
+std::string AssignKinds(const TableSpec& spec, std::vector<Row>& rows) {
+  const auto table_kind = spec.kind.empty() ? std::nullopt : pipeline::ParseValueKind(spec.kind);
+  for (auto& r : rows) {
+    r.kind = table_kind;
+    if (!r.data || !r.data->is_object()) continue;
+    if (auto it = r.data->find("kind"); it != r.data->end()) {
+      const std::string name = it->is_string() ? it->get<std::string>() : it->dump();
+      r.kind = pipeline::ParseValueKind(name);
+      if (!r.kind) return fmt::format("row {} has kind \"{}\" (expected {})", r.key, name, pipeline::ValueKindNames());
+    }
+    if (auto it = r.data->find("fitted_key"); it != r.data->end() && it->is_string()) r.fitted_key = it->get<std::string>();
+  }
+  if (spec.paper.empty() && spec.trends.empty()) return "";
+  for (const auto& r : rows) {
+    if (r.data && !r.kind) {
+      return fmt::format("row {} has no kind (a `kind` field in the results row, or `kind` in the table spec: {})",
+                         r.key, pipeline::ValueKindNames());
+    }
+  }
+  return "";
+}
+
+// The kind column's text of a row: "predicted", "derived", ...; a fitted row says how close it was
+// fitted to its target (the first paper column's relative deviation) and the key it was fitted to.
+std::string KindText(const Row& r, const TableSpec& spec, size_t first_paper_column) {
+  if (!r.kind) return "—";
+  std::string text(pipeline::ToString(*r.kind));
+  if (*r.kind != ValueKind::kFitted) return text;
+  if (first_paper_column < spec.columns.size()) {
+    const std::string& field = spec.columns[first_paper_column].field;
+    const auto v = GetReal(r.data, field, nullptr);
+    const auto p = PaperValue(r, field, true, nullptr);
+    if (v && p && *p != 0.0) text += " to " + FormatNumber("%.2g", 100.0 * std::abs(*v - *p) / std::abs(*p)) + " %";
+  }
+  if (!r.fitted_key.empty()) text += " (" + r.fitted_key + ")";
+  return text;
+}
+
+// The verdict of a table: trends sorted by what they are about. Only predictions and checks are
+// counted; a trend on a fitted row is shown with "◦" and whether the calibration met it.
+void EvaluateTrends(const TableSpec& spec, const std::vector<Row>& rows, RenderedTable& out) {
+  std::vector<std::string> predictions, checks, fitted, assumed;
+  for (const auto& t : spec.trends) {
+    const TrendOutcome o = EvaluateTrend(t, rows);
+    const ValueKind kind = TrendKind(TrendRows(t, rows));
+    const std::string failing = o.failures.empty() ? "" : " (fails: " + o.failures + ")";
+    const std::string mark = o.holds ? "✓ " : "✗ ";
+    switch (kind) {
+      case ValueKind::kFitted:
+        fitted.push_back("◦ " + o.text + (o.holds ? " (met by the fit)" : " (missed by the fit: " + o.failures + ")"));
+        break;
+      case ValueKind::kAssumed:
+        assumed.push_back("◦ " + o.text + (o.holds ? "" : failing));
+        break;
+      case ValueKind::kCheck:
+        out.checks_hold += o.holds ? 1 : 0;
+        ++out.checks_total;
+        checks.push_back(mark + o.text + failing);
+        break;
+      default:
+        out.predictions_hold += o.holds ? 1 : 0;
+        ++out.predictions_total;
+        predictions.push_back(mark + o.text + failing);
+    }
+  }
+  std::vector<std::string> parts;
+  if (!predictions.empty()) {
+    parts.push_back(fmt::format("predictions: {} of {} hold: {}", out.predictions_hold, out.predictions_total,
+                                fmt::join(predictions, "; ")));
+  }
+  if (!checks.empty()) {
+    parts.push_back(fmt::format("checks: {} of {} hold: {}", out.checks_hold, out.checks_total, fmt::join(checks, "; ")));
+  }
+  if (!fitted.empty()) parts.push_back(fmt::format("fitted, not counted: {}", fmt::join(fitted, "; ")));
+  if (!assumed.empty()) parts.push_back(fmt::format("assumed, not counted: {}", fmt::join(assumed, "; ")));
+  out.verdict = fmt::format("{}", fmt::join(parts, ". "));
 }
 
 }  // namespace
@@ -419,9 +542,20 @@ RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
     r.label = label;
   }
 
+  if (const std::string error = AssignKinds(spec, rows); !error.empty()) {
+    out.unavailable = error;
+    return out;
+  }
+  const bool kind_column = std::any_of(rows.begin(), rows.end(), [](const Row& r) { return r.kind.has_value(); });
+  for (const auto& r : rows) out.fitted_rows += r.data && r.kind == ValueKind::kFitted ? 1 : 0;
+
   // Columns.
   out.headers.push_back(spec.key_header.empty() ? "row" : spec.key_header);
   out.column_names.push_back(out.headers[0]);
+  if (kind_column) {
+    out.headers.push_back("kind");
+    out.column_names.push_back("kind");
+  }
   struct Sub { size_t column; int kind; };  // kind 0 value, 1 paper, 2 abs dev, 3 rel dev
   std::vector<Sub> subs;
   for (size_t c = 0; c < spec.columns.size(); ++c) {
@@ -456,6 +590,7 @@ RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
   for (const auto& r : rows) {
     out.row_labels.push_back(r.label);
     std::vector<Cell> line;
+    if (kind_column) line.push_back(Cell{r.data ? KindText(r, spec, first_paper_column) : kNone, std::nullopt, 0.0});
     for (const auto& sub : subs) {
       const auto& col = spec.columns[sub.column];
       double vscale = 0.0, pscale = 0.0;
@@ -488,17 +623,7 @@ RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
     out.cells.push_back(line);
   }
 
-  // Trends.
-  std::vector<std::string> entries;
-  for (const auto& t : spec.trends) {
-    auto [holds, entry] = EvaluateTrend(t, rows);
-    out.trends_hold += holds ? 1 : 0;
-    ++out.trends_total;
-    entries.push_back(entry);
-  }
-  if (out.trends_total > 0) {
-    out.verdict = fmt::format("{} of {} trends hold: {}", out.trends_hold, out.trends_total, fmt::join(entries, "; "));
-  }
+  EvaluateTrends(spec, rows, out);
   return out;
 }
 

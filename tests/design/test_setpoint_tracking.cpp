@@ -81,6 +81,24 @@ TEST(SetpointTracking, TheSampleLoopOnTheExactModelEqualsTheClosedLoopStateSpace
   ASSERT_TRUE(run.settling_time_s[0] && run.settling_time_s[1]);
 }
 
+TEST(SetpointTracking, TheOvershootOfEachMoveIsItsLargestExcursionBeyondTheNewSetpoint) {
+  // 0 -> 2 then 2 -> -1: overshoot = 100 max_k (y_k - to) / (to - from) over the segment, clipped
+  // at 0, computed here from the output record.
+  const sim::StateSpace g1 = Surrogate();
+  const TrackingController c = Design(g1);
+  const std::vector<SetpointSegment> seq = {StepSegment(c, 2.0, 800), StepSegment(c, -1.0, 800)};
+  const ClosedLoopRun run = SimulateSetpoints(g1, nullptr, c, seq);
+  ASSERT_EQ(run.overshoot_pct.size(), 2u);
+  const double from[] = {0.0, 2.0}, to[] = {2.0, -1.0};
+  for (int s = 0; s < 2; ++s) {
+    double worst = 0.0;
+    for (int k = 0; k < 800; ++k) {
+      worst = std::max(worst, 100.0 * (run.y(800 * s + k) - to[s]) / (to[s] - from[s]));
+    }
+    EXPECT_NEAR(run.overshoot_pct[static_cast<size_t>(s)], worst, 1e-9) << "segment " << s;
+  }
+}
+
 TEST(SetpointTracking, DelayStructuredAndFullEstimatorsAgreeOverALongRecord) {
   const sim::StateSpace g1 = Surrogate();
   const VectorXd L1 = DesignObserver(g1).L1;

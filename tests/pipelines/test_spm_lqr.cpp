@@ -218,6 +218,49 @@ TEST_F(SpmLqr, TableOneSimRowIsNearThePapersValues) {
   }
 }
 
+// What each Table I row is (issue 13): the calibration target of real_pole_hz (linear_sim_1) and
+// the rows of the offline real_zero_hz scan ([fitted_offline] of the study) are fitted, with the
+// key they were tuned to; every other row is derived from the fitted surrogate. The targets of
+// the constrained-LQR facts are the study's [paper.table1] values, not numbers in the code.
+TEST_F(SpmLqr, TableOneRowsSayWhichAreFittedAndTheTargetsComeFromThePaperSection) {
+  const auto& paper = J()["config"]["paper"]["table1"];
+  for (const auto& row : J()["settling"]["table"]) {
+    const std::string label = row["label"];
+    if (label == "linear_sim_1") {
+      EXPECT_EQ(row["kind"], "fitted");
+      EXPECT_EQ(row["fitted_key"], "surrogate.calibration.target_settling_s");
+    } else if (label == "clqr_sim_1" || label == "clqr_sim_2") {
+      EXPECT_EQ(row["kind"], "fitted") << label;
+      EXPECT_EQ(row["fitted_key"], "surrogate.real_zero_hz") << label;
+    } else {
+      EXPECT_EQ(row["kind"], "derived") << label;
+    }
+  }
+  std::map<std::string, const nlohmann::json*> facts;
+  for (const auto& row : J()["surrogate"]["table"]) facts[row["id"]] = &row;
+  EXPECT_EQ((*facts.at("fact_1"))["kind"], "fitted");
+  EXPECT_EQ((*facts.at("fact_2"))["kind"], "derived");  // D(z) of eq. (1): checked, not fitted
+  EXPECT_EQ((*facts.at("fact_3"))["fitted_key"], "surrogate.calibration.target_threshold_um");
+  EXPECT_EQ((*facts.at("fact_6"))["target"].get<double>(), paper["clqr_sim_1"].get<double>());
+  EXPECT_EQ((*facts.at("fact_7"))["target"].get<double>(), paper["clqr_sim_2"].get<double>());
+}
+
+// The overshoot of the linear design's first move, recomputed from the step-response figure data:
+// the largest excursion beyond 7 um in % of the move.
+TEST_F(SpmLqr, TheLinearOvershootIsTheLargestExcursionOfTheStepResponse) {
+  const auto cols = ReadCsv(*scratch_ / "out" / "step_response_linear.csv");
+  const auto& y = cols.at("y_sim_um");
+  const double to = J()["config"]["clqr"]["setpoints_um"][0].get<double>();
+  double worst = 0.0;
+  for (int k = 0; k < 800; ++k) worst = std::max(worst, 100.0 * (y[k] - to) / to);
+  for (const auto& row : J()["settling"]["table"]) {
+    // The CSV holds the values to 17 significant digits: 1e-9 relative.
+    if (row["label"] == "linear_sim_1") {
+      EXPECT_NEAR(row["overshoot_pct"].get<double>(), worst, 1e-9 * worst);
+    }
+  }
+}
+
 // The per-kind pole-zero CSVs of the report: every stable pole of G_1 (12, |z| < 1) is in kind 0,
 // nothing beyond |z| = 1.5 anywhere.
 TEST_F(SpmLqr, PoleZeroKindCsvsHoldThePolesAndNoFarValues) {
@@ -376,6 +419,12 @@ TEST_F(SpmLqrBadInput, ASaturationBelowTheSteadyStateInputIsAnInfeasibleQp) {
   Expect("--set actuator.u_max_v=0.5", 1, "clqr.setpoints_um[0]");
 }
 TEST_F(SpmLqrBadInput, ANonPositiveObserverWeightIsRejected) { Expect("--set observer.q_scale=0", 2, "observer.q_scale"); }
+TEST_F(SpmLqrBadInput, AnOfflineFitOfARowThatTableOneDoesNotHaveIsRejected) {
+  Expect("--set 'fitted_offline.rows=[\"clqr_simulation_1\"]'", 2, "fitted_offline.rows");
+}
+TEST_F(SpmLqrBadInput, AnOfflineFitThatNamesNoParameterIsRejected) {
+  Expect("--set 'fitted_offline.parameter=\"\"'", 2, "fitted_offline.parameter");
+}
 
 }  // namespace
 }  // namespace spm::test

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <numbers>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "run_command.h"
@@ -96,6 +98,46 @@ TEST_F(SpmPreview, AnalyzeReproducesThePaperPolesPreviewErrorsAndWritesTheFigure
             "x_optimal_inverse_angstrom,y_optimal_inverse_angstrom,x_preview_4ms_angstrom,y_preview_4ms_angstrom,"
             "x_preview_0.26ms_angstrom,y_preview_0.26ms_angstrom,x_preview_0.24ms_angstrom,"
             "y_preview_0.24ms_angstrom");
+}
+
+// The Fig. 3 weight claims and the bandwidth of G_x, in closed form: with r = rho r_o and
+// q = 1/r_o (eq. (28)), |q| / |r| = 1 / (rho |r_o|^2), |r_o(jw)| = (1 + w^2/a^2) / (1 + w^2/b^2); the
+// ratio is 10 where |r_o| = 1/sqrt(10 rho) and 1/10 where |r_o| = sqrt(10/rho), solved for w^2.
+// The bandwidth: |G_x(jw)| from the ZPK of eq. (26) evaluated directly, bisected at |G(0)|/sqrt(2).
+TEST_F(SpmPreview, TheWeightClaimsAndTheBandwidthMatchTheirClosedForms) {
+  const auto r = Run("--set 'preview.tp_ms=[4.0]'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(ReadText(scratch_ / "out" / "results.json"));
+  const double rho = 1.0 / 400.0, a = 4.0, b = 80.0, kHzPerRadPerMs = 1000.0 / (2.0 * std::numbers::pi);
+  auto ro = [&](double w) { return (1.0 + w * w / (a * a)) / (1.0 + w * w / (b * b)); };
+  auto edge = [&](double level) {  // w with ro(w) = level: (1 + x/a^2) = level (1 + x/b^2)
+    return std::sqrt((level - 1.0) / (1.0 / (a * a) - level / (b * b)));
+  };
+  const auto& wc = j["weight_claims"];
+  const double w1k = 1000.0 / kHzPerRadPerMs, w10k = 10000.0 / kHzPerRadPerMs;
+  EXPECT_NEAR(wc["q_over_r_at_1khz"]["amount"].get<double>(), 1.0 / (rho * ro(w1k) * ro(w1k)), 1e-9);
+  EXPECT_NEAR(wc["r_over_q_at_10khz"]["amount"].get<double>(), rho * ro(w10k) * ro(w10k), 1e-9);
+  EXPECT_NEAR(wc["q_10r_edge_hz"]["amount"].get<double>(), edge(1.0 / std::sqrt(10.0 * rho)) * kHzPerRadPerMs, 1e-6);
+  EXPECT_NEAR(wc["r_10q_edge_hz"]["amount"].get<double>(), edge(std::sqrt(10.0 / rho)) * kHzPerRadPerMs, 1e-6);
+  EXPECT_EQ(wc["q_over_r_at_1khz"]["kind"], "predicted");
+
+  const std::vector<std::complex<double>> z = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
+  const std::vector<std::complex<double>> p = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570},
+                                               {-0.857, -24.570}, {-7.263, 0.0},    {-3.198, 0.0}};
+  auto mag = [&](double w) {
+    std::complex<double> g = 29.28;
+    for (const auto& zz : z) g *= std::complex<double>(0.0, w) - zz;
+    for (const auto& pp : p) g /= std::complex<double>(0.0, w) - pp;
+    return std::abs(g);
+  };
+  const double half = mag(0.0) / std::sqrt(2.0);
+  double lo = 1e-3, hi = 1e-3;
+  while (mag(hi) > half) lo = hi, hi *= 1.01;
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mag(mid) > half ? lo : hi) = mid;
+  }
+  EXPECT_NEAR(j["bandwidth"]["x"]["bandwidth_hz"].get<double>(), lo * kHzPerRadPerMs, 1e-6);
 }
 
 }  // namespace

@@ -148,6 +148,53 @@ TEST_F(SpmRc, SmallRunWritesEveryKeyAndItsCrossoverMatchesAnIndependentFormula) 
   EXPECT_EQ(j["offset_scan"]["table"].size(), 3u);
   EXPECT_EQ(j["offset_scan"]["offset_um"].get<double>(), 10.0);
   EXPECT_TRUE(std::filesystem::exists(out / "tracking_offset_25hz.csv"));
+  // Kinds with the study's weights (all five calibration weights > 0): the facts the calibration
+  // is fitted on are fitted with their keys, the tracking rows derived.
+  EXPECT_EQ(j["crossover_hz"][0]["kind"], "fitted");
+  EXPECT_EQ(j["crossover_hz"][0]["fitted_key"], "calibration.targets.crossover_m2_0_hz");
+  EXPECT_EQ(j["crossover_hz"][3]["kind"], "derived");
+  EXPECT_EQ(j["stability"]["table"][0]["kind"], "fitted");
+  for (const auto& row : tt) EXPECT_EQ(row["kind"], "derived");
+}
+
+// Fit on part, predict the rest: a fact whose calibration weight is 0 is held out, and every row
+// that speaks of it is derived. The Fig. 9 case (a1) is the RC of Table 2 (m1 = m2 = 0, k_rc 0.4,
+// Q at 250 Hz) at 25 Hz, simulated here by the sweep kernel instead of the tracking loop; the
+// reductions are recomputed from the Table 2 rows.
+TEST_F(SpmRc, AHeldOutFactIsDerivedAndFigureNineAndTheReductionsAgreeWithTableTwo) {
+  const auto r = Run(kSmall + " --set calibration.weight_table1=0 --set fig9.periods=4 --set tracking.truth=false");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(ReadText(scratch_ / "out" / "results.json"));
+  for (const auto& row : j["stability"]["table"]) EXPECT_EQ(row["kind"], "derived");
+  for (const auto& row : j["calibration"]["table"]) {
+    const bool table1 = row["fact"].get<std::string>().rfind("table1_", 0) == 0;
+    EXPECT_EQ(row["kind"], table1 ? "derived" : "fitted") << row["fact"];
+    EXPECT_DOUBLE_EQ(j["calibration"]["targets"][row["fact"].get<std::string>()].get<double>(),
+                     row["target"].get<double>());
+  }
+  auto e_max = [&](const std::string& label) {
+    for (const auto& row : j["tracking"]["table"])
+      if (row["case"] == label) return row["e_max_pct"].get<double>();
+    ADD_FAILURE() << "no row " << label;
+    return 0.0;
+  };
+  const auto& fig9 = j["fig9"]["table"];
+  ASSERT_EQ(fig9.size(), 3u);
+  EXPECT_EQ(fig9[0]["case"], "a1");
+  EXPECT_EQ(fig9[0]["kind"], "derived");
+  // Two implementations of the same loop (RcLoop sweep kernel, SimulateRcLoop): 1e-9 relative.
+  EXPECT_NEAR(fig9[0]["e_max_pct"].get<double>(), e_max("RC 25 Hz linear"), 1e-9 * e_max("RC 25 Hz linear"));
+  // (a1) has the [rc] lead m2 = 0 and Q at 250 Hz: the bound of krc_bound.
+  EXPECT_DOUBLE_EQ(fig9[0]["krc_max_eq9"].get<double>(), j["krc_bound"]["eq9"]["krc_max"].get<double>());
+  const auto& red = j["tracking"]["reductions"];
+  EXPECT_EQ(red["plant"], "linear");
+  ASSERT_EQ(red["table"].size(), 3u);
+  const double pid = e_max("PID 25 Hz linear"), rc = e_max("RC 25 Hz linear"), leads = e_max("RC+leads 25 Hz linear");
+  const double expected[] = {100.0 * (pid - rc) / pid, 100.0 * (rc - leads) / rc, 100.0 * (pid - leads) / pid};
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(red["table"][i]["reduction_pct"].get<double>(), expected[i], 1e-12) << red["table"][i]["pair"];
+  }
+  EXPECT_EQ(red["table"][0]["pair"], "RC vs PID 25 Hz");
 }
 
 TEST_F(SpmRc, FourShardsMergedEqualOneRunBitForBit) {

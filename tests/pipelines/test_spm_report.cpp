@@ -28,10 +28,14 @@ const char* kResultsJson = R"({
                 "preview_0.26ms": {"delta_max_ratio": 4.0, "e_max_pct": 0.5}},
     "poles": [[-1.0, 2.0], [-1.0, -2.0], [-3.0, 0.0]]}},
   "version": {"project": "0.1.0", "git": "fixture"},
-  "table_1": [{"method": "optimal_inverse", "delta_max_ratio": 1.1, "e_max_pct": 2.0},
-              {"method": "preview_4ms", "delta_max_ratio": 2.5, "e_max_pct": 0.9},
-              {"method": "preview_0.26ms", "delta_max_ratio": 2.2, "e_max_pct": 0.5}],
-  "poles": [[-3.0, 0.0], [-1.0, -2.0], [-1.0, 2.000001]]
+  "table_1": [{"method": "optimal_inverse", "kind": "predicted", "delta_max_ratio": 1.1, "e_max_pct": 2.0},
+              {"method": "preview_4ms", "kind": "derived", "delta_max_ratio": 2.5, "e_max_pct": 0.9},
+              {"method": "preview_0.26ms", "kind": "predicted", "delta_max_ratio": 2.2, "e_max_pct": 0.5}],
+  "poles": [[-3.0, 0.0], [-1.0, -2.0], [-1.0, 2.000001]],
+  "calibration": [{"fact": "gain", "kind": "fitted", "fitted_key": "calibration.targets.gain", "achieved": 10.05},
+                  {"fact": "round_trip", "kind": "check", "achieved": 1e-12},
+                  {"fact": "spring", "kind": "assumed", "achieved": 3.0}],
+  "calibration_targets": {"gain": 10.0}
 }
 )";
 
@@ -63,6 +67,7 @@ rows = "/poles"
 paper = "/config/paper/poles"
 match = "nearest"
 label_prefix = "p"
+kind = "predicted"
 columns = [
   { field = "re", header = "Re (rad/ms)" },
   { field = "im", header = "Im (rad/ms)" },
@@ -70,6 +75,18 @@ columns = [
 trends = [
   { field = "value", relation = "within", paper = true, tolerance_rel = 1e-5 },
   { field = "value", relation = "within", paper = true, tolerance_rel = 1e-9 },
+]
+
+[[table]]
+title = "Calibration"
+rows = "/calibration"
+key = "fact"
+paper = "/calibration_targets"
+columns = [ { field = "achieved", header = "achieved", deviation = "none" } ]
+trends = [
+  { field = "achieved", row = "gain", relation = "within", target = 10.0, tolerance_rel = 0.01 },
+  { field = "achieved", row = "round_trip", relation = "less", target = 1e-9 },
+  { field = "achieved", row = "spring", relation = "greater", target = 1.0 },
 ]
 
 [[figure]]
@@ -103,8 +120,11 @@ class SpmReport : public ::testing::Test {
     WriteText(root_ / "results/fixture/step.csv", csv);
   }
   CommandResult Report(const std::string& extra = "") {
-    return RunCommand(StageBinary("spm-report") + " --results " + (root_ / "results").string() + " --studies " +
-                          (root_ / "studies").string() + " --out " + (root_ / "reports").string() + " " + extra,
+    // --allow-dirty: these tests are about the tables, in whatever state the developer's tree is
+    // (ResultsOfADirtyTreeAreRefusedUnlessAllowedAndThenMarked runs without it).
+    return RunCommand(StageBinary("spm-report") + " --allow-dirty --results " + (root_ / "results").string() +
+                          " --studies " + (root_ / "studies").string() + " --out " + (root_ / "reports").string() +
+                          " " + extra,
                       root_);
   }
   std::string Markdown() { return ReadText(root_ / "reports/fixture.md"); }
@@ -116,32 +136,82 @@ TEST_F(SpmReport, TheReportPrintsEachRowBesideThePaperWithDeviationsAndAVerdict)
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string md = Markdown();
   // Headers: value, paper, Δ, Δ % per column.
-  EXPECT_NE(md.find("| method | ratio | paper | Δ | Δ % | e_max (%) | paper | Δ | Δ % |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| method | kind | ratio | paper | Δ | Δ % | e_max (%) | paper | Δ | Δ % |"), std::string::npos) << md;
   // By hand: 1.1 - 1 = 0.1 (10 %); 2.5 - 2 = 0.5 (25 %); 2.2 - 4 = -1.8 (-45 %);
   // e_max: 2 - 2 = 0; 0.9 - 1 = -0.1 (-10 %); 0.5 - 0.5 = 0.
-  EXPECT_NE(md.find("| optimal_inverse | 1.1 | 1 | 0.1 | 10 | 2.00 | 2.00 | 0 | 0 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| preview_4ms | 2.5 | 2 | 0.5 | 25 | 0.90 | 1.00 | -0.1 | -10 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| preview_0.26ms | 2.2 | 4 | -1.8 | -45 | 0.50 | 0.50 | 0 | 0 |"), std::string::npos) << md;
-  // 1.1 < 2.5 but 2.5 > 2.2: the increasing trend fails, the other three hold.
-  EXPECT_NE(md.find("**Verdict:** 3 of 4 trends hold: ✗ delta_max_ratio increasing over optimal_inverse < "
+  EXPECT_NE(md.find("| optimal_inverse | predicted | 1.1 | 1 | 0.1 | 10 | 2.00 | 2.00 | 0 | 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| preview_4ms | derived | 2.5 | 2 | 0.5 | 25 | 0.90 | 1.00 | -0.1 | -10 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| preview_0.26ms | predicted | 2.2 | 4 | -1.8 | -45 | 0.50 | 0.50 | 0 | 0 |"), std::string::npos) << md;
+  // 1.1 < 2.5 but 2.5 > 2.2: the increasing trend fails, the other three hold; all four are on
+  // predicted and derived rows, so all four are predictions.
+  EXPECT_NE(md.find("**Verdict:** predictions: 3 of 4 hold: ✗ delta_max_ratio increasing over optimal_inverse < "
                     "preview_4ms < preview_0.26ms (fails: values 1.1, 2.5, 2.2); ✓ e_max_pct decreasing"),
             std::string::npos)
       << md;
   // Poles paired with the nearest paper pole: p1 = -3 (Im paper 0: no Δ %), p3 has Im 2.000001 vs 2:
   // Δ = 1e-6, Δ % = 100 * 1e-6 / 2 = 5e-5; within 1e-5 relative, not within 1e-9.
-  EXPECT_NE(md.find("| p1 | -3 | -3 | 0 | 0 | 0 | 0 | 0 | — |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| p3 | -1 | -1 | 0 | 0 | 2 | 2 | 1e-06 | 5e-05 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("**Verdict:** 1 of 2 trends hold: ✓ every value within 1e-05 relative of the paper; ✗ every "
-                    "value within 1e-09 relative of the paper (fails: p3:"),
+  // The poles take the table's kind (value rows carry none of their own).
+  EXPECT_NE(md.find("| p1 | predicted | -3 | -3 | 0 | 0 | 0 | 0 | 0 | — |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| p3 | predicted | -1 | -1 | 0 | 0 | 2 | 2 | 1e-06 | 5e-05 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("**Verdict:** predictions: 1 of 2 hold: ✓ every value within 1e-05 relative of the paper; ✗ "
+                    "every value within 1e-09 relative of the paper (fails: p3:"),
             std::string::npos)
       << md;
+  // A fitted value says how close it was fitted (|10.05 - 10| / 10 = 0.5 %) and to which key; its
+  // trend is not counted, the check is counted apart, the assumption not at all.
+  EXPECT_NE(md.find("| gain | fitted to 0.5 % (calibration.targets.gain) | 10.05 | 10 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| round_trip | check | 1e-12 | — |"), std::string::npos) << md;
+  EXPECT_NE(md.find("**Verdict:** checks: 1 of 1 hold: ✓ achieved of round_trip < 1e-09. fitted, not counted: ◦ "
+                    "achieved of gain within 0.01 relative of 10 (met by the fit). assumed, not counted: ◦ achieved "
+                    "of spring > 1\n"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("- Calibration: checks 1 of 1 hold; 1 fitted value\n"), std::string::npos) << md;
   // Settings and version.
   EXPECT_NE(md.find("- version: project 0.1.0, git `fixture`"), std::string::npos) << md;
   const std::string index = ReadText(root_ / "reports/index.md");
-  EXPECT_NE(index.find("| fixture | [Fixture study](fixture.md) | A. Author, Some Paper, 2004 | 4 of 6 hold | "
+  EXPECT_NE(index.find("| fixture | [Fixture study](fixture.md) | A. Author, Some Paper, 2004 | 4 of 6 | 1 of 1 | 1 | "
                        "Table 1: preview; Poles |"),
             std::string::npos)
       << index;
+}
+
+TEST_F(SpmReport, ARowOfNoKindOrOfAnUnknownKindInATableWithPaperValuesMakesTheTableUnavailable) {
+  std::string j = kResultsJson;
+  const std::string kind = "\"kind\": \"derived\", ";
+  j.erase(j.find(kind), kind.size());
+  WriteText(root_ / "results/fixture/results.json", j);
+  auto r = Report("--no-figures");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(Markdown().find("*Not available: row preview_4ms has no kind"), std::string::npos) << Markdown();
+  std::string k = kResultsJson;
+  k.replace(k.find("\"derived\""), std::string("\"derived\"").size(), "\"reproduced\"");
+  WriteText(root_ / "results/fixture/results.json", k);
+  r = Report("--no-figures");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(Markdown().find("*Not available: row preview_4ms has kind \"reproduced\" (expected predicted, fitted, "
+                            "derived, assumed or check)"),
+            std::string::npos)
+      << Markdown();
+}
+
+// Committed reports name a clean revision: results made from uncommitted changes are refused
+// (exit 2, one line naming the file and the revision, nothing written) unless --allow-dirty, and
+// then the report says so at its top.
+TEST_F(SpmReport, ResultsOfADirtyTreeAreRefusedUnlessAllowedAndThenMarked) {
+  std::string j = kResultsJson;
+  j.replace(j.find("\"git\": \"fixture\""), std::string("\"git\": \"fixture\"").size(), "\"git\": \"abc123-dirty\"");
+  WriteText(root_ / "results/fixture/results.json", j);
+  const auto refused = RunCommand(StageBinary("spm-report") + " --no-figures --results " + (root_ / "results").string() +
+                                      " --studies " + (root_ / "studies").string() + " --out " +
+                                      (root_ / "reports").string(),
+                                  root_);
+  ExpectStageError(refused, "spm-report", 2, "uncommitted changes", root_ / "reports");
+  const auto allowed = Report("--no-figures");
+  ASSERT_EQ(allowed.exit_code, 0) << allowed.err;
+  const std::string md = Markdown();
+  EXPECT_NE(md.find("> **Warning: not a committed state.**"), std::string::npos) << md;
+  EXPECT_NE(md.find("results.json (git `abc123-dirty`)"), std::string::npos) << md;
 }
 
 TEST_F(SpmReport, RerunsWriteIdenticalMarkdown) {
@@ -162,9 +232,9 @@ TEST_F(SpmReport, CheckPassesOnAnUnchangedReportAndWritesNothing) {
 TEST_F(SpmReport, CheckFailsOnAModifiedPrintedNumberNamingTableRowColumnAndBothValues) {
   ASSERT_EQ(Report("--no-figures").exit_code, 0);
   std::string md = Markdown();
-  const std::string row = "| preview_4ms | 2.5 |";
+  const std::string row = "| preview_4ms | derived | 2.5 |";
   ASSERT_NE(md.find(row), std::string::npos);
-  md.replace(md.find(row), row.size(), "| preview_4ms | 2.6 |");
+  md.replace(md.find(row), row.size(), "| preview_4ms | derived | 2.6 |");
   WriteText(root_ / "reports/fixture.md", md);
   const auto r = Report("--check --quiet");
   EXPECT_EQ(r.exit_code, 1) << r.err;
@@ -301,7 +371,7 @@ TEST_F(SpmReport, WithoutGnuplotTheReportSaysSoAndStillHasItsTables) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   const std::string md = Markdown();
   EXPECT_NE(md.find("*Figure not drawn: gnuplot not found or not working"), std::string::npos) << md;
-  EXPECT_NE(md.find("| preview_4ms | 2.5 |"), std::string::npos);
+  EXPECT_NE(md.find("| preview_4ms | derived | 2.5 |"), std::string::npos);
   EXPECT_FALSE(fs::exists(root_ / "reports/fixture/step.png"));
 }
 

@@ -174,6 +174,38 @@ TEST(ComputeMargins, RejectsBadGridsAndMimoLoops) {
   EXPECT_THROW(spm::sim::ComputeMargins(mimo, Eigen::Vector2d(1.0, 2.0)), InputError);
 }
 
+// 1 / (s + a) as a one-state model.
+StateSpace Lag(double a) {
+  return Make(-a * Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
+              Eigen::MatrixXd::Zero(1, 1));
+}
+
+TEST(MagnitudeCrossings, OfAFirstOrderLagAtHalfPowerIsItsCorner) {
+  // |1 / (jw + 1)| = 1 / sqrt(1 + w^2) = 1 / sqrt(2) at w = 1, and nowhere else.
+  const auto w = spm::sim::MagnitudeCrossings(Lag(1.0), spm::sim::LogSpace(1e-3, 1e3, 200), 1.0 / std::sqrt(2.0));
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NEAR(w[0], 1.0, kMarginTol);
+}
+
+TEST(MagnitudeCrossings, OfARatioOfTwoLagsSolveItsClosedForm) {
+  // |G / H| with G = 1/(s + 1), H = 1/(s + 10): sqrt((100 + w^2) / (1 + w^2)) = 5 at
+  // w^2 = (100 - 25) / (25 - 1) = 75 / 24.
+  const StateSpace h = Lag(10.0);
+  const auto w = spm::sim::MagnitudeCrossings(Lag(1.0), spm::sim::LogSpace(1e-2, 1e3, 100), 5.0, &h);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NEAR(w[0], std::sqrt(75.0 / 24.0), kMarginTol);
+  // Below 1 (the ratio falls from 10 to 1): no crossing of 0.5.
+  EXPECT_TRUE(spm::sim::MagnitudeCrossings(Lag(1.0), spm::sim::LogSpace(1e-2, 1e3, 100), 0.5, &h).empty());
+}
+
+TEST(MagnitudeCrossings, RejectsANonPositiveLevelAndMixedTimeDomains) {
+  const Eigen::VectorXd grid = spm::sim::LogSpace(1e-2, 1e2, 10);
+  EXPECT_THROW(spm::sim::MagnitudeCrossings(Lag(1.0), grid, 0.0), InputError);
+  StateSpace d = Lag(0.5);
+  d.ts_s = 1e-3;
+  EXPECT_THROW(spm::sim::MagnitudeCrossings(Lag(1.0), grid, 1.0, &d), InputError);
+}
+
 TEST(PhaseCrossings, OfTripleLagAreWhereThreeArctangentsReachTheTarget) {
   // 1/(s+1)^3: phase -3 atan w; -90 deg at w = tan 30 deg = 1/sqrt3, -180 deg at w = sqrt3.
   Zpk z;

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <string_view>
 
 #include "spm/sim/errors.h"
 
@@ -81,6 +82,8 @@ void OutputDir::Commit(const nlohmann::ordered_json& results) {
 
 namespace {
 
+constexpr const char* kDirtySuffix = "-dirty";
+
 // Runs `git -C <source dir> <args>` and returns its first output line ("" on any failure).
 std::string GitLine(const std::string& args) {
   const std::string cmd = fmt::format("git -C '{}' {} 2>/dev/null", SPM_SOURCE_DIR, args);
@@ -103,11 +106,17 @@ std::string GitRevision() {
   static const std::string revision = [] {
     std::string rev = GitLine("rev-parse --short=12 HEAD");
     if (rev.empty()) return std::string("unknown");
-    // Any output line of `git status --porcelain` (tracked files only) means uncommitted edits.
-    if (!GitLine("status --porcelain --untracked-files=no").empty()) rev += "-dirty";
+    // Any output line of `git status --porcelain` (tracked files only) means uncommitted edits;
+    // the generated reports are left out (regenerating them must not make the next run dirty).
+    if (!GitLine("status --porcelain --untracked-files=no -- . ':(exclude)reports'").empty()) rev += kDirtySuffix;
     return rev;
   }();
   return revision;
+}
+
+bool IsDirtyRevision(const std::string& revision) {
+  const std::string_view s(revision), suffix(kDirtySuffix);
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
 }
 
 nlohmann::ordered_json VersionJson() {

@@ -142,6 +142,7 @@ struct CalibrationRow {
   double achieved = 0.0;      ///< NaN when not available (e.g. never settles)
   std::string unit;
   bool calibrated = false;    ///< true: in the NLopt objective; false: checked only
+  std::string target_field;   ///< the SurrogateCalibrationOptions field of the target when calibrated
 };
 
 struct SurrogateCalibration {

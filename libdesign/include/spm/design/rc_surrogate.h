@@ -149,6 +149,13 @@ struct RcPlantCalibrationOptions {
   }
 };
 
+/// Whether the calibration is fitted on a published fact (its weight in RcPlantObjective is > 0),
+/// by the fact's key in calibration.targets: "crossover_m2_0_hz" and "crossover_m2_7_hz"
+/// (weight_crossover), "crossover_peak_m2" (weight_peak), "pid_emax_1hz_pct", "pid_emax_25hz_pct",
+/// "table1_stable" (weight_table1). A fact of weight 0 is held out: what the surrogate gives for
+/// it is a prediction. Throws InputError for any other key.
+bool IsFittedRcFact(const RcPlantCalibrationOptions& options, const std::string& target_key);
+
 /// What the surrogate achieves on each published fact.
 struct RcPlantFacts {
   std::vector<double> crossover_hz;   ///< crossover for m2 = 0..m2_max (Hz; Nyquist when none)

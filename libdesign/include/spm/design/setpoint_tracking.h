@@ -62,6 +62,7 @@ struct ClosedLoopRun {
   std::vector<std::optional<double>> settling_time_s;  ///< 1 % settling per segment (nullopt: never)
   std::vector<double> max_abs_u_v;   ///< per segment: max |u| commanded, V
   std::vector<double> max_abs_du_v;  ///< per segment: max |u(k) - u(k-1)| commanded, V per sample
+  std::vector<double> overshoot_pct; ///< per segment: overshoot beyond the new setpoint, % of the move (sim::StepMetrics)
 };
 
 /// Settling band and the like of SimulateSetpoints.

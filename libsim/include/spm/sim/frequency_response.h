@@ -44,6 +44,14 @@ Margins ComputeMargins(const StateSpace& loop, const Eigen::VectorXd& omega);
 /// RC study. Same grid requirements and throws as ComputeMargins.
 std::vector<double> PhaseCrossings(const StateSpace& sys, const Eigen::VectorXd& omega, double phase_deg);
 
+/// Frequencies in `omega` (refined by bisection in log frequency, to 1e-15 relative) where
+/// |G(jw)| / |H(jw)| crosses `level` (> 0), G = sys and H = divisor (H = 1 when null): e.g. the
+/// -3 dB bandwidth of G (level |G(0)|/sqrt(2)), or where one weight is 10 times another. Both
+/// SISO and of the same time domain. Increasing order; one crossing per grid interval at most
+/// (the grid must resolve the magnitude). Throws InputError (non-SISO, bad grid, level <= 0).
+std::vector<double> MagnitudeCrossings(const StateSpace& sys, const Eigen::VectorXd& omega, double level,
+                                       const StateSpace* divisor = nullptr);
+
 /// Logarithmically spaced grid of n points from lo to hi (both > 0, lo < hi, n >= 2), endpoints
 /// exact. Throws InputError otherwise.
 Eigen::VectorXd LogSpace(double lo, double hi, int n);

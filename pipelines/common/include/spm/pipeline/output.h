@@ -40,8 +40,12 @@ class OutputDir {
 void WriteFileAtomically(const std::string& path, const std::string& content);
 
 /// The git revision of the source tree this binary was built from, read once per run with
-/// `git -C <source dir>` (suffix "-dirty" for uncommitted tracked edits; "unknown" outside git).
+/// `git -C <source dir>` (suffix "-dirty" for uncommitted edits of tracked files other than the
+/// generated reports/; "unknown" outside git).
 std::string GitRevision();
+
+/// True when a revision text of GitRevision() names a tree with uncommitted changes.
+bool IsDirtyRevision(const std::string& revision);
 
 /// The results' "version" object: {"project": "0.1.0", "git": "<rev>"}.
 nlohmann::ordered_json VersionJson();
