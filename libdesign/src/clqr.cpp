@@ -193,6 +193,7 @@ const char* ToString(ClqrStatus status) {
     case ClqrStatus::kInfeasibleSetpoint: return "infeasible_setpoint";
     case ClqrStatus::kSolverFailed: return "solver_failed";
     case ClqrStatus::kCheckFailed: return "check_failed";
+    case ClqrStatus::kInfeasibleFirstStep: return "infeasible_first_step";
   }
   return "unknown";
 }
@@ -275,10 +276,26 @@ CondensedQp CondenseClqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q
 
 namespace {
 
+using detail::SlewPairs;
+
+/// The slew rows (28e) of the Ipopt formulations (u_bar(k) is z(k) in both): row first_row + i
+/// for the i-th pair k of `slew`, -du <= u_bar(k) - u_bar(k-1) <= du; at k = 0 u_bar(-1) is data,
+/// u_bar(-1) - du <= u_bar(0) <= u_bar(-1) + du. d.cl, d.cu already sized.
+void AddSlewRows(const SlewPairs& slew, int N, double du, int first_row, QpData& d) {
+  for (int k = slew.first; k < N; ++k) {
+    const int row = first_row + (k - slew.first);
+    const double before = k > 0 ? 0.0 : slew.u_bar_before;
+    d.J.emplace_back(row, k, 1.0);
+    if (k > 0) d.J.emplace_back(row, k - 1, -1.0);
+    d.cl(row) = before - du;
+    d.cu(row) = before + du;
+  }
+}
+
 /// The checks of every formulation on (u_bar, x_e): dynamics residual, cost, box and slew
-/// violations and active counts, and the status from the tolerances.
+/// violations (the pairs of `slew`) and active counts, and the status from the tolerances.
 void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, double lo, double hi,
-                        double du, double objective, ClqrSolution& s) {
+                        double du, const SlewPairs& slew, double objective, ClqrSolution& s) {
   const int N = opt.horizon;
   for (int k = 0; k < N; ++k) {
     const VectorXd res = s.x_e.row(k + 1).transpose() - pb.A * s.x_e.row(k).transpose() - pb.B * s.u_bar(k);
@@ -295,10 +312,10 @@ void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const Vec
   for (int k = 0; k < N; ++k) {
     s.max_box_violation = std::max({s.max_box_violation, lo - s.u_bar(k), s.u_bar(k) - hi});
     if (s.u_bar(k) - lo < kActive || hi - s.u_bar(k) < kActive) ++s.num_box_active;
-    if (k > 0) {
-      const double slew = std::abs(s.u_bar(k) - s.u_bar(k - 1));
-      s.max_slew_violation = std::max(s.max_slew_violation, slew - du);
-      if (du - slew < kActive) ++s.num_slew_active;
+    if (k >= slew.first) {
+      const double step = std::abs(slew.Slew(s.u_bar, k));
+      s.max_slew_violation = std::max(s.max_slew_violation, step - du);
+      if (du - step < kActive) ++s.num_slew_active;
     }
   }
   if (s.status == ClqrStatus::kSuccess) {
@@ -328,6 +345,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   Require(pb.R(0, 0) > 0.0, "ClqrProblem::R", pb.R(0, 0), "R > 0");
   Require(pb.x0.size() == n && pb.x0.allFinite(), "ClqrProblem::x0", pb.x0.size(), "x0 finite with n_s entries");
   Require(std::isfinite(pb.y_ref), "ClqrProblem::y_ref", pb.y_ref, "finite setpoint");
+  Require(std::isfinite(pb.u_prev_v), "ClqrProblem::u_prev_v", pb.u_prev_v, "finite previous input");
   const int N = opt.horizon;
   ClqrSolution s;
   s.formulation = opt.formulation;
@@ -350,6 +368,15 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
                             pb.y_ref, s.u_ss, opt.u_max_v);
     return s;
   }
+  // The k = 0 slew pair needs an admissible u(0) strictly within du_max of u_prev (an interior, as
+  // for u_ss above): |u_prev| < u_max + du_max. The later pairs add nothing infeasible (hold u(0)).
+  if (opt.slew_from_previous_input && !(std::abs(pb.u_prev_v) < opt.u_max_v + opt.slew_max_v_per_sample)) {
+    s.status = ClqrStatus::kInfeasibleFirstStep;
+    s.message = fmt::format("previous input u_prev = {} V is not strictly within the slew limit {} V of the input range "
+                            "+-{} V (slew_from_previous_input: |u(0) - u_prev| <= slew limit)",
+                            pb.u_prev_v, opt.slew_max_v_per_sample, opt.u_max_v);
+    return s;
+  }
   if (pb.Q_p.size() == 0) {
     const auto dare = SolveDare(pb.A, pb.B, pb.Q, pb.R);
     if (!dare.Ok()) throw NumericalError("terminal weight DARE failed: " + dare.message, "SolveClqr(Q_p)", ToString(dare.status));
@@ -360,10 +387,12 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   }
   const VectorXd xe0 = pb.x0 - s.x_ss;
   const double lo = -opt.u_max_v - s.u_ss, hi = opt.u_max_v - s.u_ss, du = opt.slew_max_v_per_sample;
+  // The pairs of (28e); u_bar(-1) = u_prev - u_ss in the error coordinates.
+  const SlewPairs slew{opt.slew_from_previous_input ? 0 : 1, pb.u_prev_v - s.u_ss};
   if (opt.formulation == "riccati") {
     const detail::RiccatiIpmResult ipm =
-        detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, 0.1 * opt.kkt_tol,
-                                    0.01 * opt.feasibility_tol, opt.max_iterations);
+        detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, slew,
+                                    0.1 * opt.kkt_tol, 0.01 * opt.feasibility_tol, opt.max_iterations);
     s.solver_return_code = ipm.status;
     s.iterations = ipm.iterations;
     s.solve_time_ms = ipm.time_ms;
@@ -379,7 +408,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     s.u_bar = ipm.u;
     s.u = s.u_bar.array() + s.u_ss;
     s.x_e = ipm.x;
-    FinishClqrSolution(pb, opt, xe0, lo, hi, du, ipm.objective, s);
+    FinishClqrSolution(pb, opt, xe0, lo, hi, du, slew, ipm.objective, s);
     return s;
   }
   QpData d;
@@ -387,7 +416,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   if (opt.formulation == "sparse") {
     // z = [u(0..N-1); x(1..N)] (x(k) at N + (k-1) n). Equalities x(k+1) - A x(k) - B u(k) = [A x0; 0...].
     d.n = N + N * static_cast<int>(n);
-    d.m = N * static_cast<int>(n) + (N - 1);
+    d.m = N * static_cast<int>(n) + slew.Count(N);
     d.g = VectorXd::Zero(d.n);
     d.zl = VectorXd::Constant(d.n, -kInf);
     d.zu = VectorXd::Constant(d.n, kInf);
@@ -418,14 +447,9 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
         d.cu(row + a) = rhs;
       }
     }
-    for (int k = 1; k < N; ++k) {
-      const int row = N * static_cast<int>(n) + (k - 1);
-      d.J.emplace_back(row, k, 1.0);
-      d.J.emplace_back(row, k - 1, -1.0);
-      d.cl(row) = -du;
-      d.cu(row) = du;
-    }
-    // Start: u = 0 (feasible for the inequalities), states of the free response.
+    AddSlewRows(slew, N, du, N * static_cast<int>(n), d);
+    // Start: u = 0 (feasible for the inequalities but a k = 0 slew row, which Ipopt's infeasible
+    // start handles), states of the free response.
     d.z0 = VectorXd::Zero(d.n);
     VectorXd x = xe0;
     for (int k = 1; k <= N; ++k) {
@@ -435,18 +459,15 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   } else {
     const CondensedQp c = CondenseClqr(pb.A, pb.B, pb.Q, pb.R, s.Q_p, xe0, N);
     d.n = N;
-    d.m = N - 1;
+    d.m = slew.Count(N);
     for (int j = 0; j < N; ++j)
       for (int i = j; i < N; ++i) d.H.emplace_back(i, j, c.H(i, j));
     d.g = c.g;
     d.zl = VectorXd::Constant(N, lo);
     d.zu = VectorXd::Constant(N, hi);
-    d.cl = VectorXd::Constant(d.m, -du);
-    d.cu = VectorXd::Constant(d.m, du);
-    for (int k = 1; k < N; ++k) {
-      d.J.emplace_back(k - 1, k, 1.0);
-      d.J.emplace_back(k - 1, k - 1, -1.0);
-    }
+    d.cl.resize(d.m);
+    d.cu.resize(d.m);
+    AddSlewRows(slew, N, du, 0, d);
     d.z0 = VectorXd::Zero(N);
   }
   const QpResult r = SolveQp(d, opt, &kkt, &compl_);
@@ -472,7 +493,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
       s.x_e.row(k + 1) = (pb.A * s.x_e.row(k).transpose() + pb.B * s.u_bar(k)).transpose();
     }
   }
-  FinishClqrSolution(pb, opt, xe0, lo, hi, du, r.obj, s);
+  FinishClqrSolution(pb, opt, xe0, lo, hi, du, slew, r.obj, s);
   return s;
 }
 

@@ -15,9 +15,11 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 // Inequality rows G u <= h, grouped: hi (u_k <= hi), lo (-u_k <= -lo), sp (u_k - u_{k-1} <= du),
-// sm (-(u_k - u_{k-1}) <= du) for k = 1..N-1 (stored at k - 1).
+// sm (-(u_k - u_{k-1}) <= du) for k = first..N-1 (stored at k - first; SlewPairs). At k = 0 the
+// known u_{-1} sits in h (h_sp = du + u_{-1}, h_sm = du - u_{-1}): G's row is +-u_0 alone.
 struct Rows {
   VectorXd hi, lo, sp, sm;
+  int first = 1;  // k of the first slew row
   double Dot(const Rows& o) const { return hi.dot(o.hi) + lo.dot(o.lo) + sp.dot(o.sp) + sm.dot(o.sm); }
   double Max() const {
     double m = 0.0;
@@ -28,24 +30,28 @@ struct Rows {
   int Size() const { return static_cast<int>(hi.size() + lo.size() + sp.size() + sm.size()); }
 };
 
-Rows Resize(int N) {
+Rows Resize(int N, const SlewPairs& slew) {
   Rows r;
+  r.first = slew.first;
   r.hi.resize(N);
   r.lo.resize(N);
-  r.sp.resize(std::max(0, N - 1));
-  r.sm.resize(std::max(0, N - 1));
+  r.sp.resize(slew.Count(N));
+  r.sm.resize(slew.Count(N));
   return r;
 }
 
+/// u_k - u_{k-1} of G's slew row k (u_{-1} is data, in h: the row at k = 0 is u_0).
+double SlewRow(const VectorXd& u, int k) { return k > 0 ? u(k) - u(k - 1) : u(k); }
+
 /// G u (row groups).
-Rows ApplyG(const VectorXd& u) {
+Rows ApplyG(const VectorXd& u, const SlewPairs& slew) {
   const int N = static_cast<int>(u.size());
-  Rows g = Resize(N);
+  Rows g = Resize(N, slew);
   g.hi = u;
   g.lo = -u;
-  for (int k = 1; k < N; ++k) {
-    g.sp(k - 1) = u(k) - u(k - 1);
-    g.sm(k - 1) = -(u(k) - u(k - 1));
+  for (int k = slew.first; k < N; ++k) {
+    g.sp(k - slew.first) = SlewRow(u, k);
+    g.sm(k - slew.first) = -SlewRow(u, k);
   }
   return g;
 }
@@ -54,12 +60,25 @@ Rows ApplyG(const VectorXd& u) {
 VectorXd ApplyGt(const Rows& v) {
   const int N = static_cast<int>(v.hi.size());
   VectorXd out = v.hi - v.lo;
-  for (int k = 1; k < N; ++k) {
-    const double d = v.sp(k - 1) - v.sm(k - 1);
+  for (int k = v.first; k < N; ++k) {
+    const double d = v.sp(k - v.first) - v.sm(k - v.first);
     out(k) += d;
-    out(k - 1) -= d;
+    if (k > 0) out(k - 1) -= d;
   }
   return out;
+}
+
+/// Strictly feasible start for a k = 0 slew pair (u = 0 may be far from u_{-1}): u_0 the middle
+/// of its admissible interval [max(lo, u_{-1} - du), min(hi, u_{-1} + du)] (an interior: SolveClqr
+/// checks), then towards 0 by du / 2 per sample; every u_k lies between u_0 and 0, inside the box.
+VectorXd InteriorStart(int N, double lo, double hi, double du, double u_before) {
+  VectorXd u(N);
+  double v = 0.5 * (std::max(lo, u_before - du) + std::min(hi, u_before + du));
+  for (int k = 0; k < N; ++k) {
+    u(k) = v;
+    v -= std::clamp(v, -0.5 * du, 0.5 * du);
+  }
+  return u;
 }
 
 template <class F>
@@ -93,11 +112,11 @@ double MaxStep(const Rows& v, const Rows& dv) {
 /// Returns false when the factorisation fails (no certificate then: the caller keeps iterating). kkt = ||g + G^T lambda||_inf / gscale and
 /// complementarity = max_i |h_i - (G u)_i| lambda_i with the slacks recomputed from u.
 bool PolishedMultipliers(const VectorXd& u, const VectorXd& g, const Rows& h, const Rows& s, const Rows& lam,
-                         double gscale, double& kkt, double& complementarity) {
+                         const SlewPairs& slew, double gscale, double& kkt, double& complementarity) {
   const int N = static_cast<int>(u.size());
   std::vector<Eigen::Triplet<double>> t;
   std::vector<double> slack;  // h - G u of each active row
-  const Rows Gu = ApplyG(u);
+  const Rows Gu = ApplyG(u, slew);
   int rows = 0;
   auto add = [&](int k, double sign, bool difference, double h_i, double gu_i) {
     t.emplace_back(rows, k, sign);
@@ -108,9 +127,10 @@ bool PolishedMultipliers(const VectorXd& u, const VectorXd& g, const Rows& h, co
   for (int k = 0; k < N; ++k) {
     if (s.hi(k) < lam.hi(k)) add(k, 1.0, false, h.hi(k), Gu.hi(k));
     if (s.lo(k) < lam.lo(k)) add(k, -1.0, false, h.lo(k), Gu.lo(k));
-    if (k == 0) continue;
-    if (s.sp(k - 1) < lam.sp(k - 1)) add(k, 1.0, true, h.sp(k - 1), Gu.sp(k - 1));
-    if (s.sm(k - 1) < lam.sm(k - 1)) add(k, -1.0, true, h.sm(k - 1), Gu.sm(k - 1));
+    if (k < slew.first) continue;
+    const int i = k - slew.first;
+    if (s.sp(i) < lam.sp(i)) add(k, 1.0, k > 0, h.sp(i), Gu.sp(i));
+    if (s.sm(i) < lam.sm(i)) add(k, -1.0, k > 0, h.sm(i), Gu.sm(i));
   }
   VectorXd rd = g;
   complementarity = 0.0;
@@ -141,30 +161,35 @@ constexpr double kMinStep = 1e-12;
 
 RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const MatrixXd& Q, double r,
                                      const MatrixXd& Q_p, const VectorXd& x0, int N, double lo, double hi,
-                                     double du, double kkt_tol, double compl_tol, int max_iterations) {
+                                     double du, const SlewPairs& slew, double kkt_tol, double compl_tol,
+                                     int max_iterations) {
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(A.rows());
   const MatrixXd Q2 = 2.0 * Q, Qp2 = 2.0 * Q_p, At = A.transpose();
   const double r2 = 2.0 * r;
   RiccatiIpmResult res;
-  VectorXd u = VectorXd::Zero(N);
+  VectorXd u = slew.first == 0 ? InteriorStart(N, lo, hi, du, slew.u_bar_before) : VectorXd::Zero(N);
   MatrixXd x(N + 1, n);  // rows
   auto simulate = [&](const VectorXd& uu, MatrixXd& xx) {
     xx.row(0) = x0.transpose();
     for (int k = 0; k < N; ++k) xx.row(k + 1) = (A * xx.row(k).transpose() + B * uu(k)).transpose();
   };
   simulate(u, x);
-  Rows h = Resize(N);
+  Rows h = Resize(N, slew);
   h.hi.setConstant(hi);
   h.lo.setConstant(-lo);
   h.sp.setConstant(du);
   h.sm.setConstant(du);
+  if (slew.first == 0) {  // u_0 - u_{-1} <= du and -(u_0 - u_{-1}) <= du
+    h.sp(0) += slew.u_bar_before;
+    h.sm(0) -= slew.u_bar_before;
+  }
   // The slacks are iterates of their own (s + alpha ds), not h - G u recomputed: at an active
   // slew row h - G u cancels to the rounding level of |u| (~1e-15 V) while the central path wants
   // s ~ mu / lambda, far below it near convergence; W = lambda / s then turned to noise (the
   // solver_failed cases of the afm_clqr real-zero scan). The primal residual r_p = G u + s - h
   // (zero at the start, rounding afterwards) enters the Newton step instead.
-  Rows s = Map(h, ApplyG(u), [](double a, double b) { return a - b; });
+  Rows s = Map(h, ApplyG(u, slew), [](double a, double b) { return a - b; });
   const int m = s.Size();
   Rows lam = Map(s, s, [](double, double) { return 1.0; });
 
@@ -186,10 +211,11 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
   // Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only).
   // Stage k decides u_k on the state (x_k, z = u_{k-1}); its own barrier weights are the box rows
   // of u_k and the slew rows of u_k - u_{k-1} (wsl(k)); the slew rows of u_{k+1} - u_k reach it
-  // through the value function (P22). On a chain of active slews wsl ~ 1e15: P22 =
-  // wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl, summed without wsl),
-  // since the difference form cancels to the rounding level of wsl and leaves the next pivot
-  // with no correct digit.
+  // through the value function (P22). A k = 0 slew pair has the known u_{-1} (dz = 0): its
+  // weight is one more of u_0's own (Wown(0)), and Wsl(0) stays 0. On a chain of active slews
+  // wsl ~ 1e15: P22 = wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl,
+  // summed without wsl), since the difference form cancels to the rounding level of wsl and
+  // leaves the next pivot with no correct digit.
   std::vector<MatrixXd> P11(N + 1);
   VectorXd Huu(N), Wown(N), Wsl(N);
   VectorXd p1(n), dx(n);
@@ -197,7 +223,10 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
   auto factor = [&](const Rows& W) {
     Wown = W.hi + W.lo;
     Wsl.setZero();
-    for (int k = 1; k < N; ++k) Wsl(k) = W.sp(k - 1) + W.sm(k - 1);
+    for (int k = slew.first; k < N; ++k) {
+      const double w = W.sp(k - slew.first) + W.sm(k - slew.first);
+      (k > 0 ? Wsl(k) : Wown(0)) += w;
+    }
     P11[N] = Qp2;
     VectorXd P12 = VectorXd::Zero(n);
     double P22 = 0.0;
@@ -252,7 +281,7 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
   for (; it < max_iterations; ++it) {
     gradient(u, x, g);
     const VectorXd rd = g + ApplyGt(lam);
-    const Rows rp = Map(Map(ApplyG(u), s, [](double a, double b) { return a + b; }), h,
+    const Rows rp = Map(Map(ApplyG(u, slew), s, [](double a, double b) { return a + b; }), h,
                         [](double a, double b) { return a - b; });
     const double gscale = std::max(1.0, g.lpNorm<Eigen::Infinity>());
     res.kkt = rd.lpNorm<Eigen::Infinity>() / gscale;
@@ -267,7 +296,7 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
       // dl = W G dU - ... multiplies the rounding of G dU by W = lambda / s (~1e15 on chains of
       // active slews). Least-squares multipliers on the active set certify u directly.
       double kkt_p = 0.0, compl_p = 0.0;
-      if (PolishedMultipliers(u, g, h, s, lam, gscale, kkt_p, compl_p) &&
+      if (PolishedMultipliers(u, g, h, s, lam, slew, gscale, kkt_p, compl_p) &&
           std::max(kkt_p / kkt_tol, compl_p / compl_target) <= 1.0) {
         res.kkt = kkt_p;
         res.complementarity = compl_p;
@@ -294,7 +323,7 @@ RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const
       const VectorXd q = g + ApplyGt(Map(lam, Map(rc_p, s, [](double a, double b) { return a / b; }),
                                          [](double a, double b) { return a - b; }));
       solve(q, dUo);
-      ds = Map(rp, ApplyG(dUo), [](double a, double b) { return -a - b; });
+      ds = Map(rp, ApplyG(dUo, slew), [](double a, double b) { return -a - b; });
       // dl = -(rc + lam ds) / s
       dl = Map(Map(rc, Map(lam, ds, [](double a, double b) { return a * b; }), [](double a, double b) { return a + b; }),
                s, [](double a, double b) { return -a / b; });

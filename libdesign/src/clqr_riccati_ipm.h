@@ -2,8 +2,21 @@
 // Internal: structured primal-dual interior-point solver of the constrained LQR (28) (the
 // "riccati" formulation of SolveClqr). Not installed; see clqr.h for the problem.
 #include <Eigen/Dense>
+#include <algorithm>
 
 namespace spm::design::detail {
+
+/// The slew pairs of (28e), the one description every formulation and the checks of SolveClqr
+/// use: |u_bar(k) - u_bar(k-1)| <= du for k = first..N-1, with first = 1 (the paper) or 0
+/// (ClqrOptions::slew_from_previous_input), where u_bar(-1) = u_bar_before is data.
+struct SlewPairs {
+  int first = 1;              ///< first k of a slew pair: 1, or 0 with a known u_bar(-1)
+  double u_bar_before = 0.0;  ///< u_bar(-1) = u_prev - u_ss (V), used when first = 0
+  /// Number of pairs for N inputs.
+  int Count(int N) const { return std::max(0, N - first); }
+  /// u_bar(k) - u_bar(k-1) for k >= first (u_bar(-1) = u_bar_before).
+  double Slew(const Eigen::VectorXd& u_bar, int k) const { return u_bar(k) - (k > 0 ? u_bar(k - 1) : u_bar_before); }
+};
 
 /// Result of SolveClqrRiccatiIpm.
 struct RiccatiIpmResult {
@@ -26,11 +39,14 @@ struct RiccatiIpmResult {
 
 /// Mehrotra predictor-corrector interior-point method for
 ///   min sum_{k<N} x_k^T Q x_k + r u_k^2 + x_N^T Q_p x_N,  x_{k+1} = A x_k + B u_k, x_0 = x0,
-///   lo <= u_k <= hi (k = 0..N-1), |u_k - u_{k-1}| <= du (k = 1..N-1),
+///   lo <= u_k <= hi (k = 0..N-1), |u_k - u_{k-1}| <= du (k = slew.first..N-1; u_{-1} =
+///   slew.u_bar_before is data, so the k = 0 pair bounds u_0 alone and is one more pair of slacks),
 /// with the dynamics kept exactly (the iterates are simulations of u) and each Newton system
 /// solved as an LQ problem by a backward Riccati recursion on the state [x_k; u_{k-1}] (the slew
 /// barrier couples consecutive inputs): O(N n^3) per iteration instead of a sparse LDL^T of the
-/// full KKT matrix. Preconditions (checked by SolveClqr): lo < 0 < hi, du > 0, r > 0, Q, Q_p >= 0.
+/// full KKT matrix. Preconditions (checked by SolveClqr): lo < 0 < hi, du > 0, r > 0, Q, Q_p >= 0,
+/// and with slew.first = 0 lo - du < u_{-1} < hi + du (an interior: the start is then the ramp
+/// from the middle of u_0's admissible interval towards 0 in steps of du / 2, else u = 0).
 /// Stops when the relative reduced-gradient residual <= kkt_tol and max s_i lambda_i <=
 /// compl_tol max(1, |J|); a non-finite or vanishing step ends with status 2, three iterations
 /// without a better iterate once complementarity is on target with status 3 (best iterate).
@@ -40,7 +56,7 @@ struct RiccatiIpmResult {
 /// (polished = true).
 RiccatiIpmResult SolveClqrRiccatiIpm(const Eigen::MatrixXd& A, const Eigen::VectorXd& B, const Eigen::MatrixXd& Q,
                                      double r, const Eigen::MatrixXd& Q_p, const Eigen::VectorXd& x0, int N,
-                                     double lo, double hi, double du, double kkt_tol, double compl_tol,
-                                     int max_iterations);
+                                     double lo, double hi, double du, const SlewPairs& slew, double kkt_tol,
+                                     double compl_tol, int max_iterations);
 
 }  // namespace spm::design::detail

@@ -91,6 +91,10 @@ struct ClqrSpec {
   int samples_per_setpoint = 800;
   std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
   bool cross_check = true;                       ///< also solve each move by the other path (riccati <-> sparse Ipopt) and report the difference
+  /// Bound each move's first step |u(0) - u(-1)| by the slew limit too, u(-1) the input applied
+  /// before the move (the previous setpoint's u_ss, 0 from rest); false = the paper's (28e),
+  /// k = 1..N-1 (design::ClqrOptions::slew_from_previous_input).
+  bool slew_from_previous_input = false;
 
   template <class V>
   void VisitFields(V&& v) {
@@ -99,6 +103,8 @@ struct ClqrSpec {
     v("samples_per_setpoint", samples_per_setpoint, "", "samples spent on each setpoint, >= 2 (a longer horizon is cut there)");
     v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
     v("cross_check", cross_check, "", "solve each move by the other path too (riccati <-> sparse) and report the difference");
+    v("slew_from_previous_input", slew_from_previous_input, "",
+      "also bound the first step |u(0) - u(-1)| by the slew limit (u(-1): the previous setpoint's u_ss); false = the paper's (28e), k = 1..N-1");
   }
   void Validate() const {
     Require(horizon > 0, "ClqrSpec::horizon", horizon, "horizon > 0");

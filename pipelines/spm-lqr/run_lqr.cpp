@@ -405,6 +405,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   clqr_options.u_max_v = actuator_spec.u_max_v;
   clqr_options.slew_max_v_per_sample = actuator_spec.slew_max_v_per_sample;
   clqr_options.formulation = clqr_spec.formulation;
+  clqr_options.slew_from_previous_input = clqr_spec.slew_from_previous_input;
   clqr_options.Validate();
   std::vector<design::SetpointSegment> clqr_segments;
   VectorXd y_star(static_cast<Eigen::Index>(setpoints.size()) * samples);
@@ -413,6 +414,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   double u_before = 0.0, from = 0.0;
   for (size_t i = 0; i < setpoints.size(); ++i) {
     design::ClqrProblem pb{g1.A, g1.B, g1.C, inv.Q, inv.R, MatrixXd(), x0, setpoints[i]};
+    pb.u_prev_v = u_before;  // u(-1) of the k = 0 slew (clqr.slew_from_previous_input)
     const design::ClqrSolution sol = design::SolveClqr(pb, clqr_options);
     if (sol.status == design::ClqrStatus::kInfeasibleSetpoint) {
       throw NumericalError("infeasible QP: " + sol.message, config.Where("clqr.setpoints_um"),
@@ -432,6 +434,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
     moves.push_back({{"from_um", from}, {"to_um", setpoints[i]}, {"iterations", sol.iterations},
                      {"solve_time_ms", sol.solve_time_ms}, {"kkt_residual", sol.kkt_residual},
                      {"max_abs_u_v", sol.u.cwiseAbs().maxCoeff()}, {"max_abs_du_v", max_du},
+                     {"first_step_v", std::abs(sol.u(0) - u_before)},
                      {"status", design::ToString(sol.status)}, {"solver_return_code", sol.solver_return_code},
                      {"u_ss_v", sol.u_ss}, {"cost", sol.cost}, {"complementarity", sol.complementarity},
                      {"max_box_violation_v", sol.max_box_violation}, {"max_slew_violation_v", sol.max_slew_violation},

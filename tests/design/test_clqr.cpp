@@ -1,6 +1,7 @@
 // Constrained finite-horizon LQR (Braker & Pao (28)-(36)): KKT and constraint checks, the
 // unconstrained case against the backward Riccati recursion, sparse vs dense formulations,
-// condensation identity, infeasible setpoints and the setpoint trajectory on G_2.
+// condensation identity, infeasible setpoints, the optional slew bound on the first step
+// (slew_from_previous_input) and the setpoint trajectory on G_2.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -193,6 +194,155 @@ TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {
   const double cost = FiniteHorizonLqr(g.A, g.B, pb.Q, pb.R, sol.Q_p, pb.x0 - sol.x_ss, opt.horizon, &u_ref, &x_ref);
   EXPECT_TRUE(spm::test::CompareMatrices(sol.u_bar, u_ref, kAgreementTol));
   EXPECT_NEAR(sol.cost, cost, kAgreementTol * cost);
+}
+
+// --- slew_from_previous_input: (28e) at k = 0 too, |u(0) - u_prev| <= du_max ---
+
+constexpr const char* kFormulations[] = {"sparse", "dense", "riccati"};
+
+/// |u(k) - u(k-1)| of the applied inputs (V), k = 0..N-1, with u(-1) = u_prev: computed here
+/// from the returned inputs, not by the solver's checks.
+VectorXd InputSteps(const ClqrSolution& sol, double u_prev_v) {
+  VectorXd steps(sol.u.size());
+  for (Eigen::Index k = 0; k < sol.u.size(); ++k) steps(k) = std::abs(sol.u(k) - (k ? sol.u(k - 1) : u_prev_v));
+  return steps;
+}
+
+/// A stored study move with the input applied before it: move 1 starts from rest, move 2 from
+/// the steady state of the previous setpoint (Sec. IV-B), x(0) = g u_prev with g = (I - A)^-1 B;
+/// the loader's C has unit DC gain, so u_prev = C x(0), and x(0) is checked to be that steady state.
+void LoadStudyMoveWithPreviousInput(const char* file, ClqrProblem& pb, ClqrOptions& opt) {
+  auto stored = spm::test::LoadStoredClqrMove(file);
+  pb = stored.pb;
+  opt = stored.opt;
+  const auto n = pb.A.rows();
+  pb.u_prev_v = pb.C.row(0).dot(pb.x0);
+  ASSERT_LT(((MatrixXd::Identity(n, n) - pb.A) * pb.x0 - pb.B * pb.u_prev_v).lpNorm<Eigen::Infinity>(), 1e-12)
+      << file << ": x(0) is the steady state of u_prev";
+}
+
+// MakeSlewLimitedMove starts at the steady state of u = 5 V: the input before the move.
+constexpr double kSlewLimitedMoveUPrev = 5.0;
+
+// The study's move 2 (7 -> -7 um, u_prev = u_ss of 7 um ~ 0.70 V) at the study's tolerances.
+TEST(Clqr, WithSlewFromPreviousInputEveryFormulationBoundsTheFirstStepAndTheyAgreeTo1e6) {
+  ClqrProblem pb;
+  ClqrOptions opt;
+  ASSERT_NO_FATAL_FAILURE(LoadStudyMoveWithPreviousInput("clqr_afm_move2_zero130hz.txt", pb, opt));
+  const double du = opt.slew_max_v_per_sample;
+  opt.slew_from_previous_input = true;
+  std::vector<ClqrSolution> sols;
+  for (const char* f : kFormulations) {
+    opt.formulation = f;
+    sols.push_back(SolveClqr(pb, opt));
+    const ClqrSolution& sol = sols.back();
+    ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
+    EXPECT_LT(sol.kkt_residual, kKktTol) << f;
+    EXPECT_LE(sol.max_slew_violation, kKktTol) << f;
+    EXPECT_LE(sol.max_box_violation, kKktTol) << f;
+    const VectorXd steps = InputSteps(sol, pb.u_prev_v);
+    EXPECT_LE(steps(0), du + kKktTol) << f;
+    EXPECT_LE(steps.maxCoeff(), du + kKktTol) << f;
+    // The first step is active (the free one is 0.17 V), and the solver's count includes it.
+    EXPECT_GT(steps(0), du - 1e-6) << f;
+    EXPECT_EQ(sol.num_slew_active, (steps.array() > du - 1e-6).count()) << f;
+  }
+  for (size_t i = 1; i < sols.size(); ++i) {
+    EXPECT_TRUE(spm::test::CompareMatrices(sols[i].u, sols[0].u, kAgreementTol)) << kFormulations[i];
+    EXPECT_NEAR(sols[i].cost, sols[0].cost, kAgreementTol * std::abs(sols[0].cost)) << kFormulations[i];
+  }
+}
+
+TEST(Clqr, WithoutSlewFromPreviousInputThePreviousInputIsIgnoredBitForBit) {
+  auto [pb, opt] = MakeSlewLimitedMove();
+  ClqrOptions explicit_off = opt;
+  explicit_off.slew_from_previous_input = false;
+  ClqrProblem with_prev = pb;
+  with_prev.u_prev_v = kSlewLimitedMoveUPrev;
+  for (const char* f : kFormulations) {
+    opt.formulation = explicit_off.formulation = f;
+    const auto reference = SolveClqr(pb, opt);  // neither u_prev_v nor the option set
+    const auto sol = SolveClqr(with_prev, explicit_off);
+    ASSERT_TRUE(reference.Ok()) << f << ": " << reference.message;
+    ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
+    ASSERT_GT(InputSteps(reference, kSlewLimitedMoveUPrev)(0), opt.slew_max_v_per_sample) << f << ": the first step is free";
+    EXPECT_EQ(sol.u, reference.u) << f;
+    EXPECT_EQ(sol.cost, reference.cost) << f;
+    EXPECT_EQ(sol.iterations, reference.iterations) << f;
+    EXPECT_EQ(sol.num_slew_active, reference.num_slew_active) << f;
+    EXPECT_EQ(sol.max_slew_violation, reference.max_slew_violation) << f;
+  }
+}
+
+// With u_prev = the free optimum's u(0) its first step is 0, du_max inside the bound: the free
+// optimum is feasible for the bounded problem, hence its optimum. The solvers run to 1e-11 here
+// so that their own error (riccati: ~1e-6 V at the default tolerances on this 2e5-cost move,
+// whose complementarity target scales with the cost) stays below the 1e-9 compared.
+TEST(Clqr, SlewFromPreviousInputChangesNothingWhenTheFreeFirstStepIsWithinTheLimit) {
+  auto [pb, opt] = MakeSlewLimitedMove();
+  opt.tol = opt.feasibility_tol = 1e-11;
+  for (const char* f : kFormulations) {
+    opt.formulation = f;
+    opt.slew_from_previous_input = false;
+    const auto free_first = SolveClqr(pb, opt);
+    ASSERT_TRUE(free_first.Ok()) << f << ": " << free_first.message;
+    pb.u_prev_v = free_first.u(0);
+    opt.slew_from_previous_input = true;
+    const auto sol = SolveClqr(pb, opt);
+    ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
+    EXPECT_TRUE(spm::test::CompareMatrices(sol.u, free_first.u, 1e-9)) << f;
+    EXPECT_NEAR(sol.cost, free_first.cost, 1e-9 * std::abs(free_first.cost)) << f;
+  }
+}
+
+// Both study moves violate the limit at k = 0 in the paper's formulation (the afm_clqr study's
+// first steps: 0.065 V and 0.17 V against 0.0068 V and 0.011 V here).
+TEST(Clqr, OnTheStudyMovesTheBoundedFirstStepIsActiveAndCostsAtLeastTheFreeOne) {
+  for (const char* file : {"clqr_afm_move1_zero118hz.txt", "clqr_afm_move2_zero130hz.txt"}) {
+    ClqrProblem pb;
+    ClqrOptions opt;
+    ASSERT_NO_FATAL_FAILURE(LoadStudyMoveWithPreviousInput(file, pb, opt));
+    const double du = opt.slew_max_v_per_sample;
+    opt.formulation = "riccati";
+    const auto free_first = SolveClqr(pb, opt);
+    opt.slew_from_previous_input = true;
+    const auto bounded = SolveClqr(pb, opt);
+    ASSERT_TRUE(free_first.Ok()) << file << ": " << free_first.message;
+    ASSERT_TRUE(bounded.Ok()) << file << ": " << bounded.message;
+    const double free_step = InputSteps(free_first, pb.u_prev_v)(0), bounded_step = InputSteps(bounded, pb.u_prev_v)(0);
+    std::cout << file << ": u_prev " << pb.u_prev_v << " V, first step free " << free_step << " V, bounded "
+              << bounded_step << " V (limit " << du << "), cost " << free_first.cost << " -> " << bounded.cost << "\n";
+    ASSERT_GT(free_step, du) << file << ": the paper's formulation exceeds the limit at k = 0";
+    EXPECT_NEAR(bounded_step, du, 1e-6) << file;
+    EXPECT_LE(InputSteps(bounded, pb.u_prev_v).maxCoeff(), du + kKktTol) << file;
+    EXPECT_LT(bounded.kkt_residual, kKktTol) << file;
+    // A smaller feasible set: its optimum is not cheaper (both solved to ~1e-10 of the cost).
+    EXPECT_GE(bounded.cost, free_first.cost * (1.0 - 1e-9)) << file;
+  }
+}
+
+TEST(Clqr, APreviousInputOneSlewBeyondTheInputRangeIsAnInfeasibleFirstStep) {
+  auto [pb, opt] = MakeSlewLimitedMove();
+  opt.slew_from_previous_input = true;
+  const double du = opt.slew_max_v_per_sample;
+  // u(0) in [u_prev - du, u_max]: a single point when u_prev = u_max + du (no interior).
+  pb.u_prev_v = opt.u_max_v + du;
+  const auto none = SolveClqr(pb, opt);
+  EXPECT_EQ(none.status, ClqrStatus::kInfeasibleFirstStep);
+  EXPECT_STREQ(ToString(none.status), "infeasible_first_step");
+  EXPECT_NE(none.message.find("u_prev"), std::string::npos) << none.message;
+  // Half a slew closer: u(0) in [u_prev - du, u_max], an interval du / 2 wide and far from
+  // u = u_ss = -6 V (where the interior point starts without the option).
+  pb.u_prev_v = opt.u_max_v + 0.5 * du;
+  for (const char* f : kFormulations) {
+    opt.formulation = f;
+    const auto sol = SolveClqr(pb, opt);
+    ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
+    EXPECT_GE(sol.u(0), pb.u_prev_v - du - kKktTol) << f;
+    EXPECT_LE(sol.u(0), opt.u_max_v + kKktTol) << f;
+  }
+  pb.u_prev_v = std::nan("");
+  EXPECT_THROW(SolveClqr(pb, opt), spm::InputError);
 }
 
 TEST(Clqr, CondensedCostEqualsTheStageSumOnRandomInputs) {

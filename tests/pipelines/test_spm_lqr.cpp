@@ -241,9 +241,12 @@ TEST_F(SpmLqr, ConstrainedLqrMovesSatisfyTheKktAndBoxChecks) {
   EXPECT_EQ(moves[1]["to_um"], -7.0);
   const double u_max = J()["config"]["actuator"]["u_max_v"];
   for (const auto& m : moves) {
-    for (const char* k : {"from_um", "to_um", "iterations", "solve_time_ms", "kkt_residual", "max_abs_u_v", "max_abs_du_v"}) {
+    for (const char* k : {"from_um", "to_um", "iterations", "solve_time_ms", "kkt_residual", "max_abs_u_v", "max_abs_du_v",
+                          "first_step_v"}) {
       EXPECT_TRUE(m.contains(k)) << k;
     }
+    // max_abs_du_v runs over k = 0..N-1 (from the input before the move), the first step included.
+    EXPECT_LE(m["first_step_v"].get<double>(), m["max_abs_du_v"].get<double>());
     EXPECT_LE(m["kkt_residual"].get<double>(), kClqrTol);
     EXPECT_LE(m["max_abs_u_v"].get<double>(), u_max + kClqrTol);
     EXPECT_LE(m["max_slew_violation_v"].get<double>(), kClqrTol);
@@ -312,6 +315,7 @@ TEST_F(SpmLqr, TheModelG1OfAPreviousRunGivenAsModelFileReproducesItsPlacement) {
 }
 
 // clqr.horizon = 900 > samples_per_setpoint = 800: the buffer is cut when the next setpoint comes.
+// clqr.slew_from_previous_input bounds each move's first step from the previous u_ss too.
 TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
   const auto scratch = FreshTempDir("lqr_overrides");
   const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
@@ -319,13 +323,15 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
                                 " --set 'clqr.formulation=\"riccati\"' --set ident.noise_snr_db=50"
                                 " --set observer.q_scale=30 --set actuator.u_max_v=9.0"
                                 " --set actuator.slew_max_v_per_sample=0.02 --set estimator_check.samples=1000"
-                                " --set sweep.step_inc_um=1.0 --out " + (scratch / "out").string(),
+                                " --set sweep.step_inc_um=1.0 --set clqr.slew_from_previous_input=true"
+                                " --out " + (scratch / "out").string(),
                             scratch);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(ReadText(scratch / "out" / "results.json"));
   EXPECT_EQ(j["config"]["clqr"]["horizon"], 900);
   EXPECT_EQ(j["config"]["observer"]["q_scale"], 30.0);
   EXPECT_EQ(j["config"]["ident"]["noise_snr_db"], 50.0);
+  EXPECT_EQ(j["config"]["clqr"]["slew_from_previous_input"], true);
   const auto& moves = j["clqr"]["moves"];
   ASSERT_EQ(moves.size(), 2u);
   EXPECT_EQ(moves[0]["to_um"], 5.0);
@@ -337,6 +343,8 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
     EXPECT_LE(m["kkt_residual"].get<double>(), kClqrTol);
     EXPECT_LE(m["max_slew_violation_v"].get<double>(), kClqrTol);
     EXPECT_LE(m["max_abs_u_v"].get<double>(), 9.0 + kClqrTol);
+    EXPECT_LE(m["first_step_v"].get<double>(), 0.02 + kClqrTol);
+    EXPECT_LE(m["max_abs_du_v"].get<double>(), 0.02 + kClqrTol);
     EXPECT_LE(m["cross_check"]["max_abs_u_diff_v"].get<double>(), kAgreementTol);
   }
 }

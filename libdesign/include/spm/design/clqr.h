@@ -4,14 +4,18 @@
 //   min  sum_{k=0}^{N-1} x_e(k)^T Q x_e(k) + u_bar(k)^T R u_bar(k) + x_e(N)^T Q_p x_e(N)   (28a)
 //   s.t. x_e(k+1) = A x_e(k) + B u_bar(k), x_e(0) = x(0) - x_ss                           (28b,c)
 //        -u_max - u_ss <= u_bar(k) <= u_max - u_ss,  k = 0..N-1                            (28d)
-//        |u_bar(k) - u_bar(k-1)| <= du_max,          k = 1..N-1                            (28e)
+//        |u_bar(k) - u_bar(k-1)| <= du_max,          k = 1..N-1 (optionally k = 0..N-1)    (28e)
+// where the optional k = 0 pair (ClqrOptions::slew_from_previous_input; the paper leaves each
+// move's first step free) bounds the step from the input applied just before the move,
+// u_bar(-1) = u_prev - u_ss (ClqrProblem::u_prev_v: the previous setpoint's u_ss, 0 from rest);
 // solved by Ipopt (C++ TNLP) either on the sparse formulation (states as variables, banded KKT)
 // or on the dense condensed QP (29)-(30); the QP's Hessian and constraint Jacobians are
 // constant and declared so (hessian_constant, jac_c_constant, jac_d_constant). A third path,
 // "riccati", needs no Ipopt: a Mehrotra primal-dual interior-point method that keeps the dynamics
 // exact and solves each Newton system as an LQ problem by a backward Riccati recursion on the
-// state [x_e(k); u_bar(k-1)] (the slew barrier couples consecutive inputs), O(N n^3) per
-// iteration (libdesign/src/clqr_riccati_ipm.h); the same KKT and constraint checks apply.
+// state [x_e(k); u_bar(k-1)] (the slew barrier couples consecutive inputs; with the k = 0 pair
+// the first stage has the known u_bar(-1)), O(N n^3) per iteration
+// (libdesign/src/clqr_riccati_ipm.h); the same KKT and constraint checks apply.
 // The optimal inputs are then applied open loop to G_2 (delay included) to give the setpoint
 // trajectory (Xi, Y, U) of (31)-(33) and the feedforward U_ff = U + K Xi of (36).
 #include <Eigen/Dense>
@@ -32,6 +36,10 @@ struct ClqrOptions {
   /// "sparse" (Ipopt, states as variables), "dense" (Ipopt on (29)-(30)) or "riccati" (structured
   /// Mehrotra interior-point method, each Newton step an LQ problem solved by a Riccati recursion)
   std::string formulation = "sparse";
+  /// Bound the first step too: |u_bar(0) - u_bar(-1)| <= (du)_max, u_bar(-1) = u_prev - u_ss with
+  /// u_prev = ClqrProblem::u_prev_v (the input applied just before the move), i.e. (28e) for
+  /// k = 0..N-1. false = the paper's (28e), k = 1..N-1: the first step of each move is free.
+  bool slew_from_previous_input = false;
   double tol = 1e-10;                   ///< Ipopt tol (scaled NLP error); (0, 1e-4]
   int max_iterations = 200;             ///< Ipopt max_iter, or the riccati interior point's limit; >= 1
   double kkt_tol = 1e-8;                ///< accepted relative KKT residual (checked after the solve); > 0
@@ -46,6 +54,8 @@ struct ClqrOptions {
     v("u_max_v", u_max_v, "V", "input saturation u_max of (25)-(26); > 0");
     v("slew_max_v_per_sample", slew_max_v_per_sample, "V", "slew-rate limit (du)_max of (28e) per sample; > 0");
     v("formulation", formulation, "", "QP formulation: sparse or dense (Ipopt), riccati (structured interior point)");
+    v("slew_from_previous_input", slew_from_previous_input, "",
+      "also bound the first step |u(0) - u(-1)| by the slew limit (u(-1): the input before the move); false = the paper's (28e), k = 1..N-1");
     v("tol", tol, "", "Ipopt convergence tolerance");
     v("max_iterations", max_iterations, "", "Ipopt iteration limit");
     v("kkt_tol", kkt_tol, "", "accepted relative KKT residual of the returned solution");
@@ -62,6 +72,9 @@ struct ClqrProblem {
   Eigen::MatrixXd Q_p;      ///< terminal weight; empty = stabilizing DARE solution of (A, B, Q, R)
   Eigen::VectorXd x0;       ///< x(0) (non-error coordinates), n_s
   double y_ref = 0.0;       ///< setpoint (output units, um for the stage)
+  /// u(-1): the input applied just before the move (V; the previous setpoint's u_ss, 0 from rest),
+  /// finite. Used only with ClqrOptions::slew_from_previous_input (the k = 0 slew of (28e)).
+  double u_prev_v = 0.0;
 };
 
 enum class ClqrStatus {
@@ -69,6 +82,9 @@ enum class ClqrStatus {
   kInfeasibleSetpoint,  ///< |u_ss| > u_max: the setpoint cannot be held (stage: exit 1)
   kSolverFailed,        ///< Ipopt returned an error / not converged (solver_return_code)
   kCheckFailed,         ///< Ipopt converged but the KKT / feasibility checks exceed the tolerances
+  /// slew_from_previous_input with |u_prev| >= u_max + (du)_max: no u(0) within the box is
+  /// (strictly) within the slew limit of the previous input
+  kInfeasibleFirstStep,
 };
 const char* ToString(ClqrStatus status);
 
@@ -93,10 +109,10 @@ struct ClqrSolution {
   /// active set (the interior point's own had not reached the tolerance when u had converged)
   bool multipliers_polished = false;
   double max_box_violation = 0.0;   ///< max violation of (28d) (V)
-  double max_slew_violation = 0.0;  ///< max violation of (28e) (V)
+  double max_slew_violation = 0.0;  ///< max violation of (28e) (V; k = 0 included with slew_from_previous_input)
   double dynamics_residual = 0.0;   ///< max |x_e(k+1) - A x_e(k) - B u_bar(k)|
   int num_box_active = 0;        ///< inputs within 1e-6 V of a bound
-  int num_slew_active = 0;       ///< slews within 1e-6 V of the limit
+  int num_slew_active = 0;       ///< slews within 1e-6 V of the limit (k = 0 included with slew_from_previous_input)
   double solve_time_ms = 0.0;    ///< wall time of the Ipopt solve
   bool Ok() const { return status == ClqrStatus::kSuccess; }
 };
@@ -104,9 +120,11 @@ struct ClqrSolution {
 /// Solves (28) with Ipopt (formulation sparse / dense) or the structured interior-point method
 /// (riccati). u_ss from the DC gain of G_1 (C (I - A)^-1 B != 0 required);
 /// Q_p from SolveDare when empty. When |u_ss| > u_max the QP is infeasible and status
-/// kInfeasibleSetpoint is returned (message: setpoint, u_ss, limit) without solving.
+/// kInfeasibleSetpoint is returned (message: setpoint, u_ss, limit) without solving; likewise
+/// kInfeasibleFirstStep when slew_from_previous_input and |u_prev| >= u_max + (du)_max (the
+/// interior point needs an admissible u(0) strictly within (du)_max of u_prev).
 /// Sizes as in ClqrProblem. Throws InputError (options, sizes, Q/R not symmetric semi/definite,
-/// zero DC gain, pole at z = 1), NumericalError when the DARE for Q_p fails.
+/// zero DC gain, pole at z = 1, u_prev_v not finite), NumericalError when the DARE for Q_p fails.
 ClqrSolution SolveClqr(const ClqrProblem& problem, const ClqrOptions& options = {});
 
 /// Finite-horizon unconstrained LQR by the backward Riccati recursion
