@@ -2,10 +2,10 @@
 # result files to STUDY_TARGETS. Included by the top-level Makefile.
 STUDY_TARGETS :=
 
-# $(call run_stage,<study>,<stage and subcommand>,<config>): runs a stage into
+# $(call run_stage,<study>,<stage and subcommand>,<config>[,<extra arguments>]): runs a stage into
 # $(RESULTS)/<study> and prints one line with its time.
 define run_stage
-@start=$$(date +%s%N); $(BIN)/$(2) --config $(3) --out $(RESULTS)/$(1) --quiet && \
+@start=$$(date +%s%N); $(BIN)/$(2) --config $(3) $(4) --out $(RESULTS)/$(1) --quiet && \
   echo "study $(1): $(2) $$(( ($$(date +%s%N) - start) / 1000000 )) ms"
 endef
 

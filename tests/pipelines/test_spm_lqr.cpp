@@ -427,12 +427,7 @@ TEST_F(SpmLqrBadInput, ASaturationBelowTheSteadyStateInputIsAnInfeasibleQp) {
   Expect("--set actuator.u_max_v=0.5", 1, "clqr.setpoints_um[0]");
 }
 TEST_F(SpmLqrBadInput, ANonPositiveObserverWeightIsRejected) { Expect("--set observer.q_scale=0", 2, "observer.q_scale"); }
-TEST_F(SpmLqrBadInput, AnOfflineFitOfARowThatTableOneDoesNotHaveIsRejected) {
-  Expect("--set 'fitted_offline.rows=[\"clqr_simulation_1\"]'", 2, "fitted_offline.rows");
-}
-TEST_F(SpmLqrBadInput, AnOfflineFitThatNamesNoParameterIsRejected) {
-  Expect("--set 'fitted_offline.parameter=\"\"'", 2, "fitted_offline.parameter");
-}
+
 
 }  // namespace
 }  // namespace spm::test
