@@ -248,9 +248,32 @@ double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets
   return j;
 }
 
+std::vector<std::string> RcPlantParameterNames(const RcPlantOptions& plant) {
+  std::vector<std::string> names{"dc_gain", "delay_s"};
+  auto add = [&](const char* field, size_t count) {
+    for (size_t i = 0; i < count; ++i) names.push_back(fmt::format("{}.{}", field, i));
+  };
+  add("pole_freq_hz", plant.pole_freq_hz.size());
+  add("pole_zeta", plant.pole_zeta.size());
+  add("zero_freq_hz", plant.zero_freq_hz.size());
+  add("zero_zeta", plant.zero_zeta.size());
+  return names;
+}
+
+int FittedFactCount(const RcPlantCalibrationOptions& options, const RcPlantTargets& targets) {
+  int count = 0;
+  count += options.weight_crossover > 0.0 ? 2 : 0;
+  count += options.weight_peak > 0.0 ? 1 : 0;
+  count += options.weight_pid_1hz > 0.0 ? 1 : 0;
+  count += options.weight_pid_25hz > 0.0 ? 1 : 0;
+  count += options.weight_table1 > 0.0 ? static_cast<int>(targets.table1_stable.size()) : 0;
+  return count;
+}
+
 namespace {
 
-// Parameter vector: [log dc_gain, log delay, log pole f..., pole zeta..., log zero f..., zero zeta...].
+// Parameter vector: [log dc_gain, log delay, log pole f..., pole zeta..., log zero f..., zero zeta...]
+// (the order of RcPlantParameterNames).
 std::vector<double> Pack(const RcPlantOptions& p) {
   std::vector<double> x{std::log(p.dc_gain), std::log(std::max(p.delay_s, 1e-9))};
   for (double f : p.pole_freq_hz) x.push_back(std::log(f));
@@ -260,26 +283,61 @@ std::vector<double> Pack(const RcPlantOptions& p) {
   return x;
 }
 
-RcPlantOptions Unpack(const std::vector<double>& x, RcPlantOptions p) {
-  size_t i = 0;
-  p.dc_gain = std::exp(x[i++]);
-  const double d = std::exp(x[i++]);
-  if (p.delay_s > 0.0) p.delay_s = d;
-  for (double& f : p.pole_freq_hz) f = std::exp(x[i++]);
-  for (double& z : p.pole_zeta) z = x[i++];
-  for (double& f : p.zero_freq_hz) f = std::exp(x[i++]);
-  for (double& z : p.zero_zeta) z = x[i++];
-  return p;
+// Writes coordinate x of Pack's parameter i into p (exp of the log-scaled ones); a zero delay
+// stays zero (no all-pass to move).
+void SetPacked(RcPlantOptions& p, size_t i, double x) {
+  const size_t np = p.pole_freq_hz.size(), nz = p.zero_freq_hz.size();
+  if (i == 0) {
+    p.dc_gain = std::exp(x);
+  } else if (i == 1) {
+    if (p.delay_s > 0.0) p.delay_s = std::exp(x);
+  } else if (i < 2 + np) {
+    p.pole_freq_hz[i - 2] = std::exp(x);
+  } else if (i < 2 + 2 * np) {
+    p.pole_zeta[i - 2 - np] = x;
+  } else if (i < 2 + 2 * np + nz) {
+    p.zero_freq_hz[i - 2 - 2 * np] = std::exp(x);
+  } else {
+    p.zero_zeta[i - 2 - 2 * np - nz] = x;
+  }
+}
+
+// Indices (into Pack's vector) of the free parameters: every one when `free` is empty. Throws
+// InputError naming RcPlantCalibrationOptions::free for an unknown or repeated name.
+std::vector<size_t> FreeIndices(const RcPlantOptions& start, const std::vector<std::string>& free) {
+  const std::vector<std::string> names = RcPlantParameterNames(start);
+  std::vector<size_t> idx;
+  if (free.empty()) {
+    for (size_t i = 0; i < names.size(); ++i) idx.push_back(i);
+    return idx;
+  }
+  for (const auto& f : free) {
+    const auto it = std::find(names.begin(), names.end(), f);
+    Require(it != names.end(), "RcPlantCalibrationOptions::free", f,
+            fmt::format("a parameter of the plant ({})", fmt::join(names, ", ")));
+    const size_t i = static_cast<size_t>(it - names.begin());
+    Require(std::find(idx.begin(), idx.end(), i) == idx.end(), "RcPlantCalibrationOptions::free", f, "named once");
+    idx.push_back(i);
+  }
+  return idx;
 }
 
 struct CalibrationData {
   const RcPlantOptions* start = nullptr;
+  std::vector<size_t> free;     // indices (into Pack's vector) of the optimizer's variables
   const PidOptions* pid = nullptr;
   const RcPlantTargets* targets = nullptr;
   const RcPlantCalibrationOptions* options = nullptr;
   int evaluations = 0;
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
+  // The plant with the optimizer's variables x in place of the free parameters; the fixed ones
+  // are start's own values, untouched (no log/exp round trip).
+  RcPlantOptions Plant(const std::vector<double>& x) const {
+    RcPlantOptions p = *start;
+    for (size_t k = 0; k < free.size(); ++k) SetPacked(p, free[k], x[k]);
+    return p;
+  }
 };
 
 double CalibrationObjective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
@@ -288,7 +346,7 @@ double CalibrationObjective(const std::vector<double>& x, std::vector<double>& g
   ++d->evaluations;
   double j = 1e6;
   try {
-    const RcPlantOptions p = Unpack(x, *d->start);
+    const RcPlantOptions p = d->Plant(x);
     j = RcPlantObjective(EvaluateRcPlantFacts(p, *d->pid, *d->targets, *d->options, false), *d->targets,
                            *d->options);
   } catch (const InputError&) {
@@ -326,6 +384,11 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOption
   pid.Validate();
   targets.Validate();
   options.Validate();
+  const std::vector<size_t> free = FreeIndices(start, options.free);
+  const int facts = FittedFactCount(options, targets);
+  Require(static_cast<int>(free.size()) <= facts, "RcPlantCalibrationOptions::free",
+          fmt::format("{} free parameters", free.size()),
+          fmt::format("no more free parameters than fitted facts ({})", facts));
   const std::vector<double> x0 = Pack(start);
   std::vector<double> lo(x0.size()), hi(x0.size());
   const double lr = std::log(options.freq_range);
@@ -340,11 +403,18 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOption
   for (size_t k = 0; k < start.pole_zeta.size(); ++k, ++i) lo[i] = 0.01, hi[i] = 0.9;
   for (size_t k = 0; k < start.zero_freq_hz.size(); ++k, ++i) freq_bounds(i);
   for (size_t k = 0; k < start.zero_zeta.size(); ++k, ++i) lo[i] = -0.9, hi[i] = 0.9;
-  std::vector<double> x = x0;
-  for (size_t k = 0; k < x.size(); ++k) x[k] = std::clamp(x[k], lo[k], hi[k]);
+  std::vector<double> x_full = x0;
+  for (size_t k = 0; k < x_full.size(); ++k) x_full[k] = std::clamp(x_full[k], lo[k], hi[k]);
+  std::vector<double> x, lo_free, hi_free;
+  for (size_t k : free) {
+    x.push_back(x_full[k]);
+    lo_free.push_back(lo[k]);
+    hi_free.push_back(hi[k]);
+  }
 
   CalibrationData data;
   data.start = &start;
+  data.free = free;
   data.pid = &pid;
   data.targets = &targets;
   data.options = &options;
@@ -354,8 +424,8 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOption
     out.objective_start = CalibrationObjective(x, g, &data);
   }
   nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
-  opt.set_lower_bounds(lo);
-  opt.set_upper_bounds(hi);
+  opt.set_lower_bounds(lo_free);
+  opt.set_upper_bounds(hi_free);
   opt.set_min_objective(CalibrationObjective, &data);
   opt.set_maxeval(options.max_evaluations);
   opt.set_xtol_rel(options.xtol_rel);
@@ -373,7 +443,7 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOption
   out.nlopt_status = static_cast<int>(code);
   out.nlopt_status_name = ResultName(code);
   out.evaluations = data.evaluations;
-  out.plant = Unpack(data.best_x.empty() ? x : data.best_x, start);
+  out.plant = data.Plant(data.best_x.empty() ? x : data.best_x);
   out.objective = data.best;
   out.facts = EvaluateRcPlantFacts(out.plant, pid, targets, options, true);
   return out;

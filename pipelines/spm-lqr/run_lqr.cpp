@@ -552,6 +552,16 @@ void RunLqr(const pipeline::CommonOptions& options) {
             paper_value.is_number() ? paper_value.get<double>() : kNan, settle(clqr_sim, j), "s",
             offline_fitted(label) ? offline_fit.parameter : "");
   }
+  // The slew limit is written by hand into [actuator] (so that --set can change it): checked here
+  // against what this run's calibration returns, so a stale value shows in the report.
+  {
+    Json check = {{"parameter", "actuator.slew_max_v_per_sample"},
+                  {"written", actuator_spec.slew_max_v_per_sample},
+                  {"calibrated", slew_calibrated},
+                  {"rel_diff", std::abs(actuator_spec.slew_max_v_per_sample - slew_calibrated) /
+                                   std::max(std::abs(slew_calibrated), std::numeric_limits<double>::min())}};
+    results["written_parameters"] = Json::array({pipeline::SetKind(check, pipeline::ValueKind::kCheck)});
+  }
   results["surrogate"] = {{"params", FieldsToJson(cal.params)},
                           {"calibration", {{"nlopt_status", cal.nlopt_status}, {"nlopt_code", cal.nlopt_code},
                                            {"evaluations", cal.evaluations}, {"objective", cal.objective},

@@ -4,6 +4,7 @@
 // sweep; `calibrate` the NLopt calibration of the surrogate; `merge` joins sweep shards.
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct StageInputs {
   design::RcStabilityOptions stability;
   design::RcPlantTargets targets;
   design::RcPlantCalibrationOptions calibration;
+  /// [calibration.start]: where `spm-rc calibrate` starts (absent: from [plant]); with it, a
+  /// calibrate run checks that [plant] is what the calibration returns (results plant_check).
+  std::optional<design::RcPlantOptions> calibration_start;
   TrackingSpec tracking;
   AnalysisSpec analysis;
   M1SweepSpec m1_sweep;

@@ -240,6 +240,28 @@ Json ReductionTable(const std::vector<TrackingCase>& cases, bool truth, int erro
   return {{"plant", truth ? "truth" : "linear"}, {"table", rows}};
 }
 
+// Each calibration parameter as written in [plant] beside what the calibration from
+// [calibration.start] returns (kind check): a hand-pasted [plant] that is not the calibration's
+// result shows as a relative difference beyond the 9 digits PlantToml writes.
+Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOptions& calibrated) {
+  const auto values = [](const design::RcPlantOptions& p) {
+    std::vector<double> v{p.dc_gain, p.delay_s};
+    for (const auto* list : {&p.pole_freq_hz, &p.pole_zeta, &p.zero_freq_hz, &p.zero_zeta}) {
+      v.insert(v.end(), list->begin(), list->end());
+    }
+    return v;
+  };
+  const std::vector<std::string> names = design::RcPlantParameterNames(written);
+  const std::vector<double> w = values(written), c = values(calibrated);
+  Json rows = Json::array();
+  for (size_t i = 0; i < names.size() && i < w.size() && i < c.size(); ++i) {
+    Json row = {{"parameter", names[i]}, {"written", w[i]}, {"calibrated", c[i]},
+                {"rel_diff", std::abs(w[i] - c[i]) / std::max(std::abs(c[i]), 1e-300)}};
+    rows.push_back(pipeline::SetKind(row, pipeline::ValueKind::kCheck));
+  }
+  return rows;
+}
+
 std::string PlantToml(const design::RcPlantOptions& p) {
   auto list = [](const std::vector<double>& v) {
     std::string s = "[";
@@ -272,6 +294,7 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.Bind("stability", in.stability);
   cfg.Bind("calibration.targets", in.targets);
   cfg.Bind("calibration", in.calibration);
+  if (cfg.HasSection("calibration.start")) cfg.Bind("calibration.start", in.calibration_start.emplace());
   cfg.Bind("tracking", in.tracking);
   cfg.Bind("analysis", in.analysis);
   cfg.Bind("m1_sweep", in.m1_sweep);
@@ -739,7 +762,8 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
   if (!options.quiet) {
     std::fprintf(stderr, "spm-rc: calibrate, up to %d evaluations (a few minutes)\n", in.calibration.max_evaluations);
   }
-  const design::RcPlantCalibration cal = design::CalibrateRcPlant(in.plant, in.pid, in.targets, in.calibration);
+  const design::RcPlantCalibration cal =
+      design::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration);
   Json c = Json::object();
   c["nlopt_status"] = cal.nlopt_status;
   c["nlopt_status_name"] = cal.nlopt_status_name;
@@ -750,6 +774,7 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
   c["plant"] = pipeline::OptionsToJson(cal.plant);
   c["plant_toml"] = PlantToml(cal.plant);
   results["calibration"] = c;
+  if (in.calibration_start) results["plant_check"] = PlantCheck(in.plant, cal.plant);
   out.AddFile("calibrated_plant.toml", PlantToml(cal.plant));
   out.Commit(results);
 }

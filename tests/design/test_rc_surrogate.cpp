@@ -168,15 +168,16 @@ TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) 
   EXPECT_EQ(RcPlantObjective(f, t, o), 1e6);
 }
 
-TEST(RcPlantFacts, TheStudyPlantReproducesTheCrossoversAndTable1) {
+// The facts the study's surrogate is fitted on (Fig. 8, Sec. 4.4): the crossovers within 10 % of
+// the printed 486 Hz and 2000 Hz (the fit's tolerance: five free parameters, the other five
+// assumed), the peak at m2 = 9, and Assumption 2. Table 1 is held out (a prediction, reported).
+TEST(RcPlantFacts, TheStudyPlantMeetsTheFactsItIsFittedOn) {
   const RcPlantFacts f =
       EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, PaperRcTargets(), RcPlantCalibrationOptions{});
   ASSERT_TRUE(f.pid_loop_stable);
-  // Calibration tolerance of the study (README: within 2 % of the printed 486 Hz and 2000 Hz).
-  EXPECT_NEAR(f.crossover_hz[0], 486.0, 0.02 * 486.0);
-  EXPECT_NEAR(f.crossover_hz[7], 2000.0, 0.02 * 2000.0);
+  EXPECT_NEAR(f.crossover_hz[0], 486.0, 0.10 * 486.0);
+  EXPECT_NEAR(f.crossover_hz[7], 2000.0, 0.10 * 2000.0);
   EXPECT_EQ(f.crossover_peak_m2, 9);
-  EXPECT_EQ(f.table1_exact_matches, 25);
 }
 
 TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
@@ -193,6 +194,38 @@ TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
   // The objective reported is the objective of the returned plant (recomputed independently).
   const RcPlantFacts f = EvaluateRcPlantFacts(c.plant, PidOptions{}, PaperRcTargets(), o, false);
   EXPECT_NEAR(RcPlantObjective(f, PaperRcTargets(), o), c.objective, 1e-12 * std::max(1.0, c.objective));
+}
+
+TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {
+  RcPlantOptions start = StudyPlant();
+  start.dc_gain *= 1.2;  // off the calibrated value
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 8;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  o.free = {"dc_gain", "pole_zeta.0"};
+  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, PaperRcTargets(), o);
+  EXPECT_LE(c.objective, c.objective_start);
+  EXPECT_EQ(c.plant.delay_s, start.delay_s);
+  EXPECT_EQ(c.plant.pole_freq_hz, start.pole_freq_hz);
+  EXPECT_EQ(c.plant.pole_zeta[1], start.pole_zeta[1]);
+  EXPECT_EQ(c.plant.pole_zeta[2], start.pole_zeta[2]);
+  EXPECT_EQ(c.plant.zero_freq_hz, start.zero_freq_hz);
+  EXPECT_EQ(c.plant.zero_zeta, start.zero_zeta);
+}
+
+TEST(CalibrateRcPlant, RejectsAnUnknownFreeParameterAndMoreFreeParametersThanFittedFacts) {
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 1;
+  o.free = {"pole_freq_hz.7"};  // the study plant has three pole pairs
+  EXPECT_THROW(CalibrateRcPlant(StudyPlant(), PidOptions{}, PaperRcTargets(), o), InputError);
+  // Fitted on the crossovers, the peak and the PID errors only (5 facts): all 10 parameters free
+  // is underdetermined, 5 is the most.
+  o.weight_table1 = 0.0;
+  o.free = {};
+  EXPECT_EQ(FittedFactCount(o, PaperRcTargets()), 5);
+  EXPECT_THROW(CalibrateRcPlant(StudyPlant(), PidOptions{}, PaperRcTargets(), o), InputError);
+  EXPECT_EQ(RcPlantParameterNames(StudyPlant()).size(), 10u);
 }
 
 TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {

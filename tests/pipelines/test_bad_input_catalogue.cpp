@@ -281,9 +281,10 @@ const std::vector<BadInput>& Catalogue() {
        "{bin}/spm-lqr run --config {dir}/lqr.toml --quiet",
        {{"lqr.toml", "[surrogate.calibration]\nenabled = true\n"}}, 2, "surrogate.calibration.target_settling_s, nan"},
       {"AnOfflineFitOfARowThatTableOneDoesNotHave", "named a Table I row that does not exist in [fitted_offline]",
-       LQR " --set 'fitted_offline.rows=[\"clqr_simulation_1\"]'", {}, 2, "fitted_offline.rows, clqr_simulation_1"},
+       LQR " --set 'fitted_offline.parameter=\"surrogate.real_zero_hz\"' --set 'fitted_offline.rows=[\"clqr_simulation_1\"]'",
+       {}, 2, "fitted_offline.rows, clqr_simulation_1"},
       {"AnOfflineFitThatNamesNoParameter", "listed offline-fitted rows without the parameter that was tuned",
-       LQR " --set 'fitted_offline.parameter=\"\"'", {}, 2, "fitted_offline.parameter"},
+       LQR " --set 'fitted_offline.rows=[\"clqr_sim_1\"]'", {}, 2, "fitted_offline.parameter"},
       // ---- spm-report ----
       {"ResultsOfAnUncommittedTreeToReport", "asked for reports of results made from uncommitted changes",
        "{bin}/spm-report --no-figures --results {dir}/results --studies {dir}/studies",

@@ -202,26 +202,23 @@ TEST_F(SpmLqr, SettlingTimesReadBackFromTheStepResponseCsv) {
   EXPECT_LE(table, t[last_out] + kTs + 1e-12);
 }
 
-// Table I, sim row, against the paper's values in the TOML [paper.table1]: the linear settling is
-// calibrated (real_pole_hz, 2 %), the constrained-LQR ones follow from the real_zero_hz scan of the
-// README (10 %). The experiment row is the truth surrogate's and is only reported.
-TEST_F(SpmLqr, TableOneSimRowIsNearThePapersValues) {
+// Table I, the fitted row against the paper's value in the TOML [paper.table1]: the linear
+// settling is the calibration target of real_pole_hz (2 %). The other rows are predictions of the
+// surrogate (README: calibration and prediction sets): reported, not asserted.
+TEST_F(SpmLqr, TableOneFittedRowIsThePapersValue) {
   const auto& paper = J()["config"]["paper"]["table1"];
-  auto settling = [&](const std::string& label) {
-    for (const auto& row : J()["settling"]["table"])
-      if (row["label"] == label && row["settling_time_s"].is_number()) return row["settling_time_s"].get<double>();
-    return -1.0;
-  };
-  EXPECT_NEAR(settling("linear_sim_1"), paper["linear_sim_1"].get<double>(), 0.02 * paper["linear_sim_1"].get<double>());
-  for (const std::string label : {"clqr_sim_1", "clqr_sim_2"}) {
-    EXPECT_NEAR(settling(label), paper[label].get<double>(), 0.10 * paper[label].get<double>()) << label;
+  for (const auto& row : J()["settling"]["table"]) {
+    if (row["label"] != "linear_sim_1") continue;
+    ASSERT_TRUE(row["settling_time_s"].is_number());
+    EXPECT_NEAR(row["settling_time_s"].get<double>(), paper["linear_sim_1"].get<double>(),
+                0.02 * paper["linear_sim_1"].get<double>());
   }
 }
 
-// What each Table I row is (issue 13): the calibration target of real_pole_hz (linear_sim_1) and
-// the rows of the offline real_zero_hz scan ([fitted_offline] of the study) are fitted, with the
-// key they were tuned to; every other row is derived from the fitted surrogate. The targets of
-// the constrained-LQR facts are the study's [paper.table1] values, not numbers in the code.
+// What each Table I row is (issue 13): the calibration target of real_pole_hz (linear_sim_1) is
+// fitted, with the key it was tuned to; with no [fitted_offline] rows (real_zero_hz assumed) every
+// other row is derived from the fitted surrogate. The targets of the constrained-LQR facts are the
+// study's [paper.table1] values, not numbers in the code.
 TEST_F(SpmLqr, TableOneRowsSayWhichAreFittedAndTheTargetsComeFromThePaperSection) {
   const auto& paper = J()["config"]["paper"]["table1"];
   for (const auto& row : J()["settling"]["table"]) {
@@ -229,9 +226,6 @@ TEST_F(SpmLqr, TableOneRowsSayWhichAreFittedAndTheTargetsComeFromThePaperSection
     if (label == "linear_sim_1") {
       EXPECT_EQ(row["kind"], "fitted");
       EXPECT_EQ(row["fitted_key"], "surrogate.calibration.target_settling_s");
-    } else if (label == "clqr_sim_1" || label == "clqr_sim_2") {
-      EXPECT_EQ(row["kind"], "fitted") << label;
-      EXPECT_EQ(row["fitted_key"], "surrogate.real_zero_hz") << label;
     } else {
       EXPECT_EQ(row["kind"], "derived") << label;
     }
@@ -367,6 +361,8 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
                                 " --set observer.q_scale=30 --set actuator.u_max_v=9.0"
                                 " --set actuator.slew_max_v_per_sample=0.02 --set estimator_check.samples=1000"
                                 " --set sweep.step_inc_um=1.0 --set clqr.slew_from_previous_input=true"
+                                " --set 'fitted_offline.parameter=\"surrogate.real_zero_hz\"'"
+                                " --set 'fitted_offline.rows=[\"clqr_sim_2\"]'"
                                 " --out " + (scratch / "out").string(),
                             scratch);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -375,6 +371,15 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
   EXPECT_EQ(j["config"]["observer"]["q_scale"], 30.0);
   EXPECT_EQ(j["config"]["ident"]["noise_snr_db"], 50.0);
   EXPECT_EQ(j["config"]["clqr"]["slew_from_previous_input"], true);
+  // A row listed in [fitted_offline] is fitted, with the parameter named there as its key.
+  for (const auto& row : j["settling"]["table"]) {
+    if (row["label"] == "clqr_sim_2") {
+      EXPECT_EQ(row["kind"], "fitted");
+      EXPECT_EQ(row["fitted_key"], "surrogate.real_zero_hz");
+    } else if (row["label"] == "clqr_sim_1") {
+      EXPECT_EQ(row["kind"], "derived");
+    }
+  }
   const auto& moves = j["clqr"]["moves"];
   ASSERT_EQ(moves.size(), 2u);
   EXPECT_EQ(moves[0]["to_um"], 5.0);

@@ -148,27 +148,32 @@ TEST_F(SpmRc, SmallRunWritesEveryKeyAndItsCrossoverMatchesAnIndependentFormula) 
   EXPECT_EQ(j["offset_scan"]["table"].size(), 3u);
   EXPECT_EQ(j["offset_scan"]["offset_um"].get<double>(), 10.0);
   EXPECT_TRUE(std::filesystem::exists(out / "tracking_offset_25hz.csv"));
-  // Kinds with the study's weights (all five calibration weights > 0): the facts the calibration
-  // is fitted on are fitted with their keys, the tracking rows derived.
+  // Kinds with the study's weights (the crossovers and PID errors fitted, Table 1 held out): the
+  // facts the calibration is fitted on are fitted with their keys, Table 1 and the tracking rows
+  // derived.
   EXPECT_EQ(j["crossover_hz"][0]["kind"], "fitted");
   EXPECT_EQ(j["crossover_hz"][0]["fitted_key"], "calibration.targets.crossover_m2_0_hz");
   EXPECT_EQ(j["crossover_hz"][3]["kind"], "derived");
-  EXPECT_EQ(j["stability"]["table"][0]["kind"], "fitted");
+  for (const auto& row : st) EXPECT_EQ(row["kind"], "derived");
   for (const auto& row : tt) EXPECT_EQ(row["kind"], "derived");
 }
 
-// Fit on part, predict the rest: a fact whose calibration weight is 0 is held out, and every row
-// that speaks of it is derived. The Fig. 9 case (a1) is the RC of Table 2 (m1 = m2 = 0, k_rc 0.4,
+// Fit on part, predict the rest: a fact is fitted exactly when its calibration weight is above 0;
+// with Table 1's weight raised, every row that speaks of it is fitted. The Fig. 9 case (a1) is the RC of Table 2 (m1 = m2 = 0, k_rc 0.4,
 // Q at 250 Hz) at 25 Hz, simulated here by the sweep kernel instead of the tracking loop; the
 // reductions are recomputed from the Table 2 rows.
-TEST_F(SpmRc, AHeldOutFactIsDerivedAndFigureNineAndTheReductionsAgreeWithTableTwo) {
-  const auto r = Run(kSmall + " --set calibration.weight_table1=0 --set fig9.periods=4 --set tracking.truth=false");
+TEST_F(SpmRc, AWeightedFactIsFittedAndFigureNineAndTheReductionsAgreeWithTableTwo) {
+  const auto r = Run(kSmall + " --set calibration.weight_table1=1 --set calibration.weight_pid_1hz=0"
+                              " --set fig9.periods=4 --set tracking.truth=false");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(ReadText(scratch_ / "out" / "results.json"));
-  for (const auto& row : j["stability"]["table"]) EXPECT_EQ(row["kind"], "derived");
+  for (const auto& row : j["stability"]["table"]) {
+    EXPECT_EQ(row["kind"], "fitted");
+    EXPECT_EQ(row["fitted_key"], "calibration.targets.table1_stable");
+  }
   for (const auto& row : j["calibration"]["table"]) {
-    const bool table1 = row["fact"].get<std::string>().rfind("table1_", 0) == 0;
-    EXPECT_EQ(row["kind"], table1 ? "derived" : "fitted") << row["fact"];
+    const bool held_out = row["fact"] == "pid_emax_1hz_pct";
+    EXPECT_EQ(row["kind"], held_out ? "derived" : "fitted") << row["fact"];
     EXPECT_DOUBLE_EQ(j["calibration"]["targets"][row["fact"].get<std::string>()].get<double>(),
                      row["target"].get<double>());
   }

@@ -129,6 +129,10 @@ struct RcPlantCalibrationOptions {
   double weight_pid_25hz = 1.0;     ///< weight of the 25 Hz PID residual
   double weight_table1 = 1.0;       ///< weight of the Table 1 small-gain hinge residuals
   double table1_margin = 0.02;      ///< small-gain margin asked of each Table 1 cell (hinge); >= 0
+  /// The parameters the calibration moves, by RcPlantParameterNames ("dc_gain", "delay_s",
+  /// "pole_freq_hz.0", "pole_zeta.0", ...); empty = every parameter. The others stay as given
+  /// (assumed). CalibrateRcPlant asks for no more free parameters than fitted facts.
+  std::vector<std::string> free;
 
   void Validate() const;
 
@@ -146,8 +150,18 @@ struct RcPlantCalibrationOptions {
     v("weight_pid_25hz", weight_pid_25hz, "", "weight of the 25 Hz PID residual; >= 0");
     v("weight_table1", weight_table1, "", "weight of the Table 1 hinge residuals; >= 0");
     v("table1_margin", table1_margin, "", "small-gain margin asked of each Table 1 cell; >= 0");
+    v("free", free, "", "parameters the calibration moves (dc_gain, delay_s, pole_freq_hz.<i>, ...); empty = all");
   }
 };
+
+/// Names of the calibration parameters of `plant`, in the calibration's order: "dc_gain",
+/// "delay_s", "pole_freq_hz.<i>", "pole_zeta.<i>", "zero_freq_hz.<i>", "zero_zeta.<i>".
+std::vector<std::string> RcPlantParameterNames(const RcPlantOptions& plant);
+
+/// The number of published facts the calibration is fitted on: the two crossovers
+/// (weight_crossover > 0), the peak (weight_peak), each PID error, and every Table 1 cell
+/// (weight_table1). A calibration with more free parameters than this is underdetermined.
+int FittedFactCount(const RcPlantCalibrationOptions& options, const RcPlantTargets& targets);
 
 /// Whether the calibration is fitted on a published fact (its weight in RcPlantObjective is > 0),
 /// by the fact's key in calibration.targets: "crossover_m2_0_hz" and "crossover_m2_7_hz"
@@ -195,11 +209,13 @@ struct RcPlantCalibration {
   std::string nlopt_status_name;   ///< its name
 };
 
-/// Calibrates dc_gain, delay_s, every pole/zero frequency (log scale, within freq_range of the
-/// start) and damping (pole zeta in [0.01, 0.9], zero zeta in [-0.9, 0.9]) of `start` by NLopt's
-/// derivative-free Sbplx (LN_SBPLX) on RcPlantObjective (the PID, the targets and the
-/// structure - Pade order, numbers of pairs - are fixed). Deterministic. Throws InputError
-/// (invalid options); NLopt failures are returned in nlopt_status.
+/// Calibrates the free parameters of `start` (options.free, default all: dc_gain, delay_s, every
+/// pole/zero frequency on a log scale within freq_range of the start, and damping, pole zeta in
+/// [0.01, 0.9], zero zeta in [-0.9, 0.9]) by NLopt's derivative-free Sbplx (LN_SBPLX) on
+/// RcPlantObjective (the PID, the targets, the structure - Pade order, numbers of pairs - and
+/// the other parameters are fixed). Deterministic. Throws InputError (invalid options, an unknown
+/// or repeated free parameter, more free parameters than FittedFactCount); NLopt failures are
+/// returned in nlopt_status.
 RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOptions& pid,
                                         const RcPlantTargets& targets, const RcPlantCalibrationOptions& options);
 
