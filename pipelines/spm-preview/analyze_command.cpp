@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 #include <numbers>
+#include <optional>
 
 #include "analyze_specs.h"
 #include "preview_commands.h"
@@ -61,11 +62,11 @@ struct AxisRun {
 // s is in rad/ms: f (Hz) = 1000 w / (2 pi).
 constexpr double kHzPerRadPerMs = 1000.0 / (2.0 * std::numbers::pi);
 
-// The Fig. 3 claims about the weights of eq. (28) (Sec. IV-A): |q| > 10 |r| for f <= 1 kHz and
-// |r| > 10 |q| for f >= 10 kHz, r = rho r_o. Rows: the ratios at 1 and 10 kHz and the
-// frequencies where each ratio reaches 10 (the edges of the two claims), computed from the
-// published weights (kind predicted).
-Json WeightClaims(const design::InverseWeights& w, double rho) {
+// The Fig. 3 claims about the weights of eq. (28) (Sec. IV-A): |q| > ratio |r| up to
+// claims.low_freq_hz and |r| > ratio |q| from claims.high_freq_hz on, r = rho r_o. Rows: the two
+// ratios at those frequencies and the frequencies where each ratio reaches `ratio` (the edges of
+// the claims), computed from the published weights (kind predicted).
+Json WeightClaims(const design::InverseWeights& w, double rho, const WeightClaimsSpec& claims) {
   sim::StateSpace r = w.R_o;
   r.C *= rho;
   r.D *= rho;
@@ -75,7 +76,7 @@ Json WeightClaims(const design::InverseWeights& w, double rho) {
     return std::abs(sim::FrequencyResponseSiso(num, wv)(0)) / std::abs(sim::FrequencyResponseSiso(den, wv)(0));
   };
   auto edge_hz = [&](const sim::StateSpace& num, const sim::StateSpace& den) {
-    const auto c = sim::MagnitudeCrossings(num, grid, 10.0, &den);
+    const auto c = sim::MagnitudeCrossings(num, grid, claims.ratio, &den);
     return c.empty() ? Json(nullptr) : Json(c.front() * kHzPerRadPerMs);
   };
   Json rows = Json::object();
@@ -83,10 +84,10 @@ Json WeightClaims(const design::InverseWeights& w, double rho) {
     Json j = {{"amount", std::move(value)}};
     rows[key] = pipeline::SetKind(j, pipeline::ValueKind::kPredicted);
   };
-  row("q_over_r_at_1khz", ratio_at(w.Q, r, 1000.0));
-  row("r_over_q_at_10khz", ratio_at(r, w.Q, 10000.0));
-  row("q_10r_edge_hz", edge_hz(w.Q, r));
-  row("r_10q_edge_hz", edge_hz(r, w.Q));
+  row("q_over_r_at_low", ratio_at(w.Q, r, claims.low_freq_hz));
+  row("r_over_q_at_high", ratio_at(r, w.Q, claims.high_freq_hz));
+  row("q_over_r_edge_hz", edge_hz(w.Q, r));
+  row("r_over_q_edge_hz", edge_hz(r, w.Q));
   return rows;
 }
 
@@ -119,6 +120,8 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   config.Bind("root_locus", locus_opt);
   config.Bind("optimal_inverse", inverse_opt);
   config.Bind("split", split_spec);
+  std::optional<WeightClaimsSpec> claims_spec;
+  if (config.HasSection("weight_claims")) config.Bind("weight_claims", claims_spec.emplace());
   const auto axes = BindAxisModels(config);
   config.CheckAllConsumed();
   if (axes.empty()) throw InputError("no model given", "[model.x] or [model.y]", "none");
@@ -152,7 +155,7 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   results["split"] = Json::object();
   results["root_locus"] = Json::object();
   results["preview"] = Json::object();
-  results["weight_claims"] = WeightClaims(weights, weights_opt.rho);
+  if (claims_spec) results["weight_claims"] = WeightClaims(weights, weights_opt.rho, *claims_spec);
   results["bandwidth"] = Json::object();
   constexpr int kStepsPerAxis = 5;
   pipeline::Progress progress("spm-preview", "analyze", kStepsPerAxis * static_cast<long>(axes.size()),

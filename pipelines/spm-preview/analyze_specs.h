@@ -1,5 +1,6 @@
 #pragma once
 // Config entries of `spm-preview analyze` that are not a library's options.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,28 @@ struct SplitCheckSpec {
     Require(w_max_rad_per_ms > w_min_rad_per_ms, "SplitCheckSpec::w_max_rad_per_ms", w_max_rad_per_ms,
             "w_max_rad_per_ms > w_min_rad_per_ms");
     Require(points >= 2, "SplitCheckSpec::points", points, "points >= 2");
+  }
+};
+
+/// [weight_claims]: where Fig. 3's claims about the weights of eq. (28) are evaluated: |q| > ratio
+/// |r| up to low_freq_hz and |r| > ratio |q| from high_freq_hz on (Sec. IV-A). Paper values: no
+/// defaults (the study TOML sets them with their source); without the section no claims table.
+struct WeightClaimsSpec {
+  double low_freq_hz = std::numeric_limits<double>::quiet_NaN();   ///< claim |q| > ratio |r| up to here, Hz, > 0
+  double high_freq_hz = std::numeric_limits<double>::quiet_NaN();  ///< claim |r| > ratio |q| from here, Hz, > low
+  double ratio = std::numeric_limits<double>::quiet_NaN();         ///< the factor of the claims, > 1
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("low_freq_hz", low_freq_hz, "Hz", "|q| > ratio |r| claimed up to this frequency; required, > 0");
+    v("high_freq_hz", high_freq_hz, "Hz", "|r| > ratio |q| claimed from this frequency; required, > low_freq_hz");
+    v("ratio", ratio, "", "factor of the claims (Sec. IV-A: 10); required, > 1");
+  }
+  void Validate() const {
+    Require(low_freq_hz > 0.0, "WeightClaimsSpec::low_freq_hz", low_freq_hz, "> 0 (required, no default)");
+    Require(high_freq_hz > low_freq_hz, "WeightClaimsSpec::high_freq_hz", high_freq_hz,
+            "> low_freq_hz (required, no default)");
+    Require(ratio > 1.0, "WeightClaimsSpec::ratio", ratio, "> 1 (required, no default)");
   }
 };
 

@@ -105,6 +105,8 @@ const std::vector<BadInput>& Catalogue() {
       // ---- spm-preview analyze ----
       {"ZeroRho", "set the input weight rho to 0", ANALYZE " --set weights.rho=0", {}, 2, "rho"},
       {"NegativeRho", "set rho negative", ANALYZE " --set weights.rho=-1", {}, 2, "rho"},
+      {"AWeightClaimRatioOfOne", "asked the Fig. 3 weight claims for a ratio that is no claim",
+       ANALYZE " --set weight_claims.ratio=1.0", {}, 2, "weight_claims.ratio"},
       {"AnIntegratorInThePlant", "gave the plant a pole at s = 0 (Assumption 1: G hyperbolic)",
        ANALYZE " --set 'model.x.poles=[[0,0],[-1,0],[-2,0],[-3,0],[-4,0],[-5,0]]'", {}, 2, "Assumption 1"},
       {"AnUndampedResonance", "moved the lightly damped pair of G_x onto the imaginary axis (Assumption 1)",

@@ -115,11 +115,11 @@ TEST_F(SpmPreview, TheWeightClaimsAndTheBandwidthMatchTheirClosedForms) {
   };
   const auto& wc = j["weight_claims"];
   const double w1k = 1000.0 / kHzPerRadPerMs, w10k = 10000.0 / kHzPerRadPerMs;
-  EXPECT_NEAR(wc["q_over_r_at_1khz"]["amount"].get<double>(), 1.0 / (rho * ro(w1k) * ro(w1k)), 1e-9);
-  EXPECT_NEAR(wc["r_over_q_at_10khz"]["amount"].get<double>(), rho * ro(w10k) * ro(w10k), 1e-9);
-  EXPECT_NEAR(wc["q_10r_edge_hz"]["amount"].get<double>(), edge(1.0 / std::sqrt(10.0 * rho)) * kHzPerRadPerMs, 1e-6);
-  EXPECT_NEAR(wc["r_10q_edge_hz"]["amount"].get<double>(), edge(std::sqrt(10.0 / rho)) * kHzPerRadPerMs, 1e-6);
-  EXPECT_EQ(wc["q_over_r_at_1khz"]["kind"], "predicted");
+  EXPECT_NEAR(wc["q_over_r_at_low"]["amount"].get<double>(), 1.0 / (rho * ro(w1k) * ro(w1k)), 1e-9);
+  EXPECT_NEAR(wc["r_over_q_at_high"]["amount"].get<double>(), rho * ro(w10k) * ro(w10k), 1e-9);
+  EXPECT_NEAR(wc["q_over_r_edge_hz"]["amount"].get<double>(), edge(1.0 / std::sqrt(10.0 * rho)) * kHzPerRadPerMs, 1e-6);
+  EXPECT_NEAR(wc["r_over_q_edge_hz"]["amount"].get<double>(), edge(std::sqrt(10.0 / rho)) * kHzPerRadPerMs, 1e-6);
+  EXPECT_EQ(wc["q_over_r_at_low"]["kind"], "predicted");
 
   const std::vector<std::complex<double>> z = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
   const std::vector<std::complex<double>> p = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570},
