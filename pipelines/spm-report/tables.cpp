@@ -28,6 +28,8 @@ const Json* ResultsCache::Get(const std::string& rel, std::string& error) {
         j = Json::parse(in);
       } catch (const Json::parse_error& e) {
         err = fmt::format("malformed JSON in {} (byte {})", rel, e.byte);
+      } catch (const Json::exception& e) {  // e.g. a number beyond the range of a double
+        err = fmt::format("malformed JSON in {} ({})", rel, e.what());
       }
     }
     it = files_.emplace(rel, std::make_pair(std::move(j), err)).first;

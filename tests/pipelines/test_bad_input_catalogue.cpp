@@ -249,6 +249,10 @@ const std::vector<BadInput>& Catalogue() {
       {"AResultsFileWithoutTheModelKey", "pointed ident.model_file at a model object but kept model_key = model_g1",
        LQR " --set ident.model_file={dir}/g1.json", {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2,
        "results file lacks the model, --set ident.model_file"},
+      // make fuzz (model_json, 30 s) found it: nlohmann's out_of_range.406 ended as an internal error.
+      {"AGivenModelWithANumberBeyondADouble", "gave a model file with a number that overflows a double", LQR_MODEL,
+       {{"g1.json", "{\"a\": [[4e80601815]], \"b\": [[1]], \"c\": [[1]], \"d\": [[0]], \"ts_s\": 4e-05}"}}, 2,
+       "malformed JSON, "},
       {"AGivenModelAtAnotherSampleTime", "gave a model sampled at 1 kHz to the 25 kHz stage", LQR_MODEL,
        {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}}, 2,
        "surrogate.sample_time_s = 4e-05 s, --set ident.model_file"},

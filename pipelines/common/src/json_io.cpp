@@ -118,6 +118,10 @@ sim::StateSpace ReadModelFile(const std::string& path, const std::string& key) {
     j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError("malformed JSON", fmt::format("{} byte {}", path, e.byte), e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // Any other parse failure is the file's too, e.g. a number beyond the range of a double
+    // (out_of_range.406): bad input, not an internal error.
+    throw InputError("malformed JSON", path, e.what());
   }
   if (!key.empty()) {
     if (!j.is_object() || !j.contains(key)) throw InputError("results file lacks the model", path, key);
