@@ -1,5 +1,5 @@
 # libdesign: optimal inverse and preview, pole placement, Riccati, observers, inverse and
-# constrained LQR, repetitive control. Uses libident only through libsim's model types.
+# constrained LQR, repetitive control. Uses libsim only (not libident).
 file(GLOB_RECURSE SPM_DESIGN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(NOT SPM_DESIGN_SOURCES)
   # Until the library has sources it is a header-only interface target.

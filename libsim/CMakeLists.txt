@@ -5,7 +5,7 @@ target_include_directories(spm_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # OpenCV (core imgproc imgcodecs): STM image formation, atom detection, Delaunay pairs, PNG.
 target_include_directories(spm_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(spm_sim PUBLIC ${OpenCV_LIBS})
-target_link_libraries(spm_sim PUBLIC Eigen3::Eigen fmt::fmt
+target_link_libraries(spm_sim PUBLIC Eigen3::Eigen fmt::fmt Threads::Threads  # Threads: sim::ParallelFor
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial
   # dense direct linear solver of ContinuousSimulator (SUNLinSol_Dense, SUNDenseMatrix)
   SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)

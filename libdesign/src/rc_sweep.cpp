@@ -1,5 +1,7 @@
 #include "spm/design/rc_sweep.h"
 
+#include "spm/sim/parallel.h"
+
 #include <fmt/format.h>
 
 #include <atomic>
@@ -11,6 +13,7 @@
 #include "rc_lazy_table.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/parallel.h"
 
 namespace spm::design {
 
@@ -121,33 +124,19 @@ std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidO
 
   const long total = static_cast<long>(points.size());
   std::vector<RcSweepResult> results(points.size());
-  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(std::max<long>(1, total))));
-  std::atomic<long> next{0}, done{0};
+  std::atomic<long> done{0};
   std::mutex progress_mutex;
   const long report_every = std::max<long>(1, total / 100);
-  auto worker = [&]() {
-    while (true) {
-      const long i = next.fetch_add(1);
-      if (i >= total) break;
-      RcLoop loop(plant, pid, points[static_cast<size_t>(i)], samples_per_period);
-      results[static_cast<size_t>(i)] =
-          RunSweepPoint(loop, r, samples_per_period, options.error_periods, options.divergence_factor);
-      const long d = done.fetch_add(1) + 1;
-      if (progress && (d % report_every == 0 || d == total)) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(d, total);
-      }
+  sim::ParallelFor(total, options.threads, [&](long i) {
+    RcLoop loop(plant, pid, points[static_cast<size_t>(i)], samples_per_period);
+    results[static_cast<size_t>(i)] =
+        RunSweepPoint(loop, r, samples_per_period, options.error_periods, options.divergence_factor);
+    const long d = done.fetch_add(1) + 1;
+    if (progress && (d % report_every == 0 || d == total)) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(d, total);
     }
-  };
-  if (threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<size_t>(threads));
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
+  });
   return results;
 }
 

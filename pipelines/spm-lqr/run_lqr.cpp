@@ -184,6 +184,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
   design::InverseLqrOptions inverse_options;
   ClqrSpec clqr_spec;
   OfflineFitSpec offline_fit;
+  // The settling band of Table I (the library's 1 %, as the sweep and the slew calibration use it),
+  // passed on explicitly wherever the stage simulates or plots settling.
+  const design::TrackingSimOptions tracking_sim;
   config.Bind("surrogate", surrogate);
   config.Bind("surrogate.calibration", calibration);
   config.Bind("actuator", actuator_spec);
@@ -358,9 +361,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
   const int samples = clqr_spec.samples_per_setpoint;
   std::vector<design::SetpointSegment> linear_segments;
   for (double s : setpoints) linear_segments.push_back(design::StepSegment(controller, s, samples));
-  const auto lin_sim = design::SimulateSetpoints(g1, nullptr, controller, linear_segments);
-  const auto lin_exp = design::SimulateSetpoints(truth, actuator.get(), controller, linear_segments);
-  out.AddCsv("step_response_linear.csv", ResponseCsv(lin_sim, lin_exp, setpoints, 0.01, nullptr));
+  const auto lin_sim = design::SimulateSetpoints(g1, nullptr, controller, linear_segments, tracking_sim);
+  const auto lin_exp = design::SimulateSetpoints(truth, actuator.get(), controller, linear_segments, tracking_sim);
+  out.AddCsv("step_response_linear.csv", ResponseCsv(lin_sim, lin_exp, setpoints, tracking_sim.band, nullptr));
   std::vector<double> steps;
   for (double a = sweep_spec.step_min_um; a <= sweep_spec.step_max_um + 1e-9; a += sweep_spec.step_inc_um) steps.push_back(a);
   const auto sweep = design::SweepFirstStep(truth, actuator.get(), controller, steps, samples, sweep_spec.breakdown_factor);
@@ -479,9 +482,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
     from = setpoints[i];
   }
   results["clqr"] = {{"horizon", clqr_spec.horizon}, {"formulation", clqr_spec.formulation}, {"moves", moves}};
-  const auto clqr_sim = design::SimulateSetpoints(g1, nullptr, controller, clqr_segments);
-  const auto clqr_exp = design::SimulateSetpoints(truth, actuator.get(), controller, clqr_segments);
-  out.AddCsv("step_response_clqr.csv", ResponseCsv(clqr_sim, clqr_exp, setpoints, 0.01, &y_star));
+  const auto clqr_sim = design::SimulateSetpoints(g1, nullptr, controller, clqr_segments, tracking_sim);
+  const auto clqr_exp = design::SimulateSetpoints(truth, actuator.get(), controller, clqr_segments, tracking_sim);
+  out.AddCsv("step_response_clqr.csv", ResponseCsv(clqr_sim, clqr_exp, setpoints, tracking_sim.band, &y_star));
   progress.Update(6);
 
   // 7. Table I mirror and the surrogate's target-versus-achieved table, each row with its kind
@@ -513,7 +516,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
       table.push_back(row);
     }
   }
-  results["settling"] = {{"band", 0.01}, {"samples_per_setpoint", samples}, {"table", table}};
+  results["settling"] = {{"band", tracking_sim.band}, {"samples_per_setpoint", samples}, {"table", table}};
 
   Json rows = Json::array(), targets = Json::object();
   // fitted_key: the config key the value was tuned to ("" = not fitted: derived).

@@ -50,9 +50,6 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options);
 /// The truth actuator chain: hysteresis then creep (actuators.h ordering).
 std::unique_ptr<sim::Actuator> MakeTruthActuator(const StageInputs& in);
 
-/// Runs `job(i)` for i = 0..count-1 on `threads` workers (results must go to slot i).
-void ParallelFor(long count, int threads, const std::function<void(long)>& job);
-
 /// One slice of the sweep: shard index (0-based) of count.
 struct ShardSpec {
   int index = 0;

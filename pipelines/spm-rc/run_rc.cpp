@@ -15,11 +15,13 @@
 #include "rc_stage.h"
 #include "spm/design/rc_sweep.h"
 #include "spm/design/rc_tracking.h"
+#include "spm/pipeline/fields.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
 #include "spm/pipeline/value_kind.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/parallel.h"
 
 namespace spm::rc_stage {
 
@@ -242,7 +244,7 @@ Json ReductionTable(const std::vector<TrackingCase>& cases, bool truth, int erro
 
 // Each calibration parameter as written in [plant] beside what the calibration from
 // [calibration.start] returns (kind check): a hand-pasted [plant] that is not the calibration's
-// result shows as a relative difference beyond the 9 digits PlantToml writes.
+// result shows as a relative difference beyond the digits written into [plant].
 Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOptions& calibrated) {
   const auto values = [](const design::RcPlantOptions& p) {
     std::vector<double> v{p.dc_gain, p.delay_s};
@@ -262,24 +264,7 @@ Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOpti
   return rows;
 }
 
-std::string PlantToml(const design::RcPlantOptions& p) {
-  auto list = [](const std::vector<double>& v) {
-    std::string s = "[";
-    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt::format("{:.9g}", v[i]);
-    return s + "]";
-  };
-  std::string s = "[plant]\n";
-  s += fmt::format("dc_gain = {:.9g}\n", p.dc_gain);
-  s += fmt::format("delay_s = {:.9g}\n", p.delay_s);
-  s += fmt::format("pade_order = {}\n", p.pade_order);
-  s += "pole_freq_hz = " + list(p.pole_freq_hz) + "\n";
-  s += "pole_zeta = " + list(p.pole_zeta) + "\n";
-  s += "zero_freq_hz = " + list(p.zero_freq_hz) + "\n";
-  s += "zero_zeta = " + list(p.zero_zeta) + "\n";
-  s += fmt::format("sample_time_s = {:.9g}\n", p.sample_time_s);
-  s += fmt::format("sensor_um_per_v = {:.9g}\n", p.sensor_um_per_v);
-  return s;
-}
+std::string PlantToml(const design::RcPlantOptions& p) { return pipeline::OptionsToToml("plant", p); }
 
 }  // namespace
 
@@ -316,29 +301,6 @@ std::unique_ptr<sim::Actuator> MakeTruthActuator(const StageInputs& in) {
   el.push_back(std::make_unique<sim::PrandtlIshlinskiiHysteresis>(in.hysteresis));
   el.push_back(std::make_unique<sim::LogCreep>(in.creep));
   return std::make_unique<sim::ActuatorChain>(std::move(el));
-}
-
-void ParallelFor(long count, int threads, const std::function<void(long)>& job) {
-  const int workers = static_cast<int>(std::max(1L, std::min<long>(threads, count)));
-  std::atomic<long> next{0};
-  std::exception_ptr error;
-  std::mutex mu;
-  auto work = [&] {
-    for (long i = next++; i < count; i = next++) {
-      try {
-        job(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mu);
-        if (!error) error = std::current_exception();
-        next = count;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 void RunMain(const pipeline::CommonOptions& options, const std::string& shard_text) {
@@ -575,7 +537,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
     pipeline::Progress tp("spm-rc", "tracking simulations", static_cast<long>(all.size()), options.quiet);
     std::mutex mu;
     std::atomic<long> done{0};
-    ParallelFor(static_cast<long>(all.size()), threads, [&](long i) {
+    sim::ParallelFor(static_cast<long>(all.size()), threads, [&](long i) {
       RunCase(in, gp, gc, *actuator, *all[static_cast<size_t>(i)]);
       const long d = ++done;
       std::lock_guard<std::mutex> lock(mu);

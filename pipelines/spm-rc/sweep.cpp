@@ -22,6 +22,7 @@
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
 #include "spm/pipeline/text.h"
+#include "spm/sim/parallel.h"
 
 namespace spm::rc_stage {
 
@@ -130,7 +131,7 @@ std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int thre
   pipeline::Progress progress("spm-rc", "sweep", count, quiet);
   std::mutex mu;
   std::atomic<long> done{0};
-  ParallelFor(count, threads, [&](long j) {
+  sim::ParallelFor(count, threads, [&](long j) {
     const long idx = begin + j;
     const GridPoint p = PointAt(s, idx);
     const int n = design::SamplesPerPeriod(p.scan_hz, ts);

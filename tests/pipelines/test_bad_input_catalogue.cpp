@@ -233,6 +233,7 @@ const std::vector<BadInput>& Catalogue() {
       {"AZeroClqrHorizon", "set the constrained-LQR horizon N to 0", LQR " --set clqr.horizon=0", {}, 2,
        "clqr.horizon"},
       {"ANegativeClqrHorizon", "set the horizon negative", LQR " --set clqr.horizon=-5", {}, 2, "clqr.horizon"},
+      {"AMistypedClqrKey", "mistyped a [clqr] key", LQR " --set clqr.horizn=400", {}, 2, "unknown key, --set clqr.horizn"},
       {"AZeroSlewLimit", "set the slew-rate limit to 0 V per sample", LQR " --set actuator.slew_max_v_per_sample=0",
        {}, 2, "actuator.slew_max_v_per_sample"},
       {"AZeroObserverWeight", "set the observer weight q_scale to 0", LQR " --set observer.q_scale=0", {}, 2,

@@ -64,6 +64,29 @@ TEST_F(ConfigTest, BindsEveryFieldKindFromTheFile) {
   EXPECT_EQ(o.poles[1], std::complex<double>(-1, -2));
 }
 
+TEST_F(ConfigTest, OptionsWrittenAsTomlReadBackToTheSameValues) {
+  ExampleOptions written;
+  written.scan_rate_hz = 0.1 + 0.2;  // not a short decimal: the text must still read back exactly
+  written.horizon = 7;
+  written.enabled = false;
+  written.name = "a \"quoted\" name";
+  written.tp_ms = {1.0 / 3.0, 4e-5, 2200.0};
+  written.band_hz = {1e-9, 1e9};
+  written.poles = {{-1.5, 2.25}, {-1.5, -2.25}};
+  const std::string toml = OptionsToToml("trajectory", written);
+  auto config = Config::Load(WriteToml(toml), {});
+  ExampleOptions read;
+  config.Bind("trajectory", read);
+  config.CheckAllConsumed();
+  EXPECT_EQ(read.scan_rate_hz, written.scan_rate_hz) << toml;
+  EXPECT_EQ(read.horizon, written.horizon);
+  EXPECT_EQ(read.enabled, written.enabled);
+  EXPECT_EQ(read.name, written.name);
+  EXPECT_EQ(read.tp_ms, written.tp_ms);
+  EXPECT_EQ(read.band_hz, written.band_hz);
+  EXPECT_EQ(read.poles, written.poles);
+}
+
 TEST_F(ConfigTest, AbsentKeysKeepTheirDefaultsAndAppearInTheResolvedConfig) {
   auto config = Config::Load(WriteToml("[trajectory]\nhorizon = 5\n"), {});
   ExampleOptions o;

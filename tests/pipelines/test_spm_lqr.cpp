@@ -397,42 +397,7 @@ TEST(SpmLqrOverrides, TheIssuesConfigKeysAreSettableAndTheRiccatiPathCanLead) {
   }
 }
 
-// --- bad input: exit code, one line, nothing written -------------------------------------------
-class SpmLqrBadInput : public ::testing::Test {
- protected:
-  void SetUp() override {
-    scratch_ = FreshTempDir(std::string("lqr_bad_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  }
-  void Expect(const std::string& sets, int code, const std::string& needle) {
-    const auto r = RunCommand(StageBinary("spm-lqr") + " run --config " + kToml + " --quiet " + sets + " --out " +
-                                  (scratch_ / "out").string(),
-                              scratch_);
-    EXPECT_EQ(r.exit_code, code) << r.err;
-    const auto lines = r.ErrLines();
-    ASSERT_EQ(lines.size(), 1u) << r.err;
-    EXPECT_EQ(lines[0].rfind("spm-lqr: error: ", 0), 0u) << lines[0];
-    EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
-    EXPECT_FALSE(std::filesystem::exists(scratch_ / "out")) << "nothing may be written on error";
-  }
-  std::filesystem::path scratch_;
-};
-
-TEST_F(SpmLqrBadInput, AZeroHorizonIsRejected) { Expect("--set clqr.horizon=0", 2, "clqr.horizon"); }
-TEST_F(SpmLqrBadInput, ANegativeHorizonIsRejected) { Expect("--set clqr.horizon=-5", 2, "clqr.horizon"); }
-TEST_F(SpmLqrBadInput, AZeroSlewLimitIsRejected) {
-  Expect("--set actuator.slew_max_v_per_sample=0", 2, "actuator.slew_max_v_per_sample");
-}
-TEST_F(SpmLqrBadInput, AnUnknownKeyIsRejected) { Expect("--set clqr.horizn=400", 2, "clqr.horizn"); }
-TEST_F(SpmLqrBadInput, ASetpointBeyondTheSaturationIsAnInfeasibleQp) {
-  // DC gain ~10 um/V: 150 um needs u_ss ~ 15 V > 10 V.
-  Expect("--set 'clqr.setpoints_um=[7.0,150.0]'", 1, "150");
-}
-TEST_F(SpmLqrBadInput, ASaturationBelowTheSteadyStateInputIsAnInfeasibleQp) {
-  // 7 um needs u_ss ~ 0.7 V.
-  Expect("--set actuator.u_max_v=0.5", 1, "clqr.setpoints_um[0]");
-}
-TEST_F(SpmLqrBadInput, ANonPositiveObserverWeightIsRejected) { Expect("--set observer.q_scale=0", 2, "observer.q_scale"); }
-
+// Bad input of spm-lqr: rows of the one catalogue (tests/pipelines/test_bad_input_catalogue.cpp).
 
 }  // namespace
 }  // namespace spm::test

@@ -1,5 +1,7 @@
 #include "spm/pipeline/fields.h"
 
+#include <cmath>
+
 namespace spm::pipeline {
 
 nlohmann::ordered_json FieldToJson(const FieldRef& f) {
@@ -24,6 +26,15 @@ nlohmann::ordered_json FieldToJson(const FieldRef& f) {
     }
   }
   return nullptr;
+}
+
+std::string FieldToTomlValue(const FieldRef& f) {
+  if (f.kind == FieldKind::kDouble) {
+    const double x = *static_cast<const double*>(f.ptr);
+    if (std::isnan(x)) return "nan";
+    if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  }
+  return FieldToJson(f).dump();
 }
 
 }  // namespace spm::pipeline

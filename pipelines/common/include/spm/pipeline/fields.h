@@ -69,4 +69,18 @@ nlohmann::ordered_json OptionsToJson(Options options) {
   return out;
 }
 
+/// TOML text of one field's value (the JSON of FieldToJson, which TOML reads alike: numbers in
+/// the shortest form that reads back to the same double, "nan" and "inf" as TOML spells them).
+std::string FieldToTomlValue(const FieldRef& field);
+
+/// The options struct as a TOML table `[section]`, one `key = value` line per field in VisitFields
+/// order: what a stage writes for a user to paste into a study TOML (it reads back to the same
+/// values).
+template <class Options>
+std::string OptionsToToml(const std::string& section, Options options) {
+  std::string out = "[" + section + "]\n";
+  for (const auto& f : CollectFields(options)) out += f.name + " = " + FieldToTomlValue(f) + "\n";
+  return out;
+}
+
 }  // namespace spm::pipeline
