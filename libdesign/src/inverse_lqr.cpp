@@ -209,23 +209,6 @@ const char* IpoptName(int code) {
   }
 }
 
-const char* NloptName(int code) {
-  switch (code) {
-    case 1: return "NLOPT_SUCCESS";
-    case 2: return "NLOPT_STOPVAL_REACHED";
-    case 3: return "NLOPT_FTOL_REACHED";
-    case 4: return "NLOPT_XTOL_REACHED";
-    case 5: return "NLOPT_MAXEVAL_REACHED";
-    case 6: return "NLOPT_MAXTIME_REACHED";
-    case -1: return "NLOPT_FAILURE";
-    case -2: return "NLOPT_INVALID_ARGS";
-    case -3: return "NLOPT_OUT_OF_MEMORY";
-    case -4: return "NLOPT_ROUNDOFF_LIMITED";
-    case -5: return "NLOPT_FORCED_STOP";
-    default: return "NLOPT_UNKNOWN";
-  }
-}
-
 // Fills K, residual and poles of a path from its Q.
 void EvaluatePath(InverseLqrPath& p, const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, double r) {
   p.R = MatrixXd::Constant(1, 1, r);
@@ -411,7 +394,7 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
       code = nlopt::FAILURE;
     }
     p.solver_return_code = static_cast<int>(code);
-    p.solver_status = NloptName(p.solver_return_code);
+    p.solver_status = nlopt_result_to_string(static_cast<nlopt_result>(p.solver_return_code));  // NLopt's own names
     p.iterations = d.evaluations;
     if (!d.best_x.empty()) {
       const MatrixXd L = v.LowerFrom(d.best_x.data());

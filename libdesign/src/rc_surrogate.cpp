@@ -360,22 +360,6 @@ double CalibrationObjective(const std::vector<double>& x, std::vector<double>& g
   return j;
 }
 
-std::string ResultName(nlopt::result r) {
-  switch (r) {
-    case nlopt::SUCCESS: return "SUCCESS";
-    case nlopt::STOPVAL_REACHED: return "STOPVAL_REACHED";
-    case nlopt::FTOL_REACHED: return "FTOL_REACHED";
-    case nlopt::XTOL_REACHED: return "XTOL_REACHED";
-    case nlopt::MAXEVAL_REACHED: return "MAXEVAL_REACHED";
-    case nlopt::MAXTIME_REACHED: return "MAXTIME_REACHED";
-    case nlopt::ROUNDOFF_LIMITED: return "ROUNDOFF_LIMITED";
-    case nlopt::FORCED_STOP: return "FORCED_STOP";
-    case nlopt::INVALID_ARGS: return "INVALID_ARGS";
-    case nlopt::OUT_OF_MEMORY: return "OUT_OF_MEMORY";
-    default: return "FAILURE";
-  }
-}
-
 }  // namespace
 
 RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOptions& pid,
@@ -441,7 +425,7 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const PidOption
     code = nlopt::FAILURE;
   }
   out.nlopt_status = static_cast<int>(code);
-  out.nlopt_status_name = ResultName(code);
+  out.nlopt_status_name = nlopt_result_to_string(static_cast<nlopt_result>(code));  // NLopt's own names
   out.evaluations = data.evaluations;
   out.plant = data.Plant(data.best_x.empty() ? x : data.best_x);
   out.objective = data.best;
