@@ -260,6 +260,14 @@ std::vector<std::string> RcPlantParameterNames(const RcPlantOptions& plant) {
   return names;
 }
 
+std::vector<double> RcPlantParameterValues(const RcPlantOptions& plant) {
+  std::vector<double> v{plant.dc_gain, plant.delay_s};
+  for (const auto* list : {&plant.pole_freq_hz, &plant.pole_zeta, &plant.zero_freq_hz, &plant.zero_zeta}) {
+    v.insert(v.end(), list->begin(), list->end());
+  }
+  return v;
+}
+
 int FittedFactCount(const RcPlantCalibrationOptions& options, const RcPlantTargets& targets) {
   int count = 0;
   count += options.weight_crossover > 0.0 ? 2 : 0;
@@ -275,11 +283,12 @@ namespace {
 // Parameter vector: [log dc_gain, log delay, log pole f..., pole zeta..., log zero f..., zero zeta...]
 // (the order of RcPlantParameterNames).
 std::vector<double> Pack(const RcPlantOptions& p) {
-  std::vector<double> x{std::log(p.dc_gain), std::log(std::max(p.delay_s, 1e-9))};
-  for (double f : p.pole_freq_hz) x.push_back(std::log(f));
-  for (double z : p.pole_zeta) x.push_back(z);
-  for (double f : p.zero_freq_hz) x.push_back(std::log(f));
-  for (double z : p.zero_zeta) x.push_back(z);
+  std::vector<double> x = RcPlantParameterValues(p);
+  const size_t np = p.pole_freq_hz.size(), nz = p.zero_freq_hz.size();
+  x[0] = std::log(x[0]);
+  x[1] = std::log(std::max(x[1], 1e-9));
+  for (size_t i = 2; i < 2 + np; ++i) x[i] = std::log(x[i]);                       // pole frequencies
+  for (size_t i = 2 + 2 * np; i < 2 + 2 * np + nz; ++i) x[i] = std::log(x[i]);     // zero frequencies
   return x;
 }
 

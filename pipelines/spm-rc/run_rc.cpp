@@ -246,15 +246,9 @@ Json ReductionTable(const std::vector<TrackingCase>& cases, bool truth, int erro
 // [calibration.start] returns (kind check): a hand-pasted [plant] that is not the calibration's
 // result shows as a relative difference beyond the digits written into [plant].
 Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOptions& calibrated) {
-  const auto values = [](const design::RcPlantOptions& p) {
-    std::vector<double> v{p.dc_gain, p.delay_s};
-    for (const auto* list : {&p.pole_freq_hz, &p.pole_zeta, &p.zero_freq_hz, &p.zero_zeta}) {
-      v.insert(v.end(), list->begin(), list->end());
-    }
-    return v;
-  };
   const std::vector<std::string> names = design::RcPlantParameterNames(written);
-  const std::vector<double> w = values(written), c = values(calibrated);
+  const std::vector<double> w = design::RcPlantParameterValues(written);
+  const std::vector<double> c = design::RcPlantParameterValues(calibrated);
   Json rows = Json::array();
   for (size_t i = 0; i < names.size() && i < w.size() && i < c.size(); ++i) {
     Json row = {{"parameter", names[i]}, {"written", w[i]}, {"calibrated", c[i]},

@@ -226,6 +226,11 @@ TEST(CalibrateRcPlant, RejectsAnUnknownFreeParameterAndMoreFreeParametersThanFit
   EXPECT_EQ(FittedFactCount(o, PaperRcTargets()), 5);
   EXPECT_THROW(CalibrateRcPlant(StudyPlant(), PidOptions{}, PaperRcTargets(), o), InputError);
   EXPECT_EQ(RcPlantParameterNames(StudyPlant()).size(), 10u);
+  // The values line up with the names: "zero_zeta.0" is the last, "pole_freq_hz.0" the third.
+  const std::vector<double> v = RcPlantParameterValues(StudyPlant());
+  ASSERT_EQ(v.size(), 10u);
+  EXPECT_EQ(v[2], StudyPlant().pole_freq_hz[0]);
+  EXPECT_EQ(v[9], StudyPlant().zero_zeta[0]);
 }
 
 TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {

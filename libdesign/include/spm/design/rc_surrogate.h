@@ -158,6 +158,9 @@ struct RcPlantCalibrationOptions {
 /// "delay_s", "pole_freq_hz.<i>", "pole_zeta.<i>", "zero_freq_hz.<i>", "zero_zeta.<i>".
 std::vector<std::string> RcPlantParameterNames(const RcPlantOptions& plant);
 
+/// The values of those parameters, in the same order (plain units: V/V, s, Hz, damping).
+std::vector<double> RcPlantParameterValues(const RcPlantOptions& plant);
+
 /// The number of published facts the calibration is fitted on: the two crossovers
 /// (weight_crossover > 0), the peak (weight_peak), each PID error, and every Table 1 cell
 /// (weight_table1). A calibration with more free parameters than this is underdetermined.
