@@ -39,6 +39,7 @@ include(cmake/Version.cmake)
 add_subdirectory(libsim)
 add_subdirectory(libident)
 add_subdirectory(libdesign)
+add_subdirectory(libplants)
 add_subdirectory(pipelines)
 
 enable_testing()

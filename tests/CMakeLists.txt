@@ -7,9 +7,10 @@ target_compile_definitions(spm_test_common INTERFACE
   SPM_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 target_link_libraries(spm_test_common INTERFACE GTest::gtest GTest::gtest_main Eigen3::Eigen)
 
-# One test executable per file: tests/<suite>/test_<name>.cpp -> <suite>_<name>.
-foreach(suite sim ident design pipelines)
-  file(GLOB suite_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/test_*.cpp)
+# One test executable per file: tests/<suite>[/<method>]/test_<name>.cpp -> test_<suite>_<name>
+# (libdesign's tests sit in one folder per method, as the library does).
+foreach(suite sim ident design plants pipelines)
+  file(GLOB_RECURSE suite_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/test_*.cpp)
   foreach(src ${suite_sources})
     get_filename_component(name ${src} NAME_WE)
     string(REPLACE "test_" "" name ${name})
@@ -23,8 +24,10 @@ foreach(suite sim ident design pipelines)
       target_link_libraries(${target} PRIVATE spm_test_common spm_ident spm_sim)
     elseif(suite STREQUAL "design")
       target_link_libraries(${target} PRIVATE spm_test_common spm_design spm_sim)
+    elseif(suite STREQUAL "plants")
+      target_link_libraries(${target} PRIVATE spm_test_common spm_plants spm_design spm_sim)
     else()
-      target_link_libraries(${target} PRIVATE spm_test_common spm_pipeline spm_design spm_ident spm_sim
+      target_link_libraries(${target} PRIVATE spm_test_common spm_pipeline spm_plants spm_design spm_ident spm_sim
         nlohmann_json::nlohmann_json)
     endif()
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -334,4 +334,15 @@ void ActuatorChain::Derivatives(double t, double u, double u_dot, const double* 
   }
 }
 
+std::unique_ptr<Actuator> MakeSaturationSlewChain(double u_max_v, double slew_max_v_per_sample) {
+  SaturationOptions sat;
+  sat.u_max_v = u_max_v;
+  SlewRateLimitOptions slew;
+  slew.max_delta_v_per_sample = slew_max_v_per_sample;
+  std::vector<std::unique_ptr<Actuator>> elements;
+  elements.push_back(std::make_unique<Saturation>(sat));
+  elements.push_back(std::make_unique<SlewRateLimit>(slew));
+  return std::make_unique<ActuatorChain>(std::move(elements));
+}
+
 }  // namespace spm::sim

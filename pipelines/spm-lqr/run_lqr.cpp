@@ -10,13 +10,13 @@
 
 #include "given_model.h"
 #include "lqr_specs.h"
-#include "spm/design/afm_surrogate.h"
-#include "spm/design/clqr.h"
-#include "spm/design/integral_augment.h"
-#include "spm/design/inverse_lqr.h"
-#include "spm/design/observer.h"
-#include "spm/design/pole_placement.h"
-#include "spm/design/setpoint_tracking.h"
+#include "spm/plants/npxy100a_stage.h"
+#include "spm/design/lq/clqr.h"
+#include "spm/design/lq/integral_augment.h"
+#include "spm/design/lq/inverse_lqr.h"
+#include "spm/design/lq/observer.h"
+#include "spm/design/lq/pole_placement.h"
+#include "spm/design/lq/setpoint_tracking.h"
 #include "spm/ident/delay.h"
 #include "spm/ident/era.h"
 #include "spm/ident/frf_estimate.h"
@@ -173,8 +173,8 @@ void RunLqr(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
   config.AllowFreeform("paper");
   config.AllowFreeform("study");
-  design::StageSurrogateParams surrogate;
-  design::SurrogateCalibrationOptions calibration;
+  plants::StageSurrogateParams surrogate;
+  plants::SurrogateCalibrationOptions calibration;
   ActuatorSpec actuator_spec;
   IdentSpec ident_spec;
   design::PoleRecipeOptions recipe;
@@ -231,10 +231,10 @@ void RunLqr(const pipeline::CommonOptions& options) {
   pipeline::OutputDir out(options.out_dir);
 
   // 1. Truth surrogate and its calibration.
-  const design::SurrogateCalibration cal =
-      design::CalibrateSurrogate(surrogate, recipe, calibration, actuator_spec.u_max_v);
-  const sim::StateSpace truth = design::BuildStageSurrogate(cal.params);
-  const auto actuator = design::MakeActuatorChain(actuator_spec.u_max_v, actuator_spec.slew_max_v_per_sample);
+  const plants::SurrogateCalibration cal =
+      plants::CalibrateSurrogate(surrogate, recipe, calibration, actuator_spec.u_max_v);
+  const sim::StateSpace truth = plants::BuildStageSurrogate(cal.params);
+  const auto actuator = sim::MakeSaturationSlewChain(actuator_spec.u_max_v, actuator_spec.slew_max_v_per_sample);
   progress.Update(1);
 
   // 2. Identification, or the given G_1 (the truth still plays "experiment").
@@ -354,7 +354,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   design::TrackingController controller{g1, obs.L1, design::SplitAugmentedGain(place.K)};
   // The slew limit at which the pipeline's own controller (identified model) breaks down at the
   // threshold step on the truth: the value the study sets in [actuator] (reported, not used).
-  const double slew_calibrated = design::CalibrateSlewLimit(truth, controller, actuator_spec.u_max_v,
+  const double slew_calibrated = plants::CalibrateSlewLimit(truth, controller, actuator_spec.u_max_v,
                                                             calibration.target_threshold_um, clqr_spec.samples_per_setpoint,
                                                             calibration.breakdown_factor);
   const std::vector<double>& setpoints = clqr_spec.setpoints_um;

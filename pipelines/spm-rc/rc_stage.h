@@ -9,10 +9,11 @@
 #include <vector>
 
 #include "rc_specs.h"
-#include "spm/design/pid.h"
-#include "spm/design/rc_analysis.h"
-#include "spm/design/rc_surrogate.h"
-#include "spm/design/repetitive.h"
+#include "spm/design/repetitive/pid.h"
+#include "spm/design/repetitive/rc_analysis.h"
+#include "spm/design/repetitive/rc_loop.h"
+#include "spm/plants/picoplus_tube.h"
+#include "spm/plants/truth_loop.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/stage.h"
@@ -25,15 +26,15 @@ namespace spm::rc_stage {
 struct StageInputs {
   explicit StageInputs(pipeline::Config c) : config(std::move(c)) {}
   pipeline::Config config;
-  design::RcPlantOptions plant;
+  plants::RcPlantOptions plant;
   design::PidOptions pid;
   design::RcOptions rc;
   design::RcStabilityOptions stability;
-  design::RcPlantTargets targets;
-  design::RcPlantCalibrationOptions calibration;
+  plants::RcPlantTargets targets;
+  plants::RcPlantCalibrationOptions calibration;
   /// [calibration.start]: where `spm-rc calibrate` starts (absent: from [plant]); with it, a
   /// calibrate run checks that [plant] is what the calibration returns (results plant_check).
-  std::optional<design::RcPlantOptions> calibration_start;
+  std::optional<plants::RcPlantOptions> calibration_start;
   TrackingSpec tracking;
   AnalysisSpec analysis;
   M1SweepSpec m1_sweep;

@@ -13,8 +13,9 @@
 #include <thread>
 
 #include "rc_stage.h"
-#include "spm/design/rc_sweep.h"
-#include "spm/design/rc_tracking.h"
+#include "spm/design/repetitive/rc_sweep.h"
+#include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/tracking_error.h"
 #include "spm/pipeline/fields.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
@@ -79,14 +80,14 @@ struct TrackingCase {
   int periods;
   Eigen::VectorXd r;  // sensor V
   Eigen::VectorXd y;  // sensor V
-  design::TruthLoopResult truth_result;
+  plants::TruthLoopResult truth_result;
 };
 
 void RunCase(const StageInputs& in, const sim::StateSpace& gp, const sim::StateSpace& gc, const sim::Actuator& act,
              TrackingCase& c) {
   const design::RcOptions* rc = c.controller->has_rc ? &c.controller->rc : nullptr;
   if (c.truth) {
-    c.truth_result = design::SimulateTruthLoop(gc, &act, in.cvode, in.pid, rc, c.n, c.r);
+    c.truth_result = plants::SimulateTruthLoop(gc, &act, in.cvode, in.pid, rc, c.n, c.r);
     c.y = c.truth_result.trajectory.y;
     if (c.truth_result.status != sim::SimulationStatus::kSuccess) {
       throw NumericalError("CVODE failed on the truth plant",
@@ -101,16 +102,16 @@ void RunCase(const StageInputs& in, const sim::StateSpace& gp, const sim::StateS
 // What a value tied to the published fact `target_key` (a key of calibration.targets) is: fitted
 // when the calibration is fitted on that fact (its weight > 0), else derived from the fitted
 // surrogate, a held-out prediction (value_kind.h).
-Json& SetFactKind(Json& row, const design::RcPlantCalibrationOptions& calibration, const std::string& target_key) {
-  return design::IsFittedRcFact(calibration, target_key)
+Json& SetFactKind(Json& row, const plants::RcPlantCalibrationOptions& calibration, const std::string& target_key) {
+  return plants::IsFittedRcFact(calibration, target_key)
              ? pipeline::SetKind(row, pipeline::ValueKind::kFitted, "calibration.targets." + target_key)
              : pipeline::SetKind(row, pipeline::ValueKind::kDerived);
 }
 
 // The crossover of Fig. 8 at m2 speaks of the fact it was fitted on: m2 = 0 and 7 of the two
 // printed crossovers, the peak and its neighbours (where the crossover stops growing) of the peak.
-Json& SetCrossoverKind(Json& row, int m2, const design::RcPlantCalibrationOptions& calibration,
-                       const design::RcPlantTargets& targets) {
+Json& SetCrossoverKind(Json& row, int m2, const plants::RcPlantCalibrationOptions& calibration,
+                       const plants::RcPlantTargets& targets) {
   if (m2 == 0) return SetFactKind(row, calibration, "crossover_m2_0_hz");
   if (m2 == 7) return SetFactKind(row, calibration, "crossover_m2_7_hz");
   if (std::abs(m2 - targets.crossover_peak_m2) <= 1) return SetFactKind(row, calibration, "crossover_peak_m2");
@@ -119,8 +120,8 @@ Json& SetCrossoverKind(Json& row, int m2, const design::RcPlantCalibrationOption
 
 // The calibration's target-versus-achieved table ("table", one row per fact with its kind) and
 // the targets keyed by fact ("targets", the table's paper column in the report).
-Json CalibrationTable(const design::RcPlantFacts& f, const design::RcPlantTargets& t,
-                      const design::RcPlantCalibrationOptions& calibration) {
+Json CalibrationTable(const plants::RcPlantFacts& f, const plants::RcPlantTargets& t,
+                      const plants::RcPlantCalibrationOptions& calibration) {
   Json rows = Json::array(), targets = Json::object();
   auto row = [&](const std::string& fact, const std::string& source, double target, double achieved) {
     targets[fact] = target;
@@ -245,10 +246,10 @@ Json ReductionTable(const std::vector<TrackingCase>& cases, bool truth, int erro
 // Each calibration parameter as written in [plant] beside what the calibration from
 // [calibration.start] returns (kind check): a hand-pasted [plant] that is not the calibration's
 // result shows as a relative difference beyond the digits written into [plant].
-Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOptions& calibrated) {
-  const std::vector<std::string> names = design::RcPlantParameterNames(written);
-  const std::vector<double> w = design::RcPlantParameterValues(written);
-  const std::vector<double> c = design::RcPlantParameterValues(calibrated);
+Json PlantCheck(const plants::RcPlantOptions& written, const plants::RcPlantOptions& calibrated) {
+  const std::vector<std::string> names = plants::RcPlantParameterNames(written);
+  const std::vector<double> w = plants::RcPlantParameterValues(written);
+  const std::vector<double> c = plants::RcPlantParameterValues(calibrated);
   Json rows = Json::array();
   for (size_t i = 0; i < names.size() && i < w.size() && i < c.size(); ++i) {
     Json row = {{"parameter", names[i]}, {"written", w[i]}, {"calibrated", c[i]},
@@ -258,7 +259,7 @@ Json PlantCheck(const design::RcPlantOptions& written, const design::RcPlantOpti
   return rows;
 }
 
-std::string PlantToml(const design::RcPlantOptions& p) { return pipeline::OptionsToToml("plant", p); }
+std::string PlantToml(const plants::RcPlantOptions& p) { return pipeline::OptionsToToml("plant", p); }
 
 }  // namespace
 
@@ -307,8 +308,8 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   const double sensor = in.plant.sensor_um_per_v;
 
   // Models and Assumption 2.
-  const sim::StateSpace gc = design::RcPlantContinuous(in.plant);
-  const sim::StateSpace gp = design::RcPlantDiscrete(in.plant);
+  const sim::StateSpace gc = plants::RcPlantContinuous(in.plant);
+  const sim::StateSpace gp = plants::RcPlantDiscrete(in.plant);
   const sim::StateSpace T = design::PidLoopStateSpace(gp, in.pid);
   double pid_radius = 0.0;
   for (const auto& p : sim::Poles(T)) pid_radius = std::max(pid_radius, std::abs(p));
@@ -456,7 +457,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   }
 
   // --- Calibration facts and Table 1 (exact and small-gain stability).
-  const design::RcPlantFacts facts = design::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
+  const plants::RcPlantFacts facts = plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
   {
     results["calibration"] = CalibrationTable(facts, in.targets, in.calibration);
     Json rows = Json::array();
@@ -718,8 +719,8 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
   if (!options.quiet) {
     std::fprintf(stderr, "spm-rc: calibrate, up to %d evaluations (a few minutes)\n", in.calibration.max_evaluations);
   }
-  const design::RcPlantCalibration cal =
-      design::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration);
+  const plants::RcPlantCalibration cal =
+      plants::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration);
   Json c = Json::object();
   c["nlopt_status"] = cal.nlopt_status;
   c["nlopt_status_name"] = cal.nlopt_status_name;

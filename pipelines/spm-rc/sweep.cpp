@@ -17,8 +17,8 @@
 #include <thread>
 
 #include "rc_stage.h"
-#include "spm/design/rc_sweep.h"
-#include "spm/design/rc_tracking.h"
+#include "spm/design/repetitive/rc_sweep.h"
+#include "spm/design/repetitive/scan_reference.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
 #include "spm/pipeline/text.h"
@@ -117,7 +117,7 @@ std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int thre
   design::RcStabilityOptions stab = in.stability;
   stab.compute_radius = s.spectral_radius;
   const design::RcGridContext ctx =
-      design::MakeRcGridContext(design::RcPlantDiscrete(in.plant), in.pid, in.analysis.grid_points, stab,
+      design::MakeRcGridContext(plants::RcPlantDiscrete(in.plant), in.pid, in.analysis.grid_points, stab,
                                 s.error_periods, s.divergence_factor, s.converge_tolerance);
   std::map<double, Eigen::VectorXd> refs;
   for (double f : s.scan_hz) {

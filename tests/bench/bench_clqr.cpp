@@ -9,7 +9,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "spm/design/clqr.h"
+#include "spm/design/lq/clqr.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "clqr_stored_move.h"

@@ -4,11 +4,11 @@
 //  - the root locus with 2000 rho values: < 1 s.
 #include <benchmark/benchmark.h>
 
-#include "spm/design/optimal_inverse.h"
-#include "spm/design/optimal_inverse_split.h"
-#include "spm/design/preview.h"
-#include "spm/design/root_locus.h"
-#include "spm/design/trajectory.h"
+#include "spm/design/inversion/optimal_inverse.h"
+#include "spm/design/inversion/optimal_inverse_split.h"
+#include "spm/design/inversion/preview.h"
+#include "spm/design/inversion/root_locus.h"
+#include "spm/design/inversion/raster_reference.h"
 #include "spm/sim/conversions.h"
 
 namespace {

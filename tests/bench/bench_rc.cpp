@@ -1,4 +1,4 @@
-// Benchmark of the RC sweep kernel (spm/design/rc_sweep.h): points per second for 1 and 2
+// Benchmark of the RC sweep kernel (spm/design/repetitive/rc_sweep.h): points per second for 1 and 2
 // threads. Issue target: 10 000 points x 20 periods at 25 Hz with 10 kHz sampling (8000
 // samples per point, 8e7 sample steps) in < 60 s on 2 cores, i.e. >= 167 points/s.
 // Plant: a 12th-order stand-in (the size of the paper's surrogate): a 1 kHz resonance and five
@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "rc_study_plant.h"
-#include "spm/design/pid.h"
-#include "spm/design/rc_surrogate.h"
-#include "spm/design/rc_sweep.h"
-#include "spm/design/rc_tracking.h"
-#include "spm/design/repetitive.h"
+#include "spm/design/repetitive/pid.h"
+#include "spm/plants/picoplus_tube.h"
+#include "spm/design/repetitive/rc_sweep.h"
+#include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/interconnect.h"
 
@@ -104,11 +104,11 @@ design::RcOptions GridPoint(long i) {
 // Evaluates grid points 0, stride, 2 stride, ... (< kGridPoints) on `threads` threads; counts
 // points_per_s and stable_points.
 void RunGrid(benchmark::State& state, int threads, long stride) {
-  const design::RcPlantOptions p = spm::test::AfmRcStudyPlant();  // studies/afm_rc/rc.toml
+  const plants::RcPlantOptions p = spm::test::AfmRcStudyPlant();  // studies/afm_rc/rc.toml
   design::RcStabilityOptions count_only;
   count_only.compute_radius = false;
   const design::RcGridContext ctx =
-      design::MakeRcGridContext(design::RcPlantDiscrete(p), design::PidOptions{}, 2000, count_only, 2, 1e3, 0.1);
+      design::MakeRcGridContext(plants::RcPlantDiscrete(p), design::PidOptions{}, 2000, count_only, 2, 1e3, 0.1);
   const int N = design::SamplesPerPeriod(25.0, kTs);
   const Eigen::VectorXd r = design::PrefilteredTriangle(25.0 / 96.0, 25.0, kTs, 20, 250.0);
   const long points = (kGridPoints + stride - 1) / stride;

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "spm/design/clqr.h"
+#include "spm/design/lq/clqr.h"
 
 namespace spm::test {
 

@@ -1,14 +1,14 @@
 #pragma once
 // The calibrated surrogate of studies/afm_rc/rc.toml ([plant]) for the tests and benchmarks that
 // need a realistic RC plant without reading the TOML. When the study is recalibrated, copy the
-// new values here (test_rc_surrogate's TheStudyPlantMeetsTheFactsItIsFittedOn checks them
+// new values here (test_picoplus_tube's TheStudyPlantMeetsTheFactsItIsFittedOn checks them
 // against the facts of the calibration set).
-#include "spm/design/rc_surrogate.h"
+#include "spm/plants/picoplus_tube.h"
 
 namespace spm::test {
 
-inline design::RcPlantOptions AfmRcStudyPlant() {
-  design::RcPlantOptions p;
+inline plants::RcPlantOptions AfmRcStudyPlant() {
+  plants::RcPlantOptions p;
   p.dc_gain = 0.32;
   p.delay_s = 0.000382018519;
   p.pole_freq_hz = {560.952596, 2200.0, 3000.0};

@@ -340,4 +340,8 @@ class ActuatorChain final : public Actuator {
   int num_states_ = 0;
 };
 
+/// Saturation (+-u_max_v) followed by the slew-rate limit (V per sample): e.g. the C300 amplifier of Braker & Pao Sec. II-III.
+/// Throws InputError (limits <= 0).
+std::unique_ptr<Actuator> MakeSaturationSlewChain(double u_max_v, double slew_max_v_per_sample);
+
 }  // namespace spm::sim

@@ -1,0 +1,94 @@
+#pragma once
+// Root locus of the optimal-inverse filter over the input-energy weight rho (Zou & Devasia
+// Lemma 4, Fig. 4): R = rho R_o, G_opt = (rho R_o + G~ Q G)^-1 G~ Q.
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "spm/design/inversion/optimal_inverse.h"
+#include "spm/sim/state_space.h"
+
+namespace spm::design {
+
+/// Minimum-cost assignment (Hungarian / Kuhn-Munkres, O(n^2 m)) of the points a to distinct
+/// points of b (|a| <= |b|) with cost |a_i - b_j|: returns match with a_i -> b[match[i]].
+/// This is the branch-tracking rule of the root locus (the sum of the displacements between two
+/// consecutive rho is minimal). Throws InputError when |a| > |b|.
+std::vector<int> MatchNearest(const sim::ComplexVector& a, const sim::ComplexVector& b);
+
+/// A branch point at infinity (beta = 0 in the QZ pencil, only at extreme rho) is reported as this
+/// real value.
+inline constexpr double kInfinitePole = 1e300;
+
+/// Options of the root locus (section "root_locus").
+struct RootLocusOptions {
+  double rho_min = 1e-8;    ///< smallest rho of the log grid; > 0
+  double rho_max = 1e4;     ///< largest rho; > rho_min
+  int num_rho = 200;        ///< points of the base log grid; >= 2
+  /// A base interval is bisected (in log rho) while some branch moves by more than
+  /// max_step_rel * max(1, |p|) between its ends. Range (0, 1].
+  double max_step_rel = 0.05;
+  int max_refine_depth = 8;  ///< bisections per base interval at most; 0..30
+  int max_points = 50000;    ///< cap on the total number of rho values; >= num_rho
+  /// Lemma 4 is also checked far outside the plotted grid: the double limits (+-b of Q and R as
+  /// rho -> 0, +-a as rho -> inf here) are approached only like sqrt(rho) (resp. sqrt(1/rho)),
+  /// so at the grid ends they are still far (0.47 relative at rho = 1e-8 for the STM x axis).
+  double lemma4_rho_small = 1e-16;  ///< rho of the rho -> 0 check; > 0, <= rho_min
+  double lemma4_rho_large = 1e12;   ///< rho of the rho -> inf check; >= rho_max
+
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("rho_min", rho_min, "", "smallest rho of the log grid; > 0");
+    v("rho_max", rho_max, "", "largest rho of the log grid; > rho_min");
+    v("num_rho", num_rho, "", "points of the base log grid; >= 2");
+    v("max_step_rel", max_step_rel, "", "refine while a branch moves more than this times max(1,|p|)");
+    v("max_refine_depth", max_refine_depth, "", "bisections per base interval at most");
+    v("max_points", max_points, "", "cap on the number of rho values");
+    v("lemma4_rho_small", lemma4_rho_small, "", "rho of the Lemma 4 check rho -> 0 (<= rho_min)");
+    v("lemma4_rho_large", lemma4_rho_large, "", "rho of the Lemma 4 check rho -> inf (>= rho_max)");
+  }
+};
+
+/// Lemma 4 check at one end of the locus.
+struct Lemma4Limit {
+  double rho = 0.0;                 ///< the rho at which the branch ends were taken
+  sim::ComplexVector expected;      ///< predicted finite limit points
+  sim::ComplexVector matched;       ///< branch end points matched to them (same order)
+  std::vector<double> distance;     ///< |matched - expected| / max(1, |expected|)
+  double max_distance = 0.0;        ///< max of distance (0 when nothing is expected)
+  sim::ComplexVector unmatched;     ///< branch ends with no finite limit (going to infinity)
+};
+
+/// Root locus result: poles(k, b) is branch b at rho[k]; branches are continuous in k.
+struct RootLocus {
+  std::vector<double> rho;          ///< increasing
+  Eigen::MatrixXcd poles;           ///< rho.size() x number of branches, rad per time unit of G
+  int num_refined = 0;              ///< rho values inserted by the adaptive refinement
+  /// rho -> 0: zeros of G, G~(s) = G^T(-s), Q and poles of R (Lemma 4, first statement), at the
+  /// first grid point rho_min (the branch starts) and at lemma4_rho_small (the limit).
+  Lemma4Limit start, start_limit;
+  /// rho -> inf: poles of G, G~, Q and zeros of R, at rho_max and at lemma4_rho_large.
+  Lemma4Limit end, end_limit;
+};
+
+/// Root locus of G_opt over rho in [rho_min, rho_max] (log grid, refined adaptively where a
+/// branch moves fast). The branch points at each rho are the zeros of G_rq(s) = rho R_o + G~ Q G,
+/// the finite generalized eigenvalues of its Rosenbrock pencil (QZ; the input column scaled by
+/// 1/(1 + rho) so that the pencil stays O(1): the eigenvalues of A - B D^-1 C lose all accuracy
+/// below rho ~ 1e-11 since D ~ rho): by (6)/(8) these are the finite poles
+/// of G_opt (the poles of G~ Q cancel in G_rq^-1 G~ Q). Unlike a minimal realization at each rho,
+/// this keeps the near cancellations at the ends of the locus, where the branches meet their
+/// Lemma 4 limits. Branches are tracked by MatchNearest between consecutive rho values.
+/// Preconditions: as DesignOptimalInverse (Assumptions 1-3, checked at rho_min and rho_max).
+/// Throws InputError (options, assumptions), NumericalError (eigenvalue iteration).
+RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
+                           const RootLocusOptions& options = {},
+                           const OptimalInverseOptions& inverse_options = {});
+
+/// Zeros of G_rq(s) = rho R_o + G~ Q G at one rho (the root-locus branch points, QZ as above), unsorted.
+sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights,
+                                         double rho);
+
+}  // namespace spm::design

@@ -1,0 +1,286 @@
+#include "spm/design/inversion/root_locus.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+
+#include "spm/sim/conversions.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/interconnect.h"
+
+namespace spm::design {
+
+std::vector<int> MatchNearest(const sim::ComplexVector& a, const sim::ComplexVector& b) {
+  const int n = static_cast<int>(a.size()), m = static_cast<int>(b.size());
+  if (n > m) {
+    throw InputError("MatchNearest needs |a| <= |b|", "MatchNearest(a, b)", fmt::format("{} > {}", n, m));
+  }
+  std::vector<int> out(n, -1);
+  if (n == 0) return out;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> u(n + 1, 0.0), v(m + 1, 0.0), minv(m + 1);
+  std::vector<int> p(m + 1, 0), way(m + 1, 0);
+  std::vector<char> used(m + 1);
+  for (int i = 1; i <= n; ++i) {
+    p[0] = i;
+    int j0 = 0;
+    std::fill(minv.begin(), minv.end(), inf);
+    std::fill(used.begin(), used.end(), 0);
+    do {
+      used[j0] = 1;
+      const int i0 = p[j0];
+      double delta = inf;
+      int j1 = 0;
+      for (int j = 1; j <= m; ++j) {
+        if (used[j]) continue;
+        const double cur = std::abs(a[i0 - 1] - b[j - 1]) - u[i0] - v[j];
+        if (cur < minv[j]) {
+          minv[j] = cur;
+          way[j] = j0;
+        }
+        if (minv[j] < delta) {
+          delta = minv[j];
+          j1 = j;
+        }
+      }
+      for (int j = 0; j <= m; ++j) {
+        if (used[j]) {
+          u[p[j]] += delta;
+          v[j] -= delta;
+        } else {
+          minv[j] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p[j0] != 0);
+    do {
+      const int j1 = way[j0];
+      p[j0] = p[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  for (int j = 1; j <= m; ++j) {
+    if (p[j] != 0) out[p[j] - 1] = j - 1;
+  }
+  return out;
+}
+
+void RootLocusOptions::Validate() const {
+  Require(std::isfinite(rho_min) && rho_min > 0.0, "root_locus.rho_min", rho_min, "rho_min > 0");
+  Require(std::isfinite(rho_max) && rho_max > rho_min, "root_locus.rho_max", rho_max, "rho_max > rho_min");
+  Require(num_rho >= 2, "root_locus.num_rho", num_rho, "num_rho >= 2");
+  Require(max_step_rel > 0.0 && max_step_rel <= 1.0, "root_locus.max_step_rel", max_step_rel,
+          "0 < max_step_rel <= 1");
+  Require(max_refine_depth >= 0 && max_refine_depth <= 30, "root_locus.max_refine_depth",
+          max_refine_depth, "0 <= max_refine_depth <= 30");
+  Require(max_points >= num_rho, "root_locus.max_points", max_points, "max_points >= num_rho");
+  Require(lemma4_rho_small > 0.0 && lemma4_rho_small <= rho_min, "root_locus.lemma4_rho_small", lemma4_rho_small,
+          "0 < lemma4_rho_small <= rho_min");
+  Require(std::isfinite(lemma4_rho_large) && lemma4_rho_large >= rho_max, "root_locus.lemma4_rho_large",
+          lemma4_rho_large, "lemma4_rho_large >= rho_max");
+}
+
+namespace {
+
+// G_rq(rho) = rho R_o + G~ Q G as blocks: A = diag(A_R, A_gqg), B = [rho B_R; B_gqg],
+// C = [C_R, C_gqg], D = rho D_R + D_gqg. Its zeros are eig(A - B D^-1 C).
+class GrqFamily {
+ public:
+  GrqFamily(const sim::StateSpace& g, const InverseWeights& w) {
+    const sim::StateSpace gqg = sim::Series(sim::Series(g, w.Q), sim::ParaConjugate(g));
+    base_ = sim::Parallel(w.R_o, gqg);
+    nr_ = w.R_o.NumStates();
+    dr_ = w.R_o.D;
+    dgqg_ = gqg.D;
+  }
+  // Zeros of G_rq(rho): the finite generalized eigenvalues of the Rosenbrock pencil
+  // ([A B c; C D c], diag(I, 0)) by QZ, with the input column scaled by c = 1/(1 + rho) so that
+  // every entry stays O(1) for rho -> 0 (where A - B D^-1 C would need D^-1 ~ 1/rho) and
+  // rho -> inf. The p generalized eigenvalues with the largest |alpha/beta| (infinite or
+  // running off to infinity) are dropped: n finite zeros remain.
+  sim::ComplexVector Zeros(double rho) const {
+    const int n = base_.NumStates(), p = base_.NumInputs();
+    const double c = 1.0 / (1.0 + rho);
+    Eigen::MatrixXd M(n + p, n + p), E = Eigen::MatrixXd::Zero(n + p, n + p);
+    Eigen::MatrixXd B = base_.B;
+    B.topRows(nr_) *= rho;
+    M.topLeftCorner(n, n) = base_.A;
+    M.topRightCorner(n, p) = B * c;
+    M.bottomLeftCorner(p, n) = base_.C;
+    M.bottomRightCorner(p, p) = (rho * dr_ + dgqg_) * c;
+    E.topLeftCorner(n, n).setIdentity();
+    Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(M, E, false);
+    if (ges.info() != Eigen::Success) {
+      throw NumericalError("QZ iteration did not converge", "ComputeRootLocus", fmt::format("rho = {}", rho));
+    }
+    const Eigen::VectorXcd alphas = ges.alphas();
+    const Eigen::VectorXd betas = ges.betas();
+    std::vector<std::pair<double, sim::Complex>> ev;  // (|alpha/beta|, value); beta = 0 -> inf
+    for (Eigen::Index i = 0; i < alphas.size(); ++i) {
+      const double ab = std::abs(betas(i));
+      if (ab == 0.0) {  // a branch at infinity (only at extreme rho): reported as kInfinitePole
+        ev.emplace_back(std::numeric_limits<double>::infinity(), sim::Complex(kInfinitePole, 0.0));
+      } else {
+        const sim::Complex v = alphas(i) / betas(i);
+        ev.emplace_back(std::abs(v), v);
+      }
+    }
+    std::sort(ev.begin(), ev.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    sim::ComplexVector out(n);
+    for (int i = 0; i < n; ++i) out[i] = ev[i].second;
+    return out;
+  }
+
+ private:
+  sim::StateSpace base_;
+  int nr_ = 0;
+  Eigen::MatrixXd dr_, dgqg_;
+};
+
+sim::ComplexVector Reorder(const sim::ComplexVector& prev, const sim::ComplexVector& next) {
+  const std::vector<int> match = MatchNearest(prev, next);
+  sim::ComplexVector out(prev.size());
+  for (size_t i = 0; i < prev.size(); ++i) out[i] = next[match[i]];
+  return out;
+}
+
+double MaxStep(const sim::ComplexVector& a, const sim::ComplexVector& b) {
+  double s = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) s = std::max(s, std::abs(a[i] - b[i]) / std::max(1.0, std::abs(a[i])));
+  return s;
+}
+
+struct Refiner {
+  const GrqFamily& fam;
+  const RootLocusOptions& opt;
+  std::vector<double>& rho;
+  std::vector<sim::ComplexVector>& poles;
+  int refined = 0;
+  int budget = 0;  // points we may still insert
+
+  // Appends the points of (rho_a, rho_b] given the ordered poles at rho_a (the last appended)
+  // and the unordered poles at rho_b.
+  void Interval(double rho_a, const sim::ComplexVector& pa, double rho_b, const sim::ComplexVector& pb_raw,
+                int depth) {
+    const sim::ComplexVector pb = Reorder(pa, pb_raw);
+    if (MaxStep(pa, pb) > opt.max_step_rel && depth < opt.max_refine_depth && budget > 0) {
+      const double rho_m = std::sqrt(rho_a * rho_b);
+      --budget;
+      ++refined;
+      Interval(rho_a, pa, rho_m, fam.Zeros(rho_m), depth + 1);
+      const sim::ComplexVector pm = poles.back();
+      Interval(rho_m, pm, rho_b, pb_raw, depth + 1);
+      return;
+    }
+    rho.push_back(rho_b);
+    poles.push_back(pb);
+  }
+};
+
+Lemma4Limit CheckLimit(double rho, const sim::ComplexVector& ends, const sim::ComplexVector& expected) {
+  Lemma4Limit lim;
+  lim.rho = rho;
+  lim.expected = expected;
+  if (expected.size() <= ends.size()) {
+    const std::vector<int> match = MatchNearest(expected, ends);
+    std::vector<char> used(ends.size(), 0);
+    for (size_t i = 0; i < expected.size(); ++i) {
+      const sim::Complex e = ends[match[i]];
+      used[match[i]] = 1;
+      lim.matched.push_back(e);
+      const double d = std::abs(e - expected[i]) / std::max(1.0, std::abs(expected[i]));
+      lim.distance.push_back(d);
+      lim.max_distance = std::max(lim.max_distance, d);
+    }
+    for (size_t j = 0; j < ends.size(); ++j) {
+      if (!used[j]) lim.unmatched.push_back(ends[j]);
+    }
+  } else {
+    // More predicted points than branches (should not happen for minimal weights): match the
+    // branch ends to the predictions instead.
+    const std::vector<int> match = MatchNearest(ends, expected);
+    for (size_t i = 0; i < ends.size(); ++i) {
+      const sim::Complex e = expected[match[i]];
+      lim.matched.push_back(ends[i]);
+      const double d = std::abs(ends[i] - e) / std::max(1.0, std::abs(e));
+      lim.distance.push_back(d);
+      lim.max_distance = std::max(lim.max_distance, d);
+    }
+    lim.expected.clear();
+    for (size_t i = 0; i < ends.size(); ++i) lim.expected.push_back(expected[match[i]]);
+  }
+  return lim;
+}
+
+void Append(sim::ComplexVector& to, const sim::ComplexVector& from, double sign = 1.0) {
+  for (const auto& z : from) to.push_back(sign * z);
+}
+
+}  // namespace
+
+sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights, double rho) {
+  Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
+  return GrqFamily(g, weights).Zeros(rho);
+}
+
+RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
+                           const RootLocusOptions& options, const OptimalInverseOptions& inverse_options) {
+  options.Validate();
+  // Assumptions 1-3 at both ends (throws with the assumption's name); Assumption 2 on the finite
+  // axis (no zero of G_rq there) is checked on every branch point below.
+  CheckOptimalInverseAssumptions(g, weights, options.rho_min, inverse_options);
+  CheckOptimalInverseAssumptions(g, weights, options.rho_max, inverse_options);
+
+  const GrqFamily fam(g, weights);
+  RootLocus out;
+  std::vector<sim::ComplexVector> poles;
+  const double lmin = std::log(options.rho_min), lmax = std::log(options.rho_max);
+  std::vector<double> base(options.num_rho);
+  for (int k = 0; k < options.num_rho; ++k) {
+    base[k] = std::exp(lmin + (lmax - lmin) * k / (options.num_rho - 1));
+  }
+  base.front() = options.rho_min;
+  base.back() = options.rho_max;
+  out.rho.push_back(base[0]);
+  poles.push_back(fam.Zeros(base[0]));
+  Refiner ref{fam, options, out.rho, poles, 0, options.max_points - options.num_rho};
+  for (int k = 1; k < options.num_rho; ++k) {
+    const sim::ComplexVector pa = poles.back();
+    ref.Interval(base[k - 1], pa, base[k], fam.Zeros(base[k]), 0);
+  }
+  out.num_refined = ref.refined;
+  for (size_t k = 0; k < poles.size(); ++k) {
+    for (const auto& p : poles[k]) {
+      if (!(std::abs(p.real()) > inverse_options.axis_tol * std::max(1.0, std::abs(p)))) {
+        throw InputError("Assumption 2 violated: G_rq(jw) is singular on the imaginary axis",
+                         fmt::format("root locus at rho = {}", out.rho[k]),
+                         fmt::format("zero of G_rq at {}{:+}i", p.real(), p.imag()));
+      }
+    }
+  }
+  const int nb = static_cast<int>(poles.front().size());
+  out.poles.resize(static_cast<Eigen::Index>(out.rho.size()), nb);
+  for (size_t k = 0; k < poles.size(); ++k) {
+    for (int b = 0; b < nb; ++b) out.poles(static_cast<Eigen::Index>(k), b) = poles[k][b];
+  }
+
+  // Lemma 4 limits.
+  const sim::StateSpace g_tilde = sim::ParaConjugate(g);
+  sim::ComplexVector start, end;
+  Append(start, sim::TransmissionZerosQz(g));
+  Append(start, sim::TransmissionZerosQz(g_tilde));
+  Append(start, sim::TransmissionZerosQz(weights.Q));
+  Append(start, sim::Poles(weights.R_o));
+  Append(end, sim::Poles(g));
+  Append(end, sim::Poles(g_tilde));
+  Append(end, sim::Poles(weights.Q));
+  Append(end, sim::TransmissionZerosQz(weights.R_o));
+  out.start = CheckLimit(out.rho.front(), poles.front(), start);
+  out.end = CheckLimit(out.rho.back(), poles.back(), end);
+  out.start_limit = CheckLimit(options.lemma4_rho_small, fam.Zeros(options.lemma4_rho_small), start);
+  out.end_limit = CheckLimit(options.lemma4_rho_large, fam.Zeros(options.lemma4_rho_large), end);
+  return out;
+}
+
+}  // namespace spm::design

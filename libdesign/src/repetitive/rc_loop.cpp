@@ -1,0 +1,272 @@
+#include "spm/design/repetitive/rc_loop.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "spm/sim/discretize.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/interconnect.h"
+
+namespace spm::design {
+
+namespace {
+
+void RequireDiscreteSisoPlant(const sim::StateSpace& plant, double ts, const char* where) {
+  sim::Validate(plant, where);
+  if (!plant.IsDiscrete()) {
+    throw InputError("the plant must be a discrete model", fmt::format("{}.ts_s", where),
+                     ErrorValue(plant.ts_s));
+  }
+  if (plant.NumInputs() != 1 || plant.NumOutputs() != 1) {
+    throw InputError("the plant must be SISO", where,
+                     fmt::format("{} outputs x {} inputs", plant.NumOutputs(), plant.NumInputs()));
+  }
+  if (std::abs(plant.ts_s - ts) > 1e-12 * ts) {
+    throw InputError("plant and controller sample times differ", fmt::format("{}.ts_s", where),
+                     fmt::format("{} s vs {} s", plant.ts_s, ts));
+  }
+}
+
+}  // namespace
+
+QFilter DesignQFilter(double cutoff_hz, double sample_time_s) {
+  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "DesignQFilter(sample_time_s)", sample_time_s,
+          "sample_time_s > 0");
+  const double nyquist_hz = 0.5 / sample_time_s;
+  Require(std::isfinite(cutoff_hz) && cutoff_hz > 0.0 && cutoff_hz < nyquist_hz, "rc.q_cutoff_hz", cutoff_hz,
+          fmt::format("0 < q_cutoff_hz < Nyquist = {} Hz", nyquist_hz));
+  const double theta = 2.0 * std::numbers::pi * cutoff_hz * sample_time_s;
+  // c - 1 = 1 - cos(theta) = 2 sin^2(theta/2), computed without cancellation for small theta.
+  const double sh = std::sin(0.5 * theta);
+  const double cm1 = 2.0 * sh * sh;
+  const double c = 1.0 + cm1;
+  const double root = std::sqrt(cm1 * (c + 1.0));  // sqrt(c^2 - 1)
+  const double p = 1.0 / (c + root);                // = c - sqrt(c^2 - 1), the root in (0, 1)
+  QFilter q;
+  q.b = -p;
+  q.a = (cm1 + root) * p;  // 1 - p = (c + root - 1) / (c + root), no cancellation
+  q.sample_time_s = sample_time_s;
+  q.cutoff_hz = cutoff_hz;
+  return q;
+}
+
+sim::StateSpace QFilterToStateSpace(const QFilter& q) {
+  Require(std::isfinite(q.a) && std::isfinite(q.b), "QFilter.a/b", q.a, "finite a and b");
+  Require(std::isfinite(q.sample_time_s) && q.sample_time_s > 0.0, "QFilter.sample_time_s", q.sample_time_s,
+          "sample_time_s > 0");
+  sim::StateSpace g;
+  g.A = Eigen::MatrixXd::Constant(1, 1, -q.b);
+  g.B = Eigen::MatrixXd::Constant(1, 1, q.a);
+  g.C = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  g.D = Eigen::MatrixXd::Zero(1, 1);
+  g.ts_s = q.sample_time_s;
+  return g;
+}
+
+Eigen::VectorXcd QFilterResponse(const QFilter& q, const Eigen::VectorXd& omega) {
+  Eigen::VectorXcd out(omega.size());
+  for (Eigen::Index i = 0; i < omega.size(); ++i) {
+    out(i) = q.a / (std::polar(1.0, omega(i) * q.sample_time_s) + q.b);
+  }
+  return out;
+}
+
+int SamplesPerPeriod(double scan_rate_hz, double sample_time_s) {
+  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "SamplesPerPeriod(sample_time_s)", sample_time_s,
+          "sample_time_s > 0");
+  Require(std::isfinite(scan_rate_hz) && scan_rate_hz > 0.0, "scan_rate_hz", scan_rate_hz, "scan_rate_hz > 0");
+  const double n = 1.0 / (scan_rate_hz * sample_time_s);
+  const double nr = std::round(n);
+  if (!(nr >= 2.0 && nr < 1e9 && std::abs(n - nr) <= 1e-9 * nr)) {
+    throw InputError("Violated constraint: the scan period T_p = 1/scan_rate_hz is a whole number >= 2 of "
+                     "samples T_s (N = T_p/T_s)",
+                     "scan_rate_hz", fmt::format("{} Hz gives N = {}", scan_rate_hz, n));
+  }
+  return static_cast<int>(nr);
+}
+
+void RcOptions::Validate() const {
+  Require(std::isfinite(krc) && krc > 0.0, "rc.krc", krc, "krc > 0");
+  Require(m1 >= 0, "rc.m1", m1, "m1 >= 0");
+  Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
+  Require(std::isfinite(q_cutoff_hz) && q_cutoff_hz > 0.0, "rc.q_cutoff_hz", q_cutoff_hz, "q_cutoff_hz > 0");
+}
+
+void RcOptions::ValidateFor(int samples_per_period, double sample_time_s) const {
+  Validate();
+  Require(samples_per_period >= 2, "samples_per_period", samples_per_period, "N >= 2");
+  Require(static_cast<long>(m1) + m2 < samples_per_period, "rc.m1", fmt::format("m1 + m2 = {}, N = {}", m1 + m2, samples_per_period),
+          "m1 + m2 < N");
+  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "sample_time_s", sample_time_s,
+          "sample_time_s > 0");
+  Require(q_cutoff_hz < 0.5 / sample_time_s, "rc.q_cutoff_hz", q_cutoff_hz,
+          fmt::format("q_cutoff_hz < Nyquist = {} Hz", 0.5 / sample_time_s));
+}
+
+RepetitiveController::RepetitiveController()
+    : krc_(0.0), qpole_(0.0), qgain_(0.0), len_(1), plug_offset_(1), buf_(1, 0.0) {}
+
+RepetitiveController::RepetitiveController(const RcOptions& rc, int samples_per_period, double sample_time_s) {
+  rc.ValidateFor(samples_per_period, sample_time_s);
+  q_ = DesignQFilter(rc.q_cutoff_hz, sample_time_s);
+  krc_ = rc.krc;
+  qpole_ = -q_.b;
+  qgain_ = q_.a;
+  const int d = samples_per_period - rc.m1;  // D >= m2 + 1 >= 1
+  len_ = d + 1;
+  plug_offset_ = rc.m2 + 1;
+  buf_.assign(len_, 0.0);
+  head_ = 0;
+}
+
+void RepetitiveController::Reset() {
+  std::fill(buf_.begin(), buf_.end(), 0.0);
+  head_ = 0;
+}
+
+sim::StateSpace RepetitiveToStateSpace(const RcOptions& rc, int samples_per_period, double sample_time_s) {
+  rc.ValidateFor(samples_per_period, sample_time_s);
+  const QFilter q = DesignQFilter(rc.q_cutoff_hz, sample_time_s);
+  const int d = samples_per_period - rc.m1;
+  const int n = d + 1;  // x(i) = s[k - i], i = 0..D
+  sim::StateSpace g;
+  g.A = Eigen::MatrixXd::Zero(n, n);
+  g.A(0, 0) = -q.b;
+  g.A(0, d) = q.a;
+  for (int i = 1; i < n; ++i) g.A(i, i - 1) = 1.0;
+  g.B = Eigen::MatrixXd::Zero(n, 1);
+  g.B(0, 0) = q.a;
+  g.C = Eigen::MatrixXd::Zero(1, n);
+  g.C(0, d - rc.m2) = rc.krc;
+  g.D = Eigen::MatrixXd::Zero(1, 1);
+  g.ts_s = sample_time_s;
+  return g;
+}
+
+sim::StateSpace PidLoopStateSpace(const sim::StateSpace& plant, const PidOptions& pid) {
+  const sim::StateSpace gc = PidToStateSpace(pid);
+  RequireDiscreteSisoPlant(plant, pid.sample_time_s, "plant");
+  const sim::StateSpace open = sim::Series(gc, plant);
+  return sim::Feedback(open, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), plant.ts_s));
+}
+
+sim::StateSpace RcLoopStateSpace(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc,
+                                 int samples_per_period) {
+  const sim::StateSpace gc = PidToStateSpace(pid);
+  RequireDiscreteSisoPlant(plant, pid.sample_time_s, "plant");
+  const sim::StateSpace rcb = RepetitiveToStateSpace(rc, samples_per_period, pid.sample_time_s);
+  // PID input e + c: Parallel(1, RC) (state x_RC), then G_c, then G_p, unit negative feedback.
+  const sim::StateSpace plug = sim::Parallel(rcb, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), gc.ts_s));
+  const sim::StateSpace open = sim::Series(sim::Series(plug, gc), plant);
+  return sim::Feedback(open, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), plant.ts_s));
+}
+
+void RcLoop::Init(const sim::StateSpace& plant_in, const PidOptions& pid) {
+  RequireDiscreteSisoPlant(plant_in, pid.sample_time_s, "plant");
+  const sim::StateSpace plant =
+      plant_in.input_delay_samples > 0 ? sim::AppendDelayStates(plant_in) : plant_in;
+  n_ = plant.NumStates();
+  A_.resize(static_cast<size_t>(n_) * n_);
+  B_.resize(n_);
+  C_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    for (int j = 0; j < n_; ++j) A_[static_cast<size_t>(i) * n_ + j] = plant.A(i, j);
+    B_[i] = plant.B(i, 0);
+    C_[i] = plant.C(0, i);
+  }
+  // Nonzero span of each row of A and of C: the products outside are exact zeros (the
+  // discretised modal plants of the studies are block lower triangular, about half zeros).
+  const auto span = [](const double* row, int n) {
+    int lo = 0, hi = n;
+    while (lo < hi && row[lo] == 0.0) ++lo;
+    while (hi > lo && row[hi - 1] == 0.0) --hi;
+    return std::pair<int, int>(lo, hi);
+  };
+  row_span_.resize(n_);
+  for (int i = 0; i < n_; ++i) row_span_[i] = span(&A_[static_cast<size_t>(i) * n_], n_);
+  c_span_ = span(C_.data(), n_);
+  x_.assign(n_, 0.0);
+  xn_.assign(n_, 0.0);
+  dp_ = plant.D(0, 0);
+  const PidController probe(pid);
+  const double loop = 1.0 + dp_ * probe.Feedthrough();
+  if (!(std::abs(loop) > 1e-12)) {
+    throw InputError("algebraic loop: 1 + D_plant D_pid is 0", "plant.d", ErrorValue(dp_));
+  }
+  inv_loop_ = 1.0 / loop;
+}
+
+RcLoop::RcLoop(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc, int samples_per_period)
+    : pid_(pid), has_rc_(true), rc_(rc, samples_per_period, pid.sample_time_s) {
+  Init(plant, pid);
+}
+
+RcLoop::RcLoop(const sim::StateSpace& plant, const PidOptions& pid) : pid_(pid), has_rc_(false) {
+  Init(plant, pid);
+}
+
+double RcLoop::Step(double r) {
+  // y = C x + D u with u = Dc (r - y + c) + f (f: the PID's state part) solved for y.
+  // Zero coefficients are skipped: x is finite (a run stops on divergence), so each skipped
+  // product is +-0 and leaves the sums unchanged.
+  double cx = 0.0;
+  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x_[i];
+  c_ = has_rc_ ? rc_.Correction() : 0.0;
+  double y = cx;
+  if (dp_ != 0.0) {
+    y = (cx + dp_ * (pid_.Feedthrough() * (r + c_) + pid_.FreeResponse())) * inv_loop_;
+  }
+  e_ = r - y;
+  if (has_rc_) rc_.Step(e_);
+  u_ = pid_.Step(e_ + c_);
+  for (int i = 0; i < n_; ++i) {
+    const double* a = &A_[static_cast<size_t>(i) * n_];
+    double acc = B_[i] * u_;
+    for (int j = row_span_[i].first; j < row_span_[i].second; ++j) acc += a[j] * x_[j];
+    xn_[i] = acc;
+  }
+  x_.swap(xn_);
+  return y;
+}
+
+void RcLoop::Reset() {
+  std::fill(x_.begin(), x_.end(), 0.0);
+  pid_.Reset();
+  rc_.Reset();
+  e_ = u_ = c_ = 0.0;
+}
+
+namespace {
+LoopTrajectory RunLoop(RcLoop& loop, const Eigen::VectorXd& r) {
+  LoopTrajectory t;
+  const Eigen::Index n = r.size();
+  t.y.resize(n);
+  t.e.resize(n);
+  t.u.resize(n);
+  t.c.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (!std::isfinite(r(k))) throw InputError("non-finite reference sample", fmt::format("r[{}]", k), ErrorValue(r(k)));
+    t.y(k) = loop.Step(r(k));
+    t.e(k) = loop.LastError();
+    t.u(k) = loop.LastControl();
+    t.c(k) = loop.LastCorrection();
+  }
+  return t;
+}
+}  // namespace
+
+LoopTrajectory SimulateRcLoop(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc,
+                              int samples_per_period, const Eigen::VectorXd& r) {
+  RcLoop loop(plant, pid, rc, samples_per_period);
+  return RunLoop(loop, r);
+}
+
+LoopTrajectory SimulatePidLoop(const sim::StateSpace& plant, const PidOptions& pid, const Eigen::VectorXd& r) {
+  RcLoop loop(plant, pid);
+  return RunLoop(loop, r);
+}
+
+}  // namespace spm::design

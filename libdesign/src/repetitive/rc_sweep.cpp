@@ -1,0 +1,209 @@
+#include "spm/design/repetitive/rc_sweep.h"
+
+#include "spm/sim/parallel.h"
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "rc_lazy_table.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/frequency_response.h"
+#include "spm/sim/parallel.h"
+
+namespace spm::design {
+
+namespace {
+
+// |Q(e^{j omega T_s})| on omega (as QFilterResponse, then the modulus).
+Eigen::VectorXd QMagnitude(const QFilter& q, const Eigen::VectorXd& omega) {
+  return QFilterResponse(q, omega).cwiseAbs();
+}
+
+// e^{j m2 omega T_s} on omega.
+Eigen::VectorXcd LeadResponse(int m2, const Eigen::VectorXd& omega, double ts) {
+  Eigen::VectorXcd lead(omega.size());
+  for (Eigen::Index i = 0; i < omega.size(); ++i) lead(i) = std::polar(1.0, m2 * omega(i) * ts);
+  return lead;
+}
+
+// Cap of each table map, in grid values (8 or 16 bytes each).
+constexpr long kMaxMarginTableValues = 1L << 21;
+
+}  // namespace
+
+struct RcMarginTables {
+  Eigen::VectorXd omega;  // the context's grid
+  double ts = 0.0;
+  detail::LazyTableMap<std::pair<double, double>, Eigen::VectorXd> q_magnitude{kMaxMarginTableValues};  // by (a, b)
+  detail::LazyTableMap<int, Eigen::VectorXcd> lead{kMaxMarginTableValues};                              // by m2
+
+  // Tables for q and m2, each nullptr when over the cap.
+  std::shared_ptr<const Eigen::VectorXd> Q(const QFilter& q) {
+    return q_magnitude.Get({q.a, q.b}, omega.size(), [&] { return QMagnitude(q, omega); });
+  }
+  std::shared_ptr<const Eigen::VectorXcd> Lead(int m2) {
+    return lead.Get(m2, omega.size(), [&] { return LeadResponse(m2, omega, ts); });
+  }
+};
+
+void RcSweepOptions::Validate() const {
+  Require(error_periods >= 1, "sweep.error_periods", error_periods, "error_periods >= 1");
+  Require(threads >= 0, "sweep.threads", threads, "threads >= 0");
+  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "sweep.divergence_factor", divergence_factor,
+          "divergence_factor > 1");
+}
+
+RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_per_period, int error_periods,
+                            double divergence_factor) {
+  loop.Reset();
+  const long n = r.size();
+  const long nper = samples_per_period;
+  const long cycles = n / nper;
+  const long win_begin = n - static_cast<long>(error_periods) * nper;
+  const double limit = divergence_factor * std::max(r.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  RcSweepResult res;
+  res.cycle_max_abs_error = Eigen::VectorXd::Constant(cycles, std::numeric_limits<double>::infinity());
+  double ymax = -std::numeric_limits<double>::infinity(), ymin = std::numeric_limits<double>::infinity();
+  double emax = 0.0, esq = 0.0, cyc = 0.0;
+  for (long k = 0; k < n; ++k) {
+    const double y = loop.Step(r(k));
+    if (!(std::abs(y) <= limit)) {
+      res.diverged = true;
+      break;
+    }
+    const double e = std::abs(r(k) - y);
+    cyc = std::max(cyc, e);
+    if ((k + 1) % nper == 0) {
+      res.cycle_max_abs_error((k + 1) / nper - 1) = cyc;
+      cyc = 0.0;
+    }
+    if (k >= win_begin) {
+      emax = std::max(emax, e);
+      esq += e * e;
+      ymax = std::max(ymax, y);
+      ymin = std::min(ymin, y);
+    }
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  if (res.diverged) {
+    res.e_max_pct = res.e_rms_pct = res.max_abs_error = res.rms_error = inf;
+    return res;
+  }
+  const double range = ymax - ymin;
+  res.max_abs_error = emax;
+  res.rms_error = std::sqrt(esq / static_cast<double>(n - win_begin));
+  res.e_max_pct = 100.0 * emax / range;
+  res.e_rms_pct = 100.0 * res.rms_error / range;
+  return res;
+}
+
+std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidOptions& pid, const Eigen::VectorXd& r,
+                                        int samples_per_period, const std::vector<RcOptions>& points,
+                                        const RcSweepOptions& options,
+                                        const std::function<void(long, long)>& progress) {
+  options.Validate();
+  pid.Validate();
+  for (size_t i = 0; i < points.size(); ++i) {
+    try {
+      points[i].ValidateFor(samples_per_period, pid.sample_time_s);
+    } catch (const InputError& e) {
+      throw e.WithWhere(fmt::format("points[{}].{}", i, e.Where()));
+    }
+  }
+  Require(r.size() >= static_cast<long>(options.error_periods) * samples_per_period, "SweepRcLoops(r)", r.size(),
+          "at least error_periods N samples");
+  for (Eigen::Index k = 0; k < r.size(); ++k) {
+    if (!std::isfinite(r(k))) throw InputError("non-finite reference sample", fmt::format("r[{}]", k), ErrorValue(r(k)));
+  }
+  if (!points.empty()) RcLoop probe(plant, pid, points[0], samples_per_period);  // plant checks
+
+  const long total = static_cast<long>(points.size());
+  std::vector<RcSweepResult> results(points.size());
+  std::atomic<long> done{0};
+  std::mutex progress_mutex;
+  const long report_every = std::max<long>(1, total / 100);
+  sim::ParallelFor(total, options.threads, [&](long i) {
+    RcLoop loop(plant, pid, points[static_cast<size_t>(i)], samples_per_period);
+    results[static_cast<size_t>(i)] =
+        RunSweepPoint(loop, r, samples_per_period, options.error_periods, options.divergence_factor);
+    const long d = done.fetch_add(1) + 1;
+    if (progress && (d % report_every == 0 || d == total)) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(d, total);
+    }
+  });
+  return results;
+}
+
+int CyclesToConverge(const Eigen::VectorXd& c, double tolerance) {
+  Require(std::isfinite(tolerance) && tolerance > 0.0, "CyclesToConverge tolerance", tolerance, "tolerance > 0");
+  if (c.size() == 0 || !std::isfinite(c(c.size() - 1))) return -1;
+  const double limit = (1.0 + tolerance) * c(c.size() - 1);
+  int cycles = 0;
+  for (Eigen::Index k = 0; k < c.size(); ++k) {
+    if (!(c(k) <= limit)) cycles = static_cast<int>(k) + 1;
+  }
+  return cycles;
+}
+
+RcGridContext MakeRcGridContext(const sim::StateSpace& plant, const PidOptions& pid, int grid_points,
+                                const RcStabilityOptions& stability, int error_periods, double divergence_factor,
+                                double converge_tolerance) {
+  stability.Validate();
+  Require(error_periods >= 1, "RcGridContext error_periods", error_periods, "error_periods >= 1");
+  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "RcGridContext divergence_factor",
+          divergence_factor, "divergence_factor > 1");
+  Require(std::isfinite(converge_tolerance) && converge_tolerance > 0.0, "RcGridContext converge_tolerance",
+          converge_tolerance, "converge_tolerance > 0");
+  RcGridContext c;
+  c.plant = plant;
+  c.pid = pid;
+  c.T = PidLoopStateSpace(plant, pid);
+  c.omega = NyquistGrid(pid.sample_time_s, grid_points);
+  c.T_response = sim::FrequencyResponseSiso(c.T, c.omega);
+  c.stability_cache = RcStabilityCache(c.T);
+  c.margin_tables = std::make_shared<RcMarginTables>();
+  c.margin_tables->omega = c.omega;
+  c.margin_tables->ts = pid.sample_time_s;
+  c.stability = stability;
+  c.error_periods = error_periods;
+  c.divergence_factor = divergence_factor;
+  c.converge_tolerance = converge_tolerance;
+  return c;
+}
+
+RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& r) {
+  const double ts = ctx.pid.sample_time_s;
+  const RcParameters par = MakeRcParameters(rc, samples_per_period, ts);
+  Require(r.size() >= static_cast<Eigen::Index>(ctx.error_periods) * samples_per_period, "EvaluateRcGridPoint r",
+          r.size(), "at least error_periods N samples");
+  RcGridPointResult out;
+  out.stability = ctx.stability_cache.Valid() ? ExactStability(ctx.stability_cache, par, ctx.stability)
+                                              : ExactStability(ctx.T, par, ctx.stability);
+  std::shared_ptr<const Eigen::VectorXd> q_abs;
+  std::shared_ptr<const Eigen::VectorXcd> lead;
+  if (ctx.margin_tables) {
+    q_abs = ctx.margin_tables->Q(par.q);
+    lead = ctx.margin_tables->Lead(par.m2);
+  }
+  if (!q_abs) q_abs = std::make_shared<const Eigen::VectorXd>(QMagnitude(par.q, ctx.omega));
+  if (!lead) lead = std::make_shared<const Eigen::VectorXcd>(LeadResponse(par.m2, ctx.omega, ts));
+  double m = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < ctx.omega.size(); ++i) {
+    m = std::min(m, 1.0 - (*q_abs)(i) * std::abs(1.0 - par.krc * (*lead)(i) * ctx.T_response(i)));
+  }
+  out.small_gain_margin = m;
+  RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);
+  out.simulation = RunSweepPoint(loop, r, samples_per_period, ctx.error_periods, ctx.divergence_factor);
+  out.cycles_to_converge =
+      out.simulation.diverged ? -1 : CyclesToConverge(out.simulation.cycle_max_abs_error, ctx.converge_tolerance);
+  return out;
+}
+
+}  // namespace spm::design

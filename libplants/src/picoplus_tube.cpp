@@ -1,0 +1,411 @@
+#include "spm/plants/picoplus_tube.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <numbers>
+
+#include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/tracking_error.h"
+#include "spm/design/repetitive/rc_loop.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/discretize.h"
+#include "spm/sim/errors.h"
+#include "spm/sim/pade.h"
+
+namespace spm::plants {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+void AddPair(double freq_hz, double zeta, sim::ComplexVector& out) {
+  const double w = kTwoPi * freq_hz;
+  const sim::Complex p(-zeta * w, w * std::sqrt(1.0 - zeta * zeta));
+  out.push_back(p);
+  out.push_back(std::conj(p));
+}
+
+}  // namespace
+
+void RcPlantOptions::Validate() const {
+  Require(std::isfinite(dc_gain) && dc_gain > 0.0, "RcPlantOptions::dc_gain", dc_gain, "dc_gain > 0");
+  Require(std::isfinite(delay_s) && delay_s >= 0.0, "RcPlantOptions::delay_s", delay_s, "delay_s >= 0");
+  Require(pade_order >= 1 && pade_order <= 10, "RcPlantOptions::pade_order", pade_order, "1 <= pade_order <= 10");
+  Require(pole_freq_hz.size() == pole_zeta.size(), "RcPlantOptions::pole_zeta", pole_zeta.size(),
+          "one damping per pole pair");
+  Require(zero_freq_hz.size() == zero_zeta.size(), "RcPlantOptions::zero_zeta", zero_zeta.size(),
+          "one damping per zero pair");
+  for (double f : pole_freq_hz) Require(std::isfinite(f) && f > 0.0, "RcPlantOptions::pole_freq_hz", f, "frequencies > 0");
+  for (double z : pole_zeta) Require(z > 0.0 && z < 1.0, "RcPlantOptions::pole_zeta", z, "0 < zeta < 1");
+  for (double f : zero_freq_hz) Require(std::isfinite(f) && f > 0.0, "RcPlantOptions::zero_freq_hz", f, "frequencies > 0");
+  for (double z : zero_zeta) Require(z > -1.0 && z < 1.0, "RcPlantOptions::zero_zeta", z, "-1 < zeta < 1");
+  Require(zero_freq_hz.size() <= pole_freq_hz.size(), "RcPlantOptions::zero_freq_hz", zero_freq_hz.size(),
+          "#zero pairs <= #pole pairs (proper G)");
+  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "RcPlantOptions::sample_time_s", sample_time_s,
+          "sample_time_s > 0");
+  Require(std::isfinite(sensor_um_per_v) && sensor_um_per_v > 0.0, "RcPlantOptions::sensor_um_per_v", sensor_um_per_v,
+          "sensor_um_per_v > 0");
+}
+
+int RcPlantOptions::Order() const {
+  return (delay_s > 0.0 ? pade_order : 0) + 2 * static_cast<int>(pole_freq_hz.size());
+}
+
+sim::Zpk RcPlantZpk(const RcPlantOptions& plant) {
+  plant.Validate();
+  sim::Zpk zpk;
+  if (plant.delay_s > 0.0) {
+    for (const auto& p : sim::PadePoles(plant.delay_s, plant.pade_order)) {
+      zpk.poles.push_back(p);
+      zpk.zeros.push_back(-p);
+    }
+  }
+  for (size_t i = 0; i < plant.pole_freq_hz.size(); ++i) AddPair(plant.pole_freq_hz[i], plant.pole_zeta[i], zpk.poles);
+  for (size_t i = 0; i < plant.zero_freq_hz.size(); ++i) AddPair(plant.zero_freq_hz[i], plant.zero_zeta[i], zpk.zeros);
+  sim::Complex k = plant.dc_gain;
+  for (const auto& p : zpk.poles) k *= -p;
+  for (const auto& z : zpk.zeros) k /= -z;
+  zpk.gain = k.real();
+  zpk.ts_s = 0.0;
+  return zpk;
+}
+
+sim::StateSpace RcPlantContinuous(const RcPlantOptions& plant) {
+  return sim::ZpkToStateSpace(RcPlantZpk(plant));
+}
+
+sim::StateSpace RcPlantDiscrete(const RcPlantOptions& plant) {
+  return sim::C2dZoh(RcPlantContinuous(plant), plant.sample_time_s);
+}
+
+void RcPlantTargets::Validate() const {
+  // Paper values have no default: unset doubles are NaN (every comparison false), ints -1,
+  // vectors empty, so each check below also rejects a field the study TOML left out.
+  Require(crossover_m2_0_hz > 0.0, "RcPlantTargets::crossover_m2_0_hz", crossover_m2_0_hz,
+          "> 0 (required, no default)");
+  Require(crossover_m2_7_hz > 0.0, "RcPlantTargets::crossover_m2_7_hz", crossover_m2_7_hz,
+          "> 0 (required, no default)");
+  Require(crossover_peak_m2 >= 1, "RcPlantTargets::crossover_peak_m2", crossover_peak_m2,
+          ">= 1 (required, no default)");
+  Require(crossover_m2_max > crossover_peak_m2 && crossover_m2_max >= 7, "RcPlantTargets::crossover_m2_max",
+          crossover_m2_max, "crossover_m2_max > crossover_peak_m2 and >= 7");
+  Require(pid_emax_1hz_pct > 0.0, "RcPlantTargets::pid_emax_1hz_pct", pid_emax_1hz_pct, "> 0 (required, no default)");
+  Require(pid_emax_25hz_pct > 0.0, "RcPlantTargets::pid_emax_25hz_pct", pid_emax_25hz_pct,
+          "> 0 (required, no default)");
+  Require(!table1_m2.empty(), "RcPlantTargets::table1_m2", table1_m2.size(), "at least one row (required, no default)");
+  Require(!table1_cutoff_hz.empty(), "RcPlantTargets::table1_cutoff_hz", table1_cutoff_hz.size(),
+          "at least one column (required, no default)");
+  Require(table1_stable.size() == table1_m2.size() * table1_cutoff_hz.size(), "RcPlantTargets::table1_stable",
+          table1_stable.size(), "one flag per (m2, cutoff) cell");
+  for (int m : table1_m2) Require(m >= 0, "RcPlantTargets::table1_m2", m, "m2 >= 0");
+  for (double f : table1_cutoff_hz) Require(f > 0.0, "RcPlantTargets::table1_cutoff_hz", f, "cutoff > 0");
+  for (int s : table1_stable) Require(s == 0 || s == 1, "RcPlantTargets::table1_stable", s, "flags 0 or 1");
+  Require(table1_krc > 0.0, "RcPlantTargets::table1_krc", table1_krc, "krc > 0 (required, no default)");
+  Require(table1_scan_hz > 0.0, "RcPlantTargets::table1_scan_hz", table1_scan_hz,
+          "scan rate > 0 (required, no default)");
+}
+
+void RcPlantCalibrationOptions::Validate() const {
+  Require(max_evaluations >= 1, "RcPlantCalibrationOptions::max_evaluations", max_evaluations, ">= 1");
+  Require(xtol_rel >= 0.0, "RcPlantCalibrationOptions::xtol_rel", xtol_rel, ">= 0");
+  Require(freq_range > 1.0, "RcPlantCalibrationOptions::freq_range", freq_range, "> 1");
+  Require(grid_points >= 100, "RcPlantCalibrationOptions::grid_points", grid_points, ">= 100");
+  Require(pid_periods >= 3, "RcPlantCalibrationOptions::pid_periods", pid_periods, ">= 3");
+  for (double w : {weight_crossover, weight_peak, weight_pid_1hz, weight_pid_25hz, weight_table1}) {
+    Require(w >= 0.0, "RcPlantCalibrationOptions::weight_crossover", w, "weights >= 0");
+  }
+  Require(table1_margin >= 0.0, "RcPlantCalibrationOptions::table1_margin", table1_margin, ">= 0");
+}
+
+RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::PidOptions& pid,
+                                      const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                      bool exact) {
+  targets.Validate();
+  options.Validate();
+  const sim::StateSpace gp = RcPlantDiscrete(plant);
+  const sim::StateSpace T = design::PidLoopStateSpace(gp, pid);
+  RcPlantFacts facts;
+  facts.pid_loop_stable = true;
+  for (const auto& p : sim::Poles(T)) facts.pid_loop_stable = facts.pid_loop_stable && std::abs(p) < 1.0;
+  if (!facts.pid_loop_stable) return facts;
+  const double ts = plant.sample_time_s;
+  const double nyquist_hz = 0.5 / ts;
+  const Eigen::VectorXd omega = design::NyquistGrid(ts, options.grid_points);
+  const auto cross = design::CrossoverVsM2(T, targets.crossover_m2_max, omega);
+  for (const auto& c : cross) facts.crossover_hz.push_back(c.freq_hz.value_or(nyquist_hz));
+  facts.crossover_peak_m2 = 0;
+  for (size_t m = 1; m < facts.crossover_hz.size(); ++m) {
+    if (facts.crossover_hz[m] > facts.crossover_hz[facts.crossover_peak_m2] * (1.0 + 1e-9)) {
+      facts.crossover_peak_m2 = static_cast<int>(m);
+    }
+  }
+  // PID errors on the linear loop (eq. (16), last two periods).
+  for (double f : {1.0, 25.0}) {
+    const int n = design::SamplesPerPeriod(f, ts);
+    const Eigen::VectorXd r = design::PrefilteredTriangle(1.0, f, ts, options.pid_periods, options.prefilter_cutoff_hz);
+    const design::LoopTrajectory tr = design::SimulatePidLoop(gp, pid, r);
+    const double e = design::LastPeriodsErrors(tr.y, r, n, 2).e_max_pct;
+    (f == 1.0 ? facts.pid_emax_1hz_pct : facts.pid_emax_25hz_pct) = e;
+  }
+  // Table 1 cells.
+  const int n_table = design::SamplesPerPeriod(targets.table1_scan_hz, ts);
+  size_t cell = 0;
+  for (int m2 : targets.table1_m2) {
+    for (double fc : targets.table1_cutoff_hz) {
+      design::RcOptions rc;
+      rc.krc = targets.table1_krc;
+      rc.m1 = 0;
+      rc.m2 = m2;
+      rc.q_cutoff_hz = fc;
+      const design::RcParameters par = design::MakeRcParameters(rc, n_table, ts);
+      const double margin = design::SmallGainMarginOver(T, par, omega).min_margin;
+      facts.table1_margin.push_back(margin);
+      const bool paper_stable = targets.table1_stable[cell] == 1;
+      facts.table1_small_gain_matches += ((margin > 0.0) == paper_stable) ? 1 : 0;
+      if (exact) {
+        const design::RcStability st = design::ExactStability(T, par);
+        facts.table1_exact_stable.push_back(st.stable ? 1 : 0);
+        facts.table1_spectral_radius.push_back(st.spectral_radius);
+        facts.table1_exact_matches += (st.stable == paper_stable) ? 1 : 0;
+      }
+      ++cell;
+    }
+  }
+  return facts;
+}
+
+bool IsFittedRcFact(const RcPlantCalibrationOptions& options, const std::string& target_key) {
+  const std::pair<const char*, double> weights[] = {
+      {"crossover_m2_0_hz", options.weight_crossover}, {"crossover_m2_7_hz", options.weight_crossover},
+      {"crossover_peak_m2", options.weight_peak},      {"pid_emax_1hz_pct", options.weight_pid_1hz},
+      {"pid_emax_25hz_pct", options.weight_pid_25hz},  {"table1_stable", options.weight_table1}};
+  for (const auto& [key, weight] : weights) {
+    if (target_key == key) return weight > 0.0;
+  }
+  throw InputError("not a fact of the calibration", "IsFittedRcFact", target_key);
+}
+
+double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets,
+                          const RcPlantCalibrationOptions& options) {
+  if (!facts.pid_loop_stable) return 1e6;
+  const auto& c = facts.crossover_hz;
+  const double f_nyq = *std::max_element(c.begin(), c.end());  // >= every crossover
+  const auto sq = [](double x) { return x * x; };
+  double j = 0.0;
+  j += options.weight_crossover * sq(std::log(c[0] / targets.crossover_m2_0_hz));
+  j += options.weight_crossover * sq(std::log(c[7] / targets.crossover_m2_7_hz));
+  double peak = 0.0;
+  const int pk = targets.crossover_peak_m2;
+  for (int m = 0; m < pk; ++m) peak += std::max(0.0, c[m] - c[m + 1]);
+  for (size_t m = pk + 1; m < c.size(); ++m) peak += std::max(0.0, c[m] - c[pk]);
+  j += options.weight_peak * sq(peak / std::max(f_nyq, 1.0));
+  j += options.weight_pid_1hz * sq(std::log(facts.pid_emax_1hz_pct / targets.pid_emax_1hz_pct));
+  j += options.weight_pid_25hz * sq(std::log(facts.pid_emax_25hz_pct / targets.pid_emax_25hz_pct));
+  for (size_t i = 0; i < facts.table1_margin.size(); ++i) {
+    const double m = facts.table1_margin[i];
+    const double h = targets.table1_stable[i] == 1 ? std::max(0.0, options.table1_margin - m)
+                                                    : std::max(0.0, m + options.table1_margin);
+    j += options.weight_table1 * sq(h);
+  }
+  return j;
+}
+
+std::vector<std::string> RcPlantParameterNames(const RcPlantOptions& plant) {
+  std::vector<std::string> names{"dc_gain", "delay_s"};
+  auto add = [&](const char* field, size_t count) {
+    for (size_t i = 0; i < count; ++i) names.push_back(fmt::format("{}.{}", field, i));
+  };
+  add("pole_freq_hz", plant.pole_freq_hz.size());
+  add("pole_zeta", plant.pole_zeta.size());
+  add("zero_freq_hz", plant.zero_freq_hz.size());
+  add("zero_zeta", plant.zero_zeta.size());
+  return names;
+}
+
+std::vector<double> RcPlantParameterValues(const RcPlantOptions& plant) {
+  std::vector<double> v{plant.dc_gain, plant.delay_s};
+  for (const auto* list : {&plant.pole_freq_hz, &plant.pole_zeta, &plant.zero_freq_hz, &plant.zero_zeta}) {
+    v.insert(v.end(), list->begin(), list->end());
+  }
+  return v;
+}
+
+int FittedFactCount(const RcPlantCalibrationOptions& options, const RcPlantTargets& targets) {
+  int count = 0;
+  count += options.weight_crossover > 0.0 ? 2 : 0;
+  count += options.weight_peak > 0.0 ? 1 : 0;
+  count += options.weight_pid_1hz > 0.0 ? 1 : 0;
+  count += options.weight_pid_25hz > 0.0 ? 1 : 0;
+  count += options.weight_table1 > 0.0 ? static_cast<int>(targets.table1_stable.size()) : 0;
+  return count;
+}
+
+namespace {
+
+// Parameter vector: [log dc_gain, log delay, log pole f..., pole zeta..., log zero f..., zero zeta...]
+// (the order of RcPlantParameterNames).
+std::vector<double> Pack(const RcPlantOptions& p) {
+  std::vector<double> x = RcPlantParameterValues(p);
+  const size_t np = p.pole_freq_hz.size(), nz = p.zero_freq_hz.size();
+  x[0] = std::log(x[0]);
+  x[1] = std::log(std::max(x[1], 1e-9));
+  for (size_t i = 2; i < 2 + np; ++i) x[i] = std::log(x[i]);                       // pole frequencies
+  for (size_t i = 2 + 2 * np; i < 2 + 2 * np + nz; ++i) x[i] = std::log(x[i]);     // zero frequencies
+  return x;
+}
+
+// Writes coordinate x of Pack's parameter i into p (exp of the log-scaled ones); a zero delay
+// stays zero (no all-pass to move).
+void SetPacked(RcPlantOptions& p, size_t i, double x) {
+  const size_t np = p.pole_freq_hz.size(), nz = p.zero_freq_hz.size();
+  if (i == 0) {
+    p.dc_gain = std::exp(x);
+  } else if (i == 1) {
+    if (p.delay_s > 0.0) p.delay_s = std::exp(x);
+  } else if (i < 2 + np) {
+    p.pole_freq_hz[i - 2] = std::exp(x);
+  } else if (i < 2 + 2 * np) {
+    p.pole_zeta[i - 2 - np] = x;
+  } else if (i < 2 + 2 * np + nz) {
+    p.zero_freq_hz[i - 2 - 2 * np] = std::exp(x);
+  } else {
+    p.zero_zeta[i - 2 - 2 * np - nz] = x;
+  }
+}
+
+// Indices (into Pack's vector) of the free parameters: every one when `free` is empty. Throws
+// InputError naming RcPlantCalibrationOptions::free for an unknown or repeated name.
+std::vector<size_t> FreeIndices(const RcPlantOptions& start, const std::vector<std::string>& free) {
+  const std::vector<std::string> names = RcPlantParameterNames(start);
+  std::vector<size_t> idx;
+  if (free.empty()) {
+    for (size_t i = 0; i < names.size(); ++i) idx.push_back(i);
+    return idx;
+  }
+  for (const auto& f : free) {
+    const auto it = std::find(names.begin(), names.end(), f);
+    Require(it != names.end(), "RcPlantCalibrationOptions::free", f,
+            fmt::format("a parameter of the plant ({})", fmt::join(names, ", ")));
+    const size_t i = static_cast<size_t>(it - names.begin());
+    Require(std::find(idx.begin(), idx.end(), i) == idx.end(), "RcPlantCalibrationOptions::free", f, "named once");
+    idx.push_back(i);
+  }
+  return idx;
+}
+
+struct CalibrationData {
+  const RcPlantOptions* start = nullptr;
+  std::vector<size_t> free;     // indices (into Pack's vector) of the optimizer's variables
+  const design::PidOptions* pid = nullptr;
+  const RcPlantTargets* targets = nullptr;
+  const RcPlantCalibrationOptions* options = nullptr;
+  int evaluations = 0;
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> best_x;
+  // The plant with the optimizer's variables x in place of the free parameters; the fixed ones
+  // are start's own values, untouched (no log/exp round trip).
+  RcPlantOptions Plant(const std::vector<double>& x) const {
+    RcPlantOptions p = *start;
+    for (size_t k = 0; k < free.size(); ++k) SetPacked(p, free[k], x[k]);
+    return p;
+  }
+};
+
+double CalibrationObjective(const std::vector<double>& x, std::vector<double>& grad, void* data) {
+  (void)grad;
+  auto* d = static_cast<CalibrationData*>(data);
+  ++d->evaluations;
+  double j = 1e6;
+  try {
+    const RcPlantOptions p = d->Plant(x);
+    j = RcPlantObjective(EvaluateRcPlantFacts(p, *d->pid, *d->targets, *d->options, false), *d->targets,
+                           *d->options);
+  } catch (const InputError&) {
+    j = 1e6;  // a parameter set outside the model's domain (e.g. a resonance above Nyquist)
+  }
+  if (!std::isfinite(j)) j = 1e6;
+  if (j < d->best) {
+    d->best = j;
+    d->best_x = x;
+  }
+  return j;
+}
+
+}  // namespace
+
+RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::PidOptions& pid,
+                                        const RcPlantTargets& targets, const RcPlantCalibrationOptions& options) {
+  start.Validate();
+  pid.Validate();
+  targets.Validate();
+  options.Validate();
+  const std::vector<size_t> free = FreeIndices(start, options.free);
+  const int facts = FittedFactCount(options, targets);
+  Require(static_cast<int>(free.size()) <= facts, "RcPlantCalibrationOptions::free",
+          fmt::format("{} free parameters", free.size()),
+          fmt::format("no more free parameters than fitted facts ({})", facts));
+  const std::vector<double> x0 = Pack(start);
+  std::vector<double> lo(x0.size()), hi(x0.size());
+  const double lr = std::log(options.freq_range);
+  size_t i = 0;
+  for (; i < 2; ++i) lo[i] = x0[i] - lr, hi[i] = x0[i] + lr;
+  const double log_nyq = std::log(0.98 * 0.5 / start.sample_time_s);
+  auto freq_bounds = [&](size_t k) {
+    lo[k] = x0[k] - lr;
+    hi[k] = std::min(x0[k] + lr, std::max(log_nyq, x0[k]));
+  };
+  for (size_t k = 0; k < start.pole_freq_hz.size(); ++k, ++i) freq_bounds(i);
+  for (size_t k = 0; k < start.pole_zeta.size(); ++k, ++i) lo[i] = 0.01, hi[i] = 0.9;
+  for (size_t k = 0; k < start.zero_freq_hz.size(); ++k, ++i) freq_bounds(i);
+  for (size_t k = 0; k < start.zero_zeta.size(); ++k, ++i) lo[i] = -0.9, hi[i] = 0.9;
+  std::vector<double> x_full = x0;
+  for (size_t k = 0; k < x_full.size(); ++k) x_full[k] = std::clamp(x_full[k], lo[k], hi[k]);
+  std::vector<double> x, lo_free, hi_free;
+  for (size_t k : free) {
+    x.push_back(x_full[k]);
+    lo_free.push_back(lo[k]);
+    hi_free.push_back(hi[k]);
+  }
+
+  CalibrationData data;
+  data.start = &start;
+  data.free = free;
+  data.pid = &pid;
+  data.targets = &targets;
+  data.options = &options;
+  RcPlantCalibration out;
+  {
+    std::vector<double> g;
+    out.objective_start = CalibrationObjective(x, g, &data);
+  }
+  nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
+  opt.set_lower_bounds(lo_free);
+  opt.set_upper_bounds(hi_free);
+  opt.set_min_objective(CalibrationObjective, &data);
+  opt.set_maxeval(options.max_evaluations);
+  opt.set_xtol_rel(options.xtol_rel);
+  nlopt::result code = nlopt::FAILURE;
+  double fval = 0.0;
+  try {
+    code = opt.optimize(x, fval);
+  } catch (const nlopt::roundoff_limited&) {
+    code = nlopt::ROUNDOFF_LIMITED;
+  } catch (const nlopt::forced_stop&) {
+    code = nlopt::FORCED_STOP;
+  } catch (const std::exception&) {
+    code = nlopt::FAILURE;
+  }
+  out.nlopt_status = static_cast<int>(code);
+  out.nlopt_status_name = nlopt_result_to_string(static_cast<nlopt_result>(code));  // NLopt's own names
+  out.evaluations = data.evaluations;
+  out.plant = data.Plant(data.best_x.empty() ? x : data.best_x);
+  out.objective = data.best;
+  out.facts = EvaluateRcPlantFacts(out.plant, pid, targets, options, true);
+  return out;
+}
+
+}  // namespace spm::plants

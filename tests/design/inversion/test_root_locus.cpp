@@ -1,0 +1,149 @@
+// Root locus of the optimal-inverse filter over rho (Zou & Devasia Lemma 4, Fig. 4).
+#include "spm/design/inversion/root_locus.h"
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "compare_matrices.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/errors.h"
+#include "test_plants.h"
+
+namespace spm::design {
+namespace {
+
+using sim::Complex;
+using sim::ComplexVector;
+
+
+class RootLocusX : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    g_ = new sim::StateSpace(sim::ZpkToStateSpace(test::StmModelX()));
+    w_ = new InverseWeights(ZouDevasiaWeights(WeightOptions{}));
+    locus_ = new RootLocus(ComputeRootLocus(*g_, *w_));
+  }
+  static void TearDownTestSuite() {
+    delete locus_;
+    delete w_;
+    delete g_;
+  }
+  static sim::StateSpace* g_;
+  static InverseWeights* w_;
+  static RootLocus* locus_;
+};
+sim::StateSpace* RootLocusX::g_ = nullptr;
+InverseWeights* RootLocusX::w_ = nullptr;
+RootLocus* RootLocusX::locus_ = nullptr;
+
+TEST(MatchNearest, RecoversAPermutationAndPrefersTheMinimalTotalDisplacement) {
+  const ComplexVector a = {{0, 0}, {1, 0}, {2, 0}, {3, 1}};
+  const ComplexVector b = {{3.1, 1}, {0.1, 0}, {2.05, 0}, {1.02, 0}};
+  const std::vector<int> m = MatchNearest(a, b);
+  EXPECT_EQ(m, (std::vector<int>{1, 3, 2, 0}));
+  // Greedy nearest-first would pair a0 -> b0 (0.4) and leave a1 -> b1 (1.0); the optimum is 0.5+0.6.
+  const std::vector<int> m2 = MatchNearest({{0, 0}, {1, 0}}, {{0.4, 0}, {-0.5, 0}});
+  EXPECT_EQ(m2, (std::vector<int>{1, 0}));
+  EXPECT_THROW(MatchNearest({{0, 0}, {1, 0}}, {{0, 0}}), InputError);
+}
+
+TEST_F(RootLocusX, HasSixteenContinuousBranchesOverTheWholeRhoRange) {
+  const RootLocus& rl = *locus_;
+  std::cout << "[ diag ] rho values " << rl.rho.size() << " refined " << rl.num_refined << "\n";
+  ASSERT_EQ(rl.poles.cols(), 16);
+  EXPECT_DOUBLE_EQ(rl.rho.front(), 1e-8);
+  EXPECT_DOUBLE_EQ(rl.rho.back(), 1e4);
+  double worst = 0.0;
+  for (Eigen::Index k = 1; k < rl.poles.rows(); ++k) {
+    EXPECT_GT(rl.rho[k], rl.rho[k - 1]);
+    for (Eigen::Index b = 0; b < 16; ++b) {
+      const Complex p0 = rl.poles(k - 1, b), p1 = rl.poles(k, b);
+      worst = std::max(worst, std::abs(p1 - p0) / std::max(1.0, std::abs(p0)));
+    }
+  }
+  std::cout << "[ diag ] largest relative step " << worst << "\n";
+  // The refinement bisects to depth 8 until every step is below max_step_rel = 0.05.
+  EXPECT_LE(worst, RootLocusOptions{}.max_step_rel);
+}
+
+TEST_F(RootLocusX, NoBranchCrossesTheImaginaryAxisAndEveryRowIsFourFoldSymmetric) {
+  const RootLocus& rl = *locus_;
+  double min_re = 1e300, sym = 0.0, sym_rho = 0.0;
+  for (Eigen::Index k = 0; k < rl.poles.rows(); ++k) {
+    ComplexVector row;
+    for (Eigen::Index b = 0; b < rl.poles.cols(); ++b) {
+      row.push_back(rl.poles(k, b));
+      min_re = std::min(min_re, std::abs(rl.poles(k, b).real()));
+    }
+    const double r = FourFoldSymmetryResidual(row);
+    if (r > sym) {
+      sym = r;
+      sym_rho = rl.rho[k];
+    }
+  }
+  std::cout << "[ diag ] min |Re| on the locus " << min_re << ", symmetry residual " << sym << " at rho "
+            << sym_rho << "\n";
+  EXPECT_GT(min_re, 1e-4);
+  // Near the ends the branches pair up into near-double roots (+-80 twice as rho -> 0, +-4 twice
+  // as rho -> inf), which QZ resolves only to ~sqrt(eps) relative: tolerance 1e-6.
+  EXPECT_LT(sym, 1e-6);
+}
+
+void PrintLimit(const char* name, const Lemma4Limit& l) {
+  for (size_t i = 0; i < l.expected.size(); ++i) {
+    std::cout << "[ diag ] " << name << " rho " << l.rho << " expected " << l.expected[i] << " got " << l.matched[i]
+              << " d " << l.distance[i] << "\n";
+  }
+  for (const auto& u : l.unmatched) std::cout << "[ diag ] " << name << " unmatched " << u << "\n";
+}
+
+TEST_F(RootLocusX, StartsAtTheZerosOfGAndGMirrorAndQAndThePolesOfR) {
+  // Lemma 4, rho -> 0: 12 finite limits (4 zeros of G, 4 of G(-s), +-80 of Q, +-80 of R);
+  // the remaining 4 branches go to infinity (like rho^(-1/4)).
+  const Lemma4Limit& s = locus_->start;
+  const Lemma4Limit& lim = locus_->start_limit;
+  PrintLimit("start", s);
+  PrintLimit("start_limit", lim);
+  ASSERT_EQ(s.expected.size(), 12u);
+  EXPECT_EQ(s.unmatched.size(), 4u);
+  ASSERT_EQ(lim.expected.size(), 12u);
+  ASSERT_EQ(lim.unmatched.size(), 4u);
+  // At the first grid point rho = 1e-8 the simple limits (zeros of G and G(-s) nearest the axis)
+  // are within 1e-3, but the double limits +-80 approach only like sqrt(rho): 0.47 relative.
+  EXPECT_LT(s.max_distance, 0.5);
+  // At rho = 1e-16: the double limits are at sqrt(1e-8) of their 1e-8 distance (80 +- 0.007i).
+  EXPECT_LT(lim.max_distance, 1e-3);
+  for (const auto& u : lim.unmatched) EXPECT_GT(std::abs(u), 1e3);
+  EXPECT_LT(lim.max_distance, s.max_distance);
+}
+
+TEST_F(RootLocusX, EndsAtThePolesOfGAndGMirrorAndQAndTheZerosOfR) {
+  // Lemma 4, rho -> inf: 16 finite limits (6 + 6 poles of G and G(-s), +-4 of Q, +-4 of R).
+  const Lemma4Limit& e = locus_->end;
+  const Lemma4Limit& lim = locus_->end_limit;
+  PrintLimit("end", e);
+  PrintLimit("end_limit", lim);
+  ASSERT_EQ(e.expected.size(), 16u);
+  EXPECT_EQ(e.unmatched.size(), 0u);
+  EXPECT_LT(e.max_distance, 0.05);  // rho = 1e4: the double limit +-4 is at 4 +- 0.12
+  EXPECT_LT(lim.max_distance, 1e-4);  // rho = 1e12: 4 +- 1e-5
+}
+
+TEST_F(RootLocusX, PassesThroughTheMinimalFilterPolesAtRhoOneOver400) {
+  const OptimalInverse inv = DesignOptimalInverse(*g_, *w_, 1.0 / 400.0);
+  EXPECT_TRUE(test::CompareComplexSets(OptimalInversePolesAt(*g_, *w_, 1.0 / 400.0), inv.poles, 1e-9));
+}
+
+TEST_F(RootLocusX, BadRhoRangeIsRejected) {
+  RootLocusOptions o;
+  o.rho_min = 0.0;
+  EXPECT_THROW(ComputeRootLocus(*g_, *w_, o), InputError);
+  o.rho_min = 1.0;
+  o.rho_max = 0.5;
+  EXPECT_THROW(ComputeRootLocus(*g_, *w_, o), InputError);
+  EXPECT_THROW(OptimalInversePolesAt(*g_, *w_, -1.0), InputError);
+}
+
+}  // namespace
+}  // namespace spm::design

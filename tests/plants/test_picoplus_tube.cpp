@@ -1,0 +1,246 @@
+// Tests of the AFM piezotube surrogate and its calibration (spm/plants/picoplus_tube.h): Pade
+// poles against their closed forms, DC gain and poles of G(s) against the parameters, the
+// all-pass property, the objective against hand-computed residuals, the NLopt loop, and the
+// truth-plant loop (CVODE) against the exact ZOH loop when the actuator is linear.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <functional>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "compare_matrices.h"
+#include "rc_study_plant.h"
+#include "spm/plants/picoplus_tube.h"
+#include "spm/plants/truth_loop.h"
+#include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/rc_loop.h"
+#include "spm/sim/conversions.h"
+#include "spm/sim/frequency_response.h"
+#include "spm/sim/pade.h"
+
+namespace spm::plants {
+using namespace spm::design;  // the plants are built from libdesign's controllers
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+// Closed forms and eigenvalues of small, well-conditioned matrices: a few hundred ulps.
+constexpr double kTol = 1e-10;
+
+RcPlantOptions StudyPlant() { return spm::test::AfmRcStudyPlant(); }
+
+// The published facts of Aridogan, Shan & Leang (ASME JDSMC 2009), as [calibration.targets] of
+// studies/afm_rc/rc.toml sets them.
+RcPlantTargets PaperRcTargets() {
+  RcPlantTargets t;
+  t.crossover_m2_0_hz = 486.0;   // Sec. 4.4: "approximately 486 Hz" (m2 = 0)
+  t.crossover_m2_7_hz = 2000.0;  // Sec. 4.4: "increased to approximately 2000 Hz" (m2 = 7), Fig. 8 inset
+  t.crossover_peak_m2 = 9;       // Fig. 8 caption: "A maximum is reached when m2 = 9"
+  t.pid_emax_1hz_pct = 1.48;     // Sec. 4.3 / Fig. 7(c): 1.48 % at 1 Hz
+  t.pid_emax_25hz_pct = 10.7;    // Sec. 4.3 / Fig. 7(c): 10.70 % at 25 Hz
+  t.table1_m2 = {0, 2, 4, 6, 8};                               // Table 1 rows
+  t.table1_cutoff_hz = {250.0, 500.0, 1000.0, 2000.0, 4000.0};  // Table 1 columns (Hz)
+  t.table1_stable = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1};  // Table 1
+  t.table1_krc = 0.4;       // Sec. 4.4: "Simulations were done with krc = 0.4"
+  t.table1_scan_hz = 25.0;  // not printed: the study's assumption (the 25 Hz scan, N = 400)
+  return t;
+}
+
+TEST(RcPlant, HasTheOrderDcGainAndPolesOfItsParameters) {
+  const RcPlantOptions p = StudyPlant();
+  EXPECT_EQ(p.Order(), 12);
+  const sim::StateSpace g = RcPlantContinuous(p);
+  EXPECT_EQ(g.NumStates(), 12);
+  // DC gain by -C A^-1 B + D (a different path than the ZPK gain normalization).
+  EXPECT_NEAR(sim::DcGain(g)(0, 0), p.dc_gain, kTol);
+  // ZOH keeps the DC gain.
+  EXPECT_NEAR(sim::DcGain(RcPlantDiscrete(p))(0, 0), p.dc_gain, 1e-9);
+  // Poles: -zeta w +- j w sqrt(1 - zeta^2) for each pair, plus the 6 Pade poles.
+  sim::ComplexVector expected = sim::PadePoles(p.delay_s, 6);
+  for (size_t i = 0; i < p.pole_freq_hz.size(); ++i) {
+    const double w = 2 * kPi * p.pole_freq_hz[i], z = p.pole_zeta[i];
+    expected.emplace_back(-z * w, w * std::sqrt(1 - z * z));
+    expected.emplace_back(-z * w, -w * std::sqrt(1 - z * z));
+  }
+  EXPECT_TRUE(test::CompareComplexSets(sim::Poles(g), expected, 1e-8));
+}
+
+TEST(RcPlant, PadeFactorIsAnAllPassWithTheDelayPhase) {
+  RcPlantOptions p;
+  p.pole_freq_hz.clear();
+  p.pole_zeta.clear();
+  p.zero_freq_hz.clear();
+  p.zero_zeta.clear();
+  p.delay_s = 5e-4;
+  p.dc_gain = 0.7;
+  const sim::StateSpace g = RcPlantContinuous(p);
+  Eigen::VectorXd w(3);
+  w << 100.0, 1000.0, 2000.0;  // rad/s: omega tau = 0.05, 0.5, 1
+  const Eigen::VectorXcd h = sim::FrequencyResponseSiso(g, w);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(std::abs(h(i)), 0.7, 1e-9);
+    // The [6/6] Pade phase error at omega tau <= 1 is below (omega tau)^13 / (12! 13!) ~ 1e-18.
+    EXPECT_NEAR(std::arg(h(i)), -w(i) * p.delay_s, 1e-9);
+  }
+}
+
+TEST(RcPlant, InvalidParametersAreRejected) {
+  RcPlantOptions p = StudyPlant();
+  p.pole_zeta[0] = 1.0;
+  EXPECT_THROW(p.Validate(), InputError);
+  p = StudyPlant();
+  p.zero_zeta.push_back(0.1);
+  EXPECT_THROW(p.Validate(), InputError);
+  p = StudyPlant();
+  p.dc_gain = -1.0;
+  EXPECT_THROW(RcPlantZpk(p), InputError);
+}
+
+TEST(RcPlantTargets, HaveNoDefaultsSoAnUnsetPaperValueIsRejected) {
+  EXPECT_THROW(RcPlantTargets{}.Validate(), InputError);
+  EXPECT_NO_THROW(PaperRcTargets().Validate());
+  // Each paper value left at its default (NaN, -1 or empty) on its own is rejected, naming its field.
+  const RcPlantTargets unset;
+  const std::vector<std::pair<std::string, std::function<void(RcPlantTargets&)>>> fields = {
+      {"crossover_m2_0_hz", [&](RcPlantTargets& t) { t.crossover_m2_0_hz = unset.crossover_m2_0_hz; }},
+      {"crossover_m2_7_hz", [&](RcPlantTargets& t) { t.crossover_m2_7_hz = unset.crossover_m2_7_hz; }},
+      {"crossover_peak_m2", [&](RcPlantTargets& t) { t.crossover_peak_m2 = unset.crossover_peak_m2; }},
+      {"pid_emax_1hz_pct", [&](RcPlantTargets& t) { t.pid_emax_1hz_pct = unset.pid_emax_1hz_pct; }},
+      {"pid_emax_25hz_pct", [&](RcPlantTargets& t) { t.pid_emax_25hz_pct = unset.pid_emax_25hz_pct; }},
+      {"table1_m2", [&](RcPlantTargets& t) { t.table1_m2 = unset.table1_m2; }},
+      {"table1_cutoff_hz", [&](RcPlantTargets& t) { t.table1_cutoff_hz = unset.table1_cutoff_hz; }},
+      {"table1_stable", [&](RcPlantTargets& t) { t.table1_stable = unset.table1_stable; }},
+      {"table1_krc", [&](RcPlantTargets& t) { t.table1_krc = unset.table1_krc; }},
+      {"table1_scan_hz", [&](RcPlantTargets& t) { t.table1_scan_hz = unset.table1_scan_hz; }},
+  };
+  for (const auto& [field, reset] : fields) {
+    RcPlantTargets t = PaperRcTargets();
+    reset(t);
+    try {
+      t.Validate();
+      ADD_FAILURE() << field << " left unset was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.Where(), "RcPlantTargets::" + field);
+    }
+  }
+}
+
+TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) {
+  const RcPlantTargets t = PaperRcTargets();
+  RcPlantCalibrationOptions o;
+  RcPlantFacts f;
+  f.pid_loop_stable = true;
+  // Increasing up to m2 = 9, below the m2 = 9 value after it; 486 Hz at 0 and 2000 Hz at 7.
+  f.crossover_hz = {486.0, 600.0, 800.0, 1000.0, 1200.0, 1500.0, 1800.0, 2000.0, 2200.0, 2500.0, 1000.0, 900.0, 800.0};
+  f.pid_emax_1hz_pct = t.pid_emax_1hz_pct;
+  f.pid_emax_25hz_pct = t.pid_emax_25hz_pct;
+  for (int s : t.table1_stable) f.table1_margin.push_back(s ? 0.5 : -0.5);
+  EXPECT_EQ(RcPlantObjective(f, t, o), 0.0);
+  // Perturb: 25 Hz error 2x (log residual ln 2), one stable cell at margin 0 (hinge 0.02), m2 = 10
+  // above m2 = 9 by 100 Hz (peak residual 100 / max crossover).
+  f.pid_emax_25hz_pct *= 2.0;
+  f.table1_margin[0] = 0.0;
+  const double c9 = f.crossover_hz[9];
+  f.crossover_hz[10] = c9 + 100.0;
+  const double fmax = c9 + 100.0;
+  const double expected = o.weight_pid_25hz * std::log(2.0) * std::log(2.0) + o.weight_table1 * 0.02 * 0.02 +
+                          o.weight_peak * (100.0 / fmax) * (100.0 / fmax);
+  EXPECT_NEAR(RcPlantObjective(f, t, o), expected, 1e-14);
+  f.pid_loop_stable = false;
+  EXPECT_EQ(RcPlantObjective(f, t, o), 1e6);
+}
+
+// The facts the study's surrogate is fitted on (Fig. 8, Sec. 4.4): the crossovers within 10 % of
+// the printed 486 Hz and 2000 Hz (the fit's tolerance: five free parameters, the other five
+// assumed), the peak at m2 = 9, and Assumption 2. Table 1 is held out (a prediction, reported).
+TEST(RcPlantFacts, TheStudyPlantMeetsTheFactsItIsFittedOn) {
+  const RcPlantFacts f =
+      EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, PaperRcTargets(), RcPlantCalibrationOptions{});
+  ASSERT_TRUE(f.pid_loop_stable);
+  EXPECT_NEAR(f.crossover_hz[0], 486.0, 0.10 * 486.0);
+  EXPECT_NEAR(f.crossover_hz[7], 2000.0, 0.10 * 2000.0);
+  EXPECT_EQ(f.crossover_peak_m2, 9);
+}
+
+TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
+  RcPlantOptions start = StudyPlant();
+  start.pole_freq_hz[0] = 650.0;  // moved off the calibrated value
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 6;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, PaperRcTargets(), o);
+  EXPECT_GT(c.nlopt_status, 0) << c.nlopt_status_name;
+  EXPECT_LE(c.objective, c.objective_start);
+  EXPECT_LE(c.evaluations, o.max_evaluations + 1);
+  // The objective reported is the objective of the returned plant (recomputed independently).
+  const RcPlantFacts f = EvaluateRcPlantFacts(c.plant, PidOptions{}, PaperRcTargets(), o, false);
+  EXPECT_NEAR(RcPlantObjective(f, PaperRcTargets(), o), c.objective, 1e-12 * std::max(1.0, c.objective));
+}
+
+TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {
+  RcPlantOptions start = StudyPlant();
+  start.dc_gain *= 1.2;  // off the calibrated value
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 8;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  o.free = {"dc_gain", "pole_zeta.0"};
+  const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, PaperRcTargets(), o);
+  EXPECT_LE(c.objective, c.objective_start);
+  EXPECT_EQ(c.plant.delay_s, start.delay_s);
+  EXPECT_EQ(c.plant.pole_freq_hz, start.pole_freq_hz);
+  EXPECT_EQ(c.plant.pole_zeta[1], start.pole_zeta[1]);
+  EXPECT_EQ(c.plant.pole_zeta[2], start.pole_zeta[2]);
+  EXPECT_EQ(c.plant.zero_freq_hz, start.zero_freq_hz);
+  EXPECT_EQ(c.plant.zero_zeta, start.zero_zeta);
+}
+
+TEST(CalibrateRcPlant, RejectsAnUnknownFreeParameterAndMoreFreeParametersThanFittedFacts) {
+  RcPlantCalibrationOptions o;
+  o.max_evaluations = 1;
+  o.free = {"pole_freq_hz.7"};  // the study plant has three pole pairs
+  EXPECT_THROW(CalibrateRcPlant(StudyPlant(), PidOptions{}, PaperRcTargets(), o), InputError);
+  // Fitted on the crossovers, the peak and the PID errors only (5 facts): all 10 parameters free
+  // is underdetermined, 5 is the most.
+  o.weight_table1 = 0.0;
+  o.free = {};
+  EXPECT_EQ(FittedFactCount(o, PaperRcTargets()), 5);
+  EXPECT_THROW(CalibrateRcPlant(StudyPlant(), PidOptions{}, PaperRcTargets(), o), InputError);
+  EXPECT_EQ(RcPlantParameterNames(StudyPlant()).size(), 10u);
+  // The values line up with the names: "zero_zeta.0" is the last, "pole_freq_hz.0" the third.
+  const std::vector<double> v = RcPlantParameterValues(StudyPlant());
+  ASSERT_EQ(v.size(), 10u);
+  EXPECT_EQ(v[2], StudyPlant().pole_freq_hz[0]);
+  EXPECT_EQ(v[9], StudyPlant().zero_zeta[0]);
+}
+
+TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {
+  const RcPlantOptions p = StudyPlant();
+  const PidOptions pid;
+  RcOptions rc;
+  rc.m1 = 6;
+  const int n = 400;
+  const Eigen::VectorXd r = PrefilteredTriangle(0.26, 25.0, 1e-4, 3, 250.0);
+  sim::PrandtlIshlinskiiOptions identity;  // a single play of threshold 0 and weight 1: v = u
+  identity.thresholds_v = {0.0};
+  identity.weights = {1.0};
+  const sim::PrandtlIshlinskiiHysteresis act(identity);
+  sim::ContinuousSimulatorOptions cv;
+  cv.rel_tol = 1e-10;
+  cv.abs_tol = 1e-13;
+  const TruthLoopResult t = SimulateTruthLoop(RcPlantContinuous(p), &act, cv, pid, &rc, n, r);
+  ASSERT_EQ(t.status, sim::SimulationStatus::kSuccess);
+  const LoopTrajectory d = SimulateRcLoop(RcPlantDiscrete(p), pid, rc, n, r);
+  ASSERT_EQ(t.trajectory.y.size(), d.y.size());
+  // ZOH is exact for a held input: the only difference is CVODE's tolerance (1e-10 relative on
+  // states of size ~0.3 V, accumulated over 1200 samples of a stable loop).
+  EXPECT_LT((t.trajectory.y - d.y).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((t.trajectory.c - d.c).cwiseAbs().maxCoeff(), 1e-7);
+}
+
+}  // namespace
+}  // namespace spm::plants
