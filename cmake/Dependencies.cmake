@@ -15,3 +15,4 @@ find_package(ZLIB REQUIRED)   # the .mat structure check inflates compressed ele
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of the run manifests (libssl-dev)

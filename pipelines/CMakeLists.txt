@@ -5,7 +5,7 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/common/src/output.cpp
   PROPERTIES COMPILE_DEFINITIONS "${SPM_VERSION_DEFINITIONS}")
 target_include_directories(spm_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
 target_link_libraries(spm_pipeline PUBLIC spm_sim tomlplusplus::tomlplusplus
-  nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt Threads::Threads)
+  nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt Threads::Threads PRIVATE OpenSSL::Crypto)
 
 # One executable per folder pipelines/spm-<stage>/ (all its .cpp files).
 file(GLOB SPM_STAGE_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/spm-*)

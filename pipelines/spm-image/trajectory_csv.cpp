@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "spm/pipeline/text.h"
+#include "spm/pipeline/run_manifest.h"
 #include "spm/sim/errors.h"
 
 namespace spm::image_stage {
@@ -57,8 +58,10 @@ Eigen::VectorXd NumericCsv::Column(const std::string& name) const {
 
 NumericCsv ReadNumericCsv(const std::string& path, const std::string& time_column,
                           const std::function<void(const NumericCsv&)>& check_header) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read trajectory file", path, "missing or unreadable");
+  std::ifstream probe(path);
+  if (!probe) throw InputError("cannot read trajectory file", path, "missing or unreadable");
+  // Checked against the manifest of the run that wrote it, when a results.json is beside it.
+  std::istringstream in(pipeline::ReadRunFile(path));
   NumericCsv csv;
   csv.path = path;
   std::string line;

@@ -20,6 +20,7 @@
 #include "spm/design/repetitive/rc_sweep.h"
 #include "spm/design/repetitive/scan_reference.h"
 #include "spm/pipeline/output.h"
+#include "spm/pipeline/run_manifest.h"
 #include "spm/pipeline/progress.h"
 #include "spm/pipeline/text.h"
 #include "spm/sim/parallel.h"
@@ -210,6 +211,7 @@ void RunMerge(const pipeline::CommonOptions& options, const std::vector<std::str
   int count = -1;
   long grid_points = -1;
   for (const auto& dir : shard_dirs) {
+    pipeline::VerifyRunFolder(dir);  // the shard's sweep.csv is the one its results.json lists
     const std::string path = (std::filesystem::path(dir) / "results.json").string();
     std::ifstream f(path);
     if (!f) throw InputError("cannot read shard results", path, "missing");

@@ -12,6 +12,7 @@
 
 #include "report.h"
 #include "spm/pipeline/output.h"
+#include "spm/pipeline/run_manifest.h"
 
 namespace spm::report {
 
@@ -37,6 +38,16 @@ bool HasResults(const fs::path& dir) {
     if (e.is_directory(ec) && fs::is_regular_file(e.path() / "results.json", ec)) return true;
   }
   return false;
+}
+
+// Every run folder of a study (results/<study> and results/<study>/<run>) must hold the files its
+// results.json lists, unchanged (issue 16): a stale or missing file is bad input, named.
+void VerifyStudyRuns(const fs::path& dir) {
+  pipeline::VerifyRunFolder(dir.string());
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.is_directory(ec) && fs::is_regular_file(e.path() / "results.json", ec)) pipeline::VerifyRunFolder(e.path().string());
+  }
 }
 
 std::string CommentSafe(std::string s) {
@@ -247,6 +258,7 @@ StudyOutcome BuildStudy(const ReportSpec& spec, const RunOptions& options, const
                         const std::string& warning = "") {
   StudyOutcome out;
   const fs::path results_dir = fs::path(options.results_dir) / spec.study;
+  VerifyStudyRuns(results_dir);
   ResultsCache results(results_dir);
   for (const auto& t : spec.tables) {
     out.tables.push_back(BuildTable(t, results));

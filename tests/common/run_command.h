@@ -58,8 +58,9 @@ inline CommandResult RunCommand(const std::string& command_line, const std::file
 }
 
 /// The conventions' error contract for a failed run: exit code `exit_code` (2 bad input, 1
-/// numerical failure), exactly ONE stderr line `<stage>: error: <what>, <where>, <value>` that
-/// contains `needle`, nothing on stdout, and no file in `out` (absent or empty).
+/// numerical failure, 3 the environment), exactly ONE stderr line `<stage>: error: <what>, <where>,
+/// <value>` that contains `needle`, nothing on stdout, and no file in `out` (absent, empty, or
+/// holding only the folder's lock file, which is no part of a run).
 inline void ExpectStageError(const CommandResult& r, const std::string& stage, int exit_code,
                              const std::string& needle, const std::filesystem::path& out) {
   EXPECT_EQ(r.exit_code, exit_code) << r.err;
@@ -68,7 +69,10 @@ inline void ExpectStageError(const CommandResult& r, const std::string& stage, i
   EXPECT_TRUE(std::regex_match(r.ErrLines()[0], line)) << r.err;
   EXPECT_NE(r.err.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_TRUE(!std::filesystem::exists(out) || std::filesystem::is_empty(out)) << "files were written to " << out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(out, ec)) {
+    EXPECT_EQ(e.path().filename(), ".spm-lock") << "files were written to " << out;
+  }
 }
 
 /// Path of a stage executable in the build tree.

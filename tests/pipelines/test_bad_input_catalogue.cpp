@@ -1,6 +1,6 @@
 // The bad-input catalogue (issue "Reliability", part 1): every stage executable run on what a
 // user can get wrong. Each row says what the user did, the command, the exit code the
-// conventions prescribe (2 bad input, 1 numerical/feasibility failure) and a fragment of the
+// conventions prescribe (2 bad input, 1 numerical/feasibility failure, 3 the environment) and a fragment of the
 // one stderr line `spm-<stage>: error: <what>, <where>, <value>`. For every row the test also
 // asserts that --out holds no new or partial file. README "Troubleshooting" lists the messages.
 #include <gtest/gtest.h>
@@ -28,8 +28,9 @@ struct BadInput {
   std::string user_error;          ///< what the user did wrong
   std::string command;             ///< {bin} {src} {data} {dir} are substituted; --out is appended
   std::vector<Fixture> fixtures;   ///< files written before the run
-  int exit_code;                   ///< 2 bad input, 1 numerical or feasibility failure
+  int exit_code;                   ///< 2 bad input, 1 numerical or feasibility failure, 3 the environment
   std::string needle;              ///< must appear in the one error line
+  bool needs_mount = false;        ///< runs a mount inside `unshare -m`: skipped where that is not allowed
 };
 
 // Study configs the rows start from (each row changes one thing with --set or a fixture).
@@ -45,6 +46,20 @@ struct BadInput {
 #define AFM_HEADER "t_s,x_ref_um,x_pid_um\n"
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
 #define REAL_MAT "{data}/real/afm_z_axis_frf_long.mat"
+
+// Wrappers that run the stage command (their arguments, ending in --out DIR) on a folder that is
+// a 8 kB tmpfs (disk full) or a read-only bind mount, inside a private mount namespace.
+#define TINY_DISK_SH \
+  "for last; do :; done\nmkdir -p \"$last\"\n" \
+  "exec unshare -m --propagation private sh -c 'mount -t tmpfs -o size=8k tmpfs \"$0\" && exec \"$@\"' \"$last\" \"$@\"\n"
+#define READ_ONLY_SH \
+  "for last; do :; done\nmkdir -p \"$last\"\n" \
+  "exec unshare -m --propagation private sh -c 'mount --bind \"$0\" \"$0\" && mount -o remount,bind,ro \"$0\" && " \
+  "exec \"$@\"' \"$last\" \"$@\"\n"
+// A results.json that lists a file with another size and digest than the one beside it.
+#define STALE_MANIFEST \
+  "{\"stage\": \"spm-preview\", \"files\": [{\"name\": \"t.csv\", \"bytes\": 4, \"sha256\": " \
+  "\"0000000000000000000000000000000000000000000000000000000000000000\"}]}"
 
 // A Level-5 MAT-file header (version 0x0100, little-endian mark "IM") and one miCOMPRESSED
 // element tag that declares 4096 bytes of which 8 are present: a file cut off by a copy.
@@ -200,6 +215,9 @@ const std::vector<BadInput>& Catalogue() {
       {"ANegativeLatticeSpacing", "gave a negative lattice spacing",
        IMAGE " --set image.surface.lattice_spacing_angstrom=-1", {}, 2, "lattice_spacing_angstrom > 0"},
       {"TooFewPixels", "asked for a 0-pixel image", IMAGE " --set image.grid.pixels_x=0", {}, 2, "pixels_x >= 8"},
+      {"ATrajectoryFileOfAnotherRun", "pointed spm-image at a CSV that is not the one its run's results.json lists",
+       IMAGE " --set image.trajectories={dir}/run/t.csv", {{"run/results.json", STALE_MANIFEST}, {"run/t.csv", "a,b\n1,2\n"}},
+       2, "not part of the run"},
       // ---- spm-image afm ----
       {"AnAfmTrajectoryWithAWrongHeader", "gave spm-image afm a trajectory file without x_ref_um",
        AFM_IMAGE " --set afm_image.trajectories={dir}/t.csv", {{"t.csv", "t_s,x_um\n0,0\n1e-4,0.1\n"}}, 2,
@@ -292,6 +310,19 @@ const std::vector<BadInput>& Catalogue() {
        {}, 2, "fitted_offline.rows, clqr_simulation_1"},
       {"AnOfflineFitThatNamesNoParameter", "listed offline-fitted rows without the parameter that was tuned",
        LQR " --set 'fitted_offline.rows=[\"clqr_sim_1\"]'", {}, 2, "fitted_offline.parameter"},
+      {"AModelFromARunFolderThatLostAFile", "gave a results.json whose run folder misses a file it lists",
+       LQR " --set ident.model_file={dir}/run/results.json --set ident.model_key=model_g1",
+       {{"run/results.json", "{\"files\": [{\"name\": \"frf.csv\", \"bytes\": 4, \"sha256\": \"00\"}], \"model_g1\": {}}"}}, 2,
+       "is missing"},
+      // ---- the environment (exit 3): the output folder cannot take the run ----
+      {"AnOutputFolderLockedByAnotherRun", "started a run into a folder another run holds (no --lock-wait-s)",
+       "flock {dir}/out/.spm-lock " IDENT, {{"out/.spm-lock", ""}}, 3, "output folder locked by another run"},
+      {"ARunStoppedBySigterm", "stopped a long run with SIGTERM (kill, a scheduler's time limit)",
+       "timeout --preserve-status -s TERM 2 " RC, {}, 3, "stopped by a signal, the run, SIGTERM"},
+      {"AFullDisk", "ran into a folder on a full disk", "sh {dir}/tiny_disk.sh " IDENT, {{"tiny_disk.sh", TINY_DISK_SH}}, 3,
+       "No space left on device", true},
+      {"AReadOnlyFolder", "ran into a folder on a read-only file system", "sh {dir}/read_only.sh " IDENT,
+       {{"read_only.sh", READ_ONLY_SH}}, 3, "Read-only file system", true},
       // ---- spm-report ----
       {"ResultsOfAnUncommittedTreeToReport", "asked for reports of results made from uncommitted changes",
        "{bin}/spm-report --no-figures --results {dir}/results --studies {dir}/studies",
@@ -325,13 +356,17 @@ class BadInputCatalogue : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(BadInputCatalogue, ExitsWithOneConventionLineAndWritesNothing) {
   const BadInput& row = GetParam();
+  if (row.needs_mount && std::system("unshare -m --propagation private true >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "mounting inside unshare -m is not allowed here";
+  }
   const auto dir = FreshTempDir("bad_" + row.name);
   for (const auto& f : row.fixtures) {
     fs::create_directories((dir / f.path).parent_path());
     std::ofstream(dir / f.path, std::ios::binary) << f.text;
   }
   const fs::path out = dir / "out";
-  const std::string stage = row.command.substr(6, row.command.find(' ') - 6);  // after "{bin}/"
+  const size_t bin = row.command.find("{bin}/") + 6;  // the stage, after a wrapper such as flock
+  const std::string stage = row.command.substr(bin, row.command.find(' ', bin) - bin);
   const auto r = RunCommand(Substitute(row.command, dir) + " --out " + out.string(), dir);
   SCOPED_TRACE(row.user_error);
   ExpectStageError(r, stage, row.exit_code, row.needle, out);

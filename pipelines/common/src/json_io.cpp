@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <fstream>
+#include <filesystem>
 #include <sstream>
 
+#include "spm/pipeline/run_manifest.h"
 #include "spm/sim/errors.h"
 
 namespace spm::pipeline {
@@ -111,9 +113,22 @@ sim::StateSpace ModelFromJson(const nlohmann::json& j, const std::string& where)
 }
 
 sim::StateSpace ReadModelFile(const std::string& path, const std::string& key) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot read model file", path, "no such file or unreadable");
+  std::ifstream probe(path);
+  if (!probe) throw InputError("cannot read model file", path, "no such file or unreadable");
+  // A model in a run folder is checked against that run's manifest (issue 16): a results.json
+  // against the files it lists, a model file against its entry in the results.json beside it.
+  const std::filesystem::path p(path);
+  std::string text;
+  if (p.filename() == "results.json") {
+    VerifyRunFolder(p.parent_path().empty() ? "." : p.parent_path().string());
+    std::ostringstream all;
+    all << probe.rdbuf();
+    text = all.str();
+  } else {
+    text = ReadRunFile(path);
+  }
   nlohmann::json j;
+  std::istringstream in(text);
   try {
     j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {

@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <thread>
 
+#include "spm/pipeline/environment.h"
+#include "spm/pipeline/output.h"
+
 namespace spm::pipeline {
 
 Config CommonOptions::LoadConfig() const {
@@ -24,6 +27,10 @@ void AddCommonOptions(CLI::App& app, CommonOptions& o, bool out_required) {
   auto* out = app.add_option("--out", o.out_dir, "directory for results.json and figure CSVs (created if missing)");
   if (out_required) out->required();
   app.add_flag("--quiet", o.quiet, "no progress output on stderr");
+  app.add_option("--lock-wait-s", o.lock_wait_s,
+                 "seconds to wait when another run holds the output folder's lock (default 0: fail at once)")
+      ->check(CLI::NonNegativeNumber)
+      ->each([](const std::string& v) { SetLockWaitSeconds(std::stod(v)); });
   app.add_option("--threads", o.threads, "worker threads where work is parallel (default: all cores)")
       ->check(CLI::Validator(
           [](std::string& v) {
@@ -51,6 +58,7 @@ void PrintError(const std::string& stage, const std::string& what, const std::st
 
 int RunStage(const std::string& stage, CLI::App& app, int argc, char** argv,
              const std::function<void()>& body) {
+  InstallSignalCleanup(stage);
   try {
     try {
       app.parse(argc, argv);
@@ -72,6 +80,9 @@ int RunStage(const std::string& stage, CLI::App& app, int argc, char** argv,
   } catch (const InputError& e) {
     PrintError(stage, e.What(), e.Where(), e.Value());
     return 2;
+  } catch (const EnvironmentError& e) {
+    PrintError(stage, e.What(), e.Where(), e.Value());
+    return 3;
   } catch (const NumericalError& e) {
     PrintError(stage, e.What(), e.Where(), e.Value());
     return 1;

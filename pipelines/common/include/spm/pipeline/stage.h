@@ -17,6 +17,7 @@ struct CommonOptions {
   std::string out_dir;             ///< --out DIR
   bool quiet = false;              ///< --quiet
   int threads = 0;                 ///< --threads N (0 = all cores)
+  double lock_wait_s = 0.0;        ///< --lock-wait-s S: wait for another run's lock on --out (OutputDir)
 
   /// Loads the config file (or an empty config when none is given) with the overrides.
   Config LoadConfig() const;
@@ -24,12 +25,13 @@ struct CommonOptions {
   int Threads() const;
 };
 
-/// Adds --config, --set, --out, --quiet, --threads to `app`. `out_required` makes --out mandatory.
+/// Adds --config, --set, --out, --quiet, --threads, --lock-wait-s to `app`. `out_required` makes --out mandatory.
 void AddCommonOptions(CLI::App& app, CommonOptions& options, bool out_required = true);
 
-/// Runs `body` inside the stage frame: parses argv with `app`, maps CLI11 errors to exit 2
-/// (help/version to 0), InputError to exit 2, NumericalError to exit 1, any other exception to
-/// exit 1 ("internal error"), always with one line on stderr. Returns the exit code.
+/// Runs `body` inside the stage frame: installs the signal cleanup (InstallSignalCleanup), parses
+/// argv with `app`, maps CLI11 errors to exit 2 (help/version to 0), InputError to exit 2,
+/// EnvironmentError to exit 3, NumericalError to exit 1, any other exception to exit 1
+/// ("internal error"), always with one line on stderr. Returns the exit code.
 int RunStage(const std::string& stage, CLI::App& app, int argc, char** argv,
              const std::function<void()>& body);
 
