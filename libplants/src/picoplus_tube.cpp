@@ -129,8 +129,7 @@ RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::Pid
   const sim::StateSpace gp = RcPlantDiscrete(plant);
   const sim::StateSpace T = design::PidLoopStateSpace(gp, pid);
   RcPlantFacts facts;
-  facts.pid_loop_stable = true;
-  for (const auto& p : sim::Poles(T)) facts.pid_loop_stable = facts.pid_loop_stable && std::abs(p) < 1.0;
+  facts.pid_loop_stable = design::CheckAssumption2(T).holds;
   if (!facts.pid_loop_stable) return facts;
   const double ts = plant.sample_time_s;
   const double nyquist_hz = 0.5 / ts;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
@@ -156,8 +157,7 @@ void RcParameters::Validate() const {
   Require(m1 >= 0, "rc.m1", m1, "m1 >= 0");
   Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
   Require(samples_per_period >= 2, "samples_per_period", samples_per_period, "N >= 2");
-  Require(static_cast<long>(m1) + m2 < samples_per_period, "rc.m1",
-          fmt::format("m1 + m2 = {}, N = {}", static_cast<long>(m1) + m2, samples_per_period), "m1 + m2 < N");
+  RequireLeadsWithinPeriod(m1, m2, samples_per_period, "rc.m1");
   Require(std::isfinite(q.a) && std::isfinite(q.b) && std::abs(std::abs(q.a) + std::abs(q.b) - 1.0) <= 1e-12,
           "rc.q", fmt::format("a = {}, b = {}", q.a, q.b), "|a| + |b| = 1");
   Require(q.b > -1.0 && q.b <= 0.0, "rc.q.b", q.b, "-1 < b <= 0 (low-pass with Q(1) = 1)");
@@ -281,6 +281,50 @@ KrcBound KrcBoundEq9(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd&
   }
   b.satisfiable = b.krc_max > 0.0;
   return b;
+}
+
+KrcPassBand KrcPassBandOf(const sim::StateSpace& T, int m2, double q_cutoff_hz, const Eigen::VectorXd& omega) {
+  const PhaseCrossover c = LeadPhaseCrossover(T, m2, omega);
+  KrcPassBand band;
+  band.band_hz = std::min(q_cutoff_hz, c.freq_hz.value_or(0.5 / T.ts_s));
+  std::vector<double> w_band;
+  for (Eigen::Index i = 1; i < omega.size(); ++i) {
+    if (omega(i) / (2 * kPi) < band.band_hz) w_band.push_back(omega(i));
+  }
+  band.omega = Eigen::Map<const Eigen::VectorXd>(w_band.data(), static_cast<Eigen::Index>(w_band.size()));
+  return band;
+}
+
+KrcPassBandBounds KrcBoundsOverPassBand(const sim::StateSpace& T, int m2, double q_cutoff_hz,
+                                        const Eigen::VectorXd& omega, double gamma) {
+  const KrcPassBand band = KrcPassBandOf(T, m2, q_cutoff_hz, omega);
+  KrcPassBandBounds b;
+  b.m2 = m2;
+  b.band_hz = band.band_hz;
+  b.gamma = gamma;
+  b.eq9 = KrcBoundEq9(T, m2, band.omega, 0.0);
+  b.eq12 = KrcBoundEq9(T, m2, band.omega, gamma);
+  return b;
+}
+
+Assumption2Check CheckAssumption2(const sim::StateSpace& T) {
+  Assumption2Check check;
+  check.holds = true;
+  for (const auto& p : sim::Poles(T)) {
+    check.spectral_radius = std::max(check.spectral_radius, std::abs(p));
+    check.holds = check.holds && std::abs(p) < 1.0;
+  }
+  return check;
+}
+
+Assumption2Check RequireAssumption2(const sim::StateSpace& T, const std::string& where) {
+  const Assumption2Check check = CheckAssumption2(T);
+  if (!check.holds) {
+    throw InputError("Violated constraint: Assumption 2, the PID loop without RC is asymptotically stable "
+                     "(closed-loop spectral radius < 1)",
+                     where, fmt::format("spectral radius {}", check.spectral_radius));
+  }
+  return check;
 }
 
 KrcBound KrcBoundSmallGain(const sim::StateSpace& T_in, const RcParameters& rc, const Eigen::VectorXd& omega) {
@@ -638,195 +682,248 @@ long RcStabilityCache::TableSamples() const {
 
 namespace {
 
-// ExactStability after the input checks, from the prepared T (checked, with its poles and
-// Hessenberg form) and, optionally (nullptr: evaluated here), the tables of T and of z^D on the
-// initial unit-circle samples.
-RcStability ExactStabilityPrepared(const sim::StateSpace& T, const Eigen::VectorXcd& poles_t,
-                                   const HessenbergForm& hessenberg, const UnitCircleTable* unit_table,
-                                   const UnitCirclePowers* unit_powers, const RcParameters& rc,
-                                   const RcStabilityOptions& options) {
-  const int n_t = T.NumStates();
-  CharacteristicFunction f(hessenberg, rc);
-  const int order = f.D() + 1 + n_t;
-  Counter counter(f, poles_t, order, n_t, rc.m2, options, unit_table, unit_powers);
+// Tolerances of the spectral-radius search of ExactStability (rc_analysis.h, step 2).
+// A counting radius within kNearPoleRelTol (relative) of |lambda| for a pole lambda of T would
+// put a pole of Phi on the contour: the radius is nudged by one of kRadiusNudges (relative, the
+// smallest admissible first) off it.
+constexpr double kNearPoleRelTol = 1e-10;
+constexpr double kRadiusNudges[] = {0.0, 1e-9, -1e-9, 3e-9, -3e-9, 1e-8, -1e-8};
+// The bracket search halves (stable loop) or doubles (unstable) the radius from 1: below
+// kSmallestBracketRadius every pole is taken as at 0; beyond kLargestBracketRadius no circle
+// encloses the poles (NumericalError).
+constexpr double kSmallestBracketRadius = 1e-12;
+constexpr double kLargestBracketRadius = 1e12;
+// Relative bracket width the bisection reaches before the first Newton attempt (the final
+// width is options.radius_rel_tol when that is larger), and the bound on bisection steps.
+constexpr double kCoarseRelWidth = 1e-6;
+constexpr int kMaxBisections = 200;
+// Newton has converged when the step reaches the rounding floor of Phi (~ (D + 1) eps relative
+// in z^D, i.e. ~ eps in z: kNewtonFloorEps eps |z|) or is below kNewtonStallRelStep |z| and no
+// longer shrinks by kNewtonStallRatio.
+constexpr double kNewtonFloorEps = 8.0;
+constexpr double kNewtonStallRelStep = 1e-13;
+constexpr double kNewtonStallRatio = 0.5;
+// After the fine bisection a Newton root is accepted within kRetryAcceptRelWidth hi of the bracket.
+constexpr double kRetryAcceptRelWidth = 1e-6;
 
-  // Poles of T on a counting circle would put a pole of Phi on the contour: r is nudged off
-  // them (by up to 1e-8 relative), staying strictly inside (lo_b, hi_b) when those are > 0.
-  // Returns false when no admissible radius exists (the bracket sits on a pole of T).
-  auto near_pole = [&](double r) {
-    for (Eigen::Index i = 0; i < poles_t.size(); ++i) {
-      if (std::abs(std::abs(poles_t(i)) - r) <= 1e-10 * r) return true;
+// Step 2 of ExactStability: the bracket [lo, hi] of the spectral radius (N_out(lo) >= 1,
+// N_out(hi) = 0), its bisection, Newton on Phi and the certificate, over one Counter.
+class RadiusSearch {
+ public:
+  RadiusSearch(CharacteristicFunction& f, Counter& counter, const Eigen::VectorXcd& poles_t,
+               const RcStabilityOptions& options)
+      : f_(f), counter_(counter), poles_t_(poles_t), options_(options) {}
+
+  // True when r lies on a pole of T (kNearPoleRelTol).
+  bool NearPole(double r) const {
+    for (Eigen::Index i = 0; i < poles_t_.size(); ++i) {
+      if (std::abs(std::abs(poles_t_(i)) - r) <= kNearPoleRelTol * r) return true;
     }
     return false;
-  };
-  auto count_at = [&](double& r, CircleCount* c, double lo_b = 0.0, double hi_b = 0.0) {
-    static constexpr double kNudge[] = {0.0, 1e-9, -1e-9, 3e-9, -3e-9, 1e-8, -1e-8};
-    for (double s : kNudge) {
+  }
+
+  // The count at r nudged off the poles of T (r updated), staying strictly inside (lo_b, hi_b)
+  // when those are > 0. False when no nudge is admissible (the bracket sits on a pole of T).
+  bool CountAt(double& r, CircleCount* c, double lo_b = 0.0, double hi_b = 0.0) {
+    for (double s : kRadiusNudges) {
       const double rr = r * (1.0 + s);
-      if ((lo_b > 0.0 && !(rr > lo_b)) || (hi_b > 0.0 && !(rr < hi_b)) || near_pole(rr)) continue;
+      if ((lo_b > 0.0 && !(rr > lo_b)) || (hi_b > 0.0 && !(rr < hi_b)) || NearPole(rr)) continue;
       r = rr;
-      *c = counter.Count(rr);
+      *c = counter_.Count(rr);
       return true;
     }
     return false;
-  };
-  auto count_free = [&](double& r) {
+  }
+
+  // CountAt without bounds: some nudge is always admissible (poles_t is finite).
+  CircleCount CountFree(double& r) {
     CircleCount c;
-    count_at(r, &c);  // without bounds some nudge is always admissible (poles_t is finite)
+    CountAt(r, &c);
     return c;
-  };
-
-  RcStability out;
-  out.order = order;
-  double r1 = 1.0;
-  const CircleCount c1 = count_free(r1);
-  // A pole of T on the unit circle (Assumption 2 violated at the margin) leaves the count
-  // at |z| = 1 undecidable by the argument principle: reported as undecided (marginal).
-  out.decided = c1.decided && !near_pole(1.0);
-  out.unstable_poles = c1.decided ? c1.n_out : 0;
-  out.stable = c1.decided && c1.n_out == 0;
-  if (!options.compute_radius) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    out.spectral_radius = out.radius_lo = out.radius_hi = out.dominant_freq_hz = nan;
-    out.dominant_pole = sim::Complex(nan, nan);
-    out.evaluations = f.evaluations;
-    return out;
   }
 
-  // Bracket: lo with a pole on or outside |z| = lo (undecided counts as such), hi with none.
-  double lo = 0.0, hi = 0.0;
-  CircleCount c_lo;
-  bool have_lo = false;
-  if (c1.decided && c1.n_out == 0) {
-    hi = 1.0;
-    double r = 0.5;
-    while (true) {
-      double rr = r;
-      const CircleCount c = count_free(rr);
-      if (!c.decided || c.n_out > 0) {
-        lo = rr;
-        c_lo = c;
-        have_lo = true;
-        break;
+  // The first bracket from the count c1 at |z| = 1: halving r while no pole lies outside
+  // (stable), doubling while one does (unstable). False when every pole is at (or extremely
+  // near) 0 (then hi is set, lo = 0). Throws NumericalError beyond kLargestBracketRadius.
+  bool Bracket(const CircleCount& c1) {
+    if (c1.decided && c1.n_out == 0) {
+      hi_ = 1.0;
+      for (double r = 0.5;; r *= 0.5) {
+        double rr = r;
+        const CircleCount c = CountFree(rr);
+        if (!c.decided || c.n_out > 0) {
+          lo_ = rr;
+          c_lo_ = c;
+          return true;
+        }
+        hi_ = rr;
+        if (rr < kSmallestBracketRadius) return false;
+        r = rr;
       }
-      hi = rr;
-      if (rr < 1e-12) break;  // all poles at (or extremely near) 0
-      r = 0.5 * rr;
     }
-  } else {
-    lo = 1.0;
-    c_lo = c1;
-    have_lo = true;
-    double r = 2.0;
-    while (true) {
+    lo_ = 1.0;
+    c_lo_ = c1;
+    for (double r = 2.0;; r *= 2.0) {
       double rr = r;
-      const CircleCount c = count_free(rr);
+      const CircleCount c = CountFree(rr);
       if (c.decided && c.n_out == 0) {
-        hi = rr;
-        break;
+        hi_ = rr;
+        return true;
       }
-      lo = rr;
-      c_lo = c;
-      if (rr > 1e12) throw NumericalError("no circle encloses all closed-loop poles", "ExactStability", ErrorValue(rr));
-      r = 2.0 * rr;
+      lo_ = rr;
+      c_lo_ = c;
+      if (rr > kLargestBracketRadius) {
+        throw NumericalError("no circle encloses all closed-loop poles", "ExactStability", ErrorValue(rr));
+      }
+      r = rr;
     }
   }
-  if (!have_lo) {
-    out.spectral_radius = 0.0;
-    out.radius_lo = 0.0;
-    out.radius_hi = hi;
-    out.dominant_pole = 0.0;
-    out.evaluations = f.evaluations;
-    return out;
+
+  // Bisection of [lo, hi] to hi - lo <= rel hi; stops (on_t_pole) when the bracket sits on a
+  // pole of T.
+  void BisectTo(double rel) {
+    for (int guard = 0; guard < kMaxBisections && hi_ - lo_ > rel * hi_; ++guard) {
+      double mid = 0.5 * (lo_ + hi_);
+      CircleCount c;
+      if (!CountAt(mid, &c, lo_, hi_)) {
+        on_t_pole_ = true;
+        return;
+      }
+      if (c.decided && c.n_out == 0) {
+        hi_ = mid;
+      } else {
+        lo_ = mid;
+        c_lo_ = c;
+      }
+    }
   }
-  // Newton on Phi (Psi for |z| >= 1) from the sample of the inner circle closest to a zero.
-  auto newton = [&](double radius, double theta, Complex* root) {
+
+  // Newton on Phi (Psi for |z| >= 1) from radius e^{j theta}, steps capped at |z| / (D + 1).
+  // True with *root (Im >= 0) when converged within options.max_newton_iterations.
+  bool Newton(double radius, double theta, Complex* root) {
     Complex z = std::polar(radius, theta);
-    const double max_step = std::abs(z) / (f.D() + 1.0);
-    // Converged when the step reaches the rounding floor of Phi (~ (D + 1) eps relative in z^D,
-    // i.e. ~ eps in z) or stops decreasing below 1e-13 |z|.
+    const double max_step = std::abs(z) / (f_.D() + 1.0);
     double last_step = std::numeric_limits<double>::infinity();
-    for (int it = 0; it < options.max_newton_iterations; ++it) {
-      const auto v = f.AtPoint(z);
+    for (int it = 0; it < options_.max_newton_iterations; ++it) {
+      const auto v = f_.AtPoint(z);
       if (!(std::abs(v.df) > 0.0)) return false;
       Complex step = v.f / v.df;
       if (!std::isfinite(std::abs(step))) return false;
       if (std::abs(step) > max_step) step *= max_step / std::abs(step);
       z -= step;
       const double as = std::abs(step);
-      if (as <= 8.0 * std::numeric_limits<double>::epsilon() * std::abs(z) ||
-          (as <= 1e-13 * std::abs(z) && as >= 0.5 * last_step)) {
+      if (as <= kNewtonFloorEps * std::numeric_limits<double>::epsilon() * std::abs(z) ||
+          (as <= kNewtonStallRelStep * std::abs(z) && as >= kNewtonStallRatio * last_step)) {
         *root = z.imag() < 0.0 ? std::conj(z) : z;
         return true;
       }
       last_step = as;
     }
     return false;
-  };
-  // Bisection to a coarse bracket (1e-6 relative), then Newton and a certificate: the counts at
-  // |z*| (1 -+ radius_rel_tol) must be >= 1 and 0. Without the certificate (Newton found a
-  // pole below the largest, or did not converge) the bisection continues to radius_rel_tol.
-  bool on_t_pole = false;
-  auto bisect_to = [&](double rel) {
-    for (int guard = 0; guard < 200 && hi - lo > rel * hi; ++guard) {
-      double mid = 0.5 * (lo + hi);
-      CircleCount c;
-      if (!count_at(mid, &c, lo, hi)) {
-        on_t_pole = true;  // the bracket sits on a pole of T: stop there
-        return;
-      }
-      if (c.decided && c.n_out == 0) {
-        hi = mid;
-      } else {
-        lo = mid;
-        c_lo = c;
-      }
-    }
-  };
-  const double coarse = std::max(1e-6, options.radius_rel_tol);
-  bisect_to(coarse);
-  Complex root;
-  bool certified = false;
-  if (newton(0.5 * (lo + hi), c_lo.theta_min, &root)) {
+  }
+
+  // The certificate of a Newton root inside the coarse bracket: N_out(|z*| (1 + tol)) = 0 and
+  // N_out(|z*| (1 - tol)) >= 1, tol = options.radius_rel_tol; then [lo, hi] becomes that bracket.
+  bool Certify(const Complex& root, double coarse) {
     const double rz = std::abs(root);
-    if (rz >= lo * (1.0 - coarse) && rz <= hi * (1.0 + coarse)) {
-      double r_minus = rz * (1.0 - options.radius_rel_tol);
-      double r_plus = rz * (1.0 + options.radius_rel_tol);
-      const CircleCount cp = count_free(r_plus);
-      const CircleCount cm = count_free(r_minus);
-      if (cp.decided && cp.n_out == 0 && (!cm.decided || cm.n_out > 0)) {
-        certified = true;
-        lo = r_minus;
-        hi = r_plus;
+    if (!(rz >= lo_ * (1.0 - coarse) && rz <= hi_ * (1.0 + coarse))) return false;
+    double r_minus = rz * (1.0 - options_.radius_rel_tol);
+    double r_plus = rz * (1.0 + options_.radius_rel_tol);
+    const CircleCount cp = CountFree(r_plus);
+    const CircleCount cm = CountFree(r_minus);
+    if (!(cp.decided && cp.n_out == 0 && (!cm.decided || cm.n_out > 0))) return false;
+    lo_ = r_minus;
+    hi_ = r_plus;
+    return true;
+  }
+
+  // Bisection to the coarse bracket, Newton and the certificate; without it (Newton found a pole
+  // below the largest, or did not converge) the bisection continues to radius_rel_tol and Newton
+  // is retried, accepted inside the bracket (widened by kRetryAcceptRelWidth hi). True with
+  // *root when a root was accepted.
+  bool Refine(Complex* root) {
+    const double coarse = std::max(kCoarseRelWidth, options_.radius_rel_tol);
+    BisectTo(coarse);
+    if (Newton(0.5 * (lo_ + hi_), c_lo_.theta_min, root) && Certify(*root, coarse)) return true;
+    if (on_t_pole_) return false;
+    BisectTo(options_.radius_rel_tol);
+    return Newton(0.5 * (lo_ + hi_), c_lo_.theta_min, root) && std::abs(*root) >= lo_ - kRetryAcceptRelWidth * hi_ &&
+           std::abs(*root) <= hi_ + kRetryAcceptRelWidth * hi_;
+  }
+
+  // The radius, the dominant pole and the bracket into out: the accepted root; or, on a pole of
+  // T (an unstable pole lambda of T: for large D a root of P lies within ~|lambda|^-D of it, since
+  // z^D (z - p) d_T = (1 - p)(d_T - k z^m2 n_T) with |z^D| huge forces d_T(z) ~ 0), that pole;
+  // else the bracket midpoint at the angle of the sample closest to a zero.
+  void Report(bool certified, const Complex& root, RcStability& out) const {
+    out.radius_lo = lo_;
+    out.radius_hi = hi_;
+    out.newton_converged = certified;
+    if (certified) {
+      out.dominant_pole = root;
+      out.spectral_radius = std::abs(root);
+    } else if (on_t_pole_) {
+      Eigen::Index best = 0;
+      const double mid = 0.5 * (lo_ + hi_);
+      for (Eigen::Index i = 1; i < poles_t_.size(); ++i) {
+        if (std::abs(std::abs(poles_t_(i)) - mid) < std::abs(std::abs(poles_t_(best)) - mid)) best = i;
       }
+      out.dominant_pole = poles_t_(best).imag() < 0.0 ? std::conj(poles_t_(best)) : poles_t_(best);
+      out.spectral_radius = std::abs(poles_t_(best));
+    } else {
+      out.spectral_radius = 0.5 * (lo_ + hi_);
+      out.dominant_pole = std::polar(out.spectral_radius, c_lo_.theta_min);
     }
   }
-  if (!certified && !on_t_pole) {
-    bisect_to(options.radius_rel_tol);
-    certified = newton(0.5 * (lo + hi), c_lo.theta_min, &root) &&
-                std::abs(root) >= lo - 1e-6 * hi && std::abs(root) <= hi + 1e-6 * hi;
-  }
-  out.radius_lo = lo;
-  out.radius_hi = hi;
-  out.newton_converged = certified;
-  if (certified) {
-    out.dominant_pole = root;
-    out.spectral_radius = std::abs(root);
-  } else if (on_t_pole) {
-    // An unstable pole lambda of T: for large D a root of P lies within ~|lambda|^-D of it
-    // (z^D (z - p) d_T = (1 - p)(d_T - k z^m2 n_T) with |z^D| huge forces d_T(z) ~ 0).
-    Eigen::Index best = 0;
-    const double mid = 0.5 * (lo + hi);
-    for (Eigen::Index i = 1; i < poles_t.size(); ++i) {
-      if (std::abs(std::abs(poles_t(i)) - mid) < std::abs(std::abs(poles_t(best)) - mid)) best = i;
-    }
-    out.dominant_pole = poles_t(best).imag() < 0.0 ? std::conj(poles_t(best)) : poles_t(best);
-    out.spectral_radius = std::abs(poles_t(best));
+
+  double Hi() const { return hi_; }
+
+ private:
+  CharacteristicFunction& f_;
+  Counter& counter_;
+  const Eigen::VectorXcd& poles_t_;
+  const RcStabilityOptions& options_;
+  double lo_ = 0.0, hi_ = 0.0;
+  CircleCount c_lo_;
+  bool on_t_pole_ = false;
+};
+
+// ExactStability after the input checks, from the prepared T (checked, with its poles and
+// Hessenberg form) and, optionally (nullptr: evaluated here), the tables of T and of z^D on the
+// initial unit-circle samples. Step 1 the count on |z| = 1, step 2 (compute_radius) the radius.
+RcStability ExactStabilityPrepared(const sim::StateSpace& T, const Eigen::VectorXcd& poles_t,
+                                   const HessenbergForm& hessenberg, const UnitCircleTable* unit_table,
+                                   const UnitCirclePowers* unit_powers, const RcParameters& rc,
+                                   const RcStabilityOptions& options) {
+  const int n_t = T.NumStates();
+  CharacteristicFunction f(hessenberg, rc);
+  Counter counter(f, poles_t, f.D() + 1 + n_t, n_t, rc.m2, options, unit_table, unit_powers);
+  RadiusSearch search(f, counter, poles_t, options);
+
+  RcStability out;
+  out.order = f.D() + 1 + n_t;
+  double r1 = 1.0;
+  const CircleCount c1 = search.CountFree(r1);
+  // A pole of T on the unit circle (Assumption 2 violated at the margin) leaves the count
+  // at |z| = 1 undecidable by the argument principle: reported as undecided (marginal).
+  out.decided = c1.decided && !search.NearPole(1.0);
+  out.unstable_poles = c1.decided ? c1.n_out : 0;
+  out.stable = c1.decided && c1.n_out == 0;
+  if (!options.compute_radius) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    out.spectral_radius = out.radius_lo = out.radius_hi = out.dominant_freq_hz = nan;
+    out.dominant_pole = sim::Complex(nan, nan);
+  } else if (!search.Bracket(c1)) {  // every pole at (or extremely near) 0
+    out.spectral_radius = 0.0;
+    out.radius_lo = 0.0;
+    out.radius_hi = search.Hi();
+    out.dominant_pole = 0.0;
   } else {
-    out.spectral_radius = 0.5 * (lo + hi);
-    out.dominant_pole = std::polar(out.spectral_radius, c_lo.theta_min);
+    Complex root;
+    const bool certified = search.Refine(&root);
+    search.Report(certified, root, out);
+    out.dominant_freq_hz = std::arg(out.dominant_pole) / (2.0 * kPi * rc.q.sample_time_s);
   }
-  out.dominant_freq_hz = std::arg(out.dominant_pole) / (2.0 * kPi * rc.q.sample_time_s);
   out.evaluations = f.evaluations;
   return out;
 }

@@ -88,6 +88,17 @@ int SamplesPerPeriod(double scan_rate_hz, double sample_time_s) {
   return static_cast<int>(nr);
 }
 
+bool LeadsWithinPeriod(int m1, int m2, int samples_per_period) {
+  return static_cast<long>(m1) + m2 < samples_per_period;
+}
+
+void RequireLeadsWithinPeriod(int m1, int m2, int samples_per_period, const std::string& where,
+                              const std::string& context) {
+  if (LeadsWithinPeriod(m1, m2, samples_per_period)) return;
+  throw InputError("Violated constraint: m1 + m2 < N (causal delay z^(m1+m2-N))", where,
+                   fmt::format("m1 + m2 = {}, N = {}{}", static_cast<long>(m1) + m2, samples_per_period, context));
+}
+
 void RcOptions::Validate() const {
   Require(std::isfinite(krc) && krc > 0.0, "rc.krc", krc, "krc > 0");
   Require(m1 >= 0, "rc.m1", m1, "m1 >= 0");
@@ -98,8 +109,7 @@ void RcOptions::Validate() const {
 void RcOptions::ValidateFor(int samples_per_period, double sample_time_s) const {
   Validate();
   Require(samples_per_period >= 2, "samples_per_period", samples_per_period, "N >= 2");
-  Require(static_cast<long>(m1) + m2 < samples_per_period, "rc.m1", fmt::format("m1 + m2 = {}, N = {}", m1 + m2, samples_per_period),
-          "m1 + m2 < N");
+  RequireLeadsWithinPeriod(m1, m2, samples_per_period, "rc.m1");
   Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "sample_time_s", sample_time_s,
           "sample_time_s > 0");
   Require(q_cutoff_hz < 0.5 / sample_time_s, "rc.q_cutoff_hz", q_cutoff_hz,

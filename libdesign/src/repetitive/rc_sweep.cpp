@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -204,6 +205,34 @@ RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions&
   out.cycles_to_converge =
       out.simulation.diverged ? -1 : CyclesToConverge(out.simulation.cycle_max_abs_error, ctx.converge_tolerance);
   return out;
+}
+
+M1Choice ChooseM1(const std::vector<RcSweepResult>& results_by_m1) {
+  M1Choice choice;
+  for (const auto& x : results_by_m1) choice.worst_e_max_pct = std::max(choice.worst_e_max_pct, x.diverged ? 0.0 : x.e_max_pct);
+  for (size_t i = 0; i < results_by_m1.size(); ++i) {
+    const RcSweepResult& x = results_by_m1[i];
+    choice.e_max_normalized.push_back(choice.worst_e_max_pct > 0.0 ? x.e_max_pct / choice.worst_e_max_pct
+                                                                   : std::numeric_limits<double>::quiet_NaN());
+    if (!x.diverged &&
+        (choice.best_m1 < 0 || x.e_max_pct < results_by_m1[static_cast<size_t>(choice.best_m1)].e_max_pct)) {
+      choice.best_m1 = static_cast<int>(i);
+    }
+  }
+  return choice;
+}
+
+long BestStableGridPoint(const std::vector<GridPointOutcome>& points) {
+  long best = -1;
+  double best_e = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const GridPointOutcome& p = points[i];
+    if (p.exact_stable && !p.diverged && p.e_max_pct < best_e) {
+      best_e = p.e_max_pct;
+      best = static_cast<long>(i);
+    }
+  }
+  return best;
 }
 
 }  // namespace spm::design

@@ -49,4 +49,6 @@ Eigen::MatrixXd ErrorPerCycle(const Eigen::VectorXd& y, const Eigen::VectorXd& r
   return out;
 }
 
+double ErrorReductionPct(double before, double after) { return 100.0 * (before - after) / before; }
+
 }  // namespace spm::design

@@ -89,6 +89,43 @@ KrcBound KrcBoundEq9(const sim::StateSpace& T, int m2, const Eigen::VectorXd& om
 /// Throws InputError (bad T, invalid parameters).
 KrcBound KrcBoundSmallGain(const sim::StateSpace& T, const RcParameters& rc, const Eigen::VectorXd& omega);
 
+/// The band on which eqs. (9) and (12) are imposed for a lead m2 (section 3.2): below the cutoff
+/// of Q, where |Q| ~ 1 and eq. (6) applies, and below the +-90 deg crossover of eq. (10) for m2,
+/// beyond which (10) fails:
+///   band_hz = min(q_cutoff_hz, LeadPhaseCrossover(T, m2, omega).freq_hz or 1 / (2 T_s) when none),
+///   omega = the points omega_i, i >= 1, of the grid with omega_i / (2 pi) < band_hz (rad/s).
+struct KrcPassBand {
+  double band_hz = 0.0;   ///< upper edge of the band (Hz)
+  Eigen::VectorXd omega;  ///< grid points inside it (rad/s), in grid order; may be empty
+};
+/// Sizes: omega n >= 2 (increasing), result at most n - 1 points. Throws as LeadPhaseCrossover.
+KrcPassBand KrcPassBandOf(const sim::StateSpace& T, int m2, double q_cutoff_hz, const Eigen::VectorXd& omega);
+
+/// The k_rc bounds of eq. (9) and eq. (12) for a lead m2 over KrcPassBandOf(T, m2, q_cutoff_hz, omega).
+struct KrcPassBandBounds {
+  int m2 = 0;            ///< lead z^m2 (samples)
+  double band_hz = 0.0;  ///< KrcPassBand::band_hz
+  double gamma = 0.0;    ///< uncertainty bound of eq. (12)
+  KrcBound eq9;          ///< KrcBoundEq9(T, m2, band, 0)
+  KrcBound eq12;         ///< KrcBoundEq9(T, m2, band, gamma)
+};
+/// Throws as KrcPassBandOf and KrcBoundEq9 (an empty band: InputError).
+KrcPassBandBounds KrcBoundsOverPassBand(const sim::StateSpace& T, int m2, double q_cutoff_hz,
+                                        const Eigen::VectorXd& omega, double gamma);
+
+/// Assumption 2 of Aridogan et al.: the loop without RC (T, e.g. PidLoopStateSpace) is
+/// asymptotically stable, every pole of T (sim::Poles, the eigenvalues of A_T) inside |z| < 1.
+struct Assumption2Check {
+  double spectral_radius = 0.0;  ///< max |pole of T| (0 for a static T)
+  bool holds = false;            ///< every pole has |z| < 1
+};
+/// Throws InputError (T invalid), NumericalError (eigenvalues of A_T did not converge).
+Assumption2Check CheckAssumption2(const sim::StateSpace& T);
+/// CheckAssumption2, throwing InputError("Violated constraint: Assumption 2, the PID loop without
+/// RC is asymptotically stable (closed-loop spectral radius < 1)", where, "spectral radius R")
+/// when it does not hold (RC cannot be plugged into an unstable loop).
+Assumption2Check RequireAssumption2(const sim::StateSpace& T, const std::string& where);
+
 /// Margin of the small-gain condition (5): m(omega) = 1 - |Q(e^{jw})| |1 - k_rc e^{j theta_2} T(e^{jw})|
 /// (|z^-D| = 1 drops out); include_q = false gives condition (6)/(7) (|Q| replaced by 1).
 struct SmallGainMargin {

@@ -14,6 +14,7 @@
 // so s[k] depends on w up to k - 1 and the loop is causal whenever N - m1 - m2 >= 1 (the paper's
 // 2N-element vector with two counters i, j, Fig. 11(b,c), is the same delay line).
 #include <Eigen/Dense>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -53,6 +54,19 @@ Eigen::VectorXcd QFilterResponse(const QFilter& q, const Eigen::VectorXd& omega_
 /// Throws InputError unless it is an integer >= 2 to 1e-9 relative (no rounding: a scan rate
 /// whose period is not a whole number of samples cannot be tracked by the z^-N generator).
 int SamplesPerPeriod(double scan_rate_hz, double sample_time_s);
+
+/// The causality rule of the leads: m1 + m2 < N. The correction k_rc z^(m2) a reaches the PID
+/// input through z^(m1 + m2 - N) (eq. (2) times z^(m2)), a delay only when m1 + m2 < N; with Q
+/// strictly proper the loop is then causal (rc_loop.h header comment). Computed in long, so
+/// no overflow for any int m1, m2.
+bool LeadsWithinPeriod(int m1, int m2, int samples_per_period);
+
+/// Throws InputError("Violated constraint: m1 + m2 < N (causal delay z^(m1+m2-N))", where,
+/// "m1 + m2 = S, N = N<context>") unless LeadsWithinPeriod(m1, m2, samples_per_period); `context`
+/// (e.g. " at scan_hz = 25") is appended to the value. The one check of that rule (RcOptions,
+/// RcParameters and the stages' grids call it).
+void RequireLeadsWithinPeriod(int m1, int m2, int samples_per_period, const std::string& where,
+                              const std::string& context = "");
 
 /// Parameters of the RC loop of Fig. 2(a) (section "rc" of a study).
 struct RcOptions {

@@ -64,6 +64,29 @@ RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_
 /// within; -1 for an empty vector or a non-finite last value). Throws InputError (tolerance <= 0).
 int CyclesToConverge(const Eigen::VectorXd& cycle_max_abs_error, double tolerance);
 
+/// Fig. 10's reading of an m1 sweep (entry i of results_by_m1 is the point m1 = i):
+///   best_m1 = the m1 of the smallest e_max among the points that did not diverge (the first on
+///   ties; -1 when all diverged), worst_e_max_pct = the largest such e_max (0 when none), and
+///   e_max_normalized[i] = e_max_pct[i] / worst_e_max_pct (NaN when worst_e_max_pct = 0), the
+///   ordinate of Fig. 10.
+struct M1Choice {
+  int best_m1 = -1;                    ///< lead with the smallest e_max (samples); -1: none
+  double worst_e_max_pct = 0.0;        ///< largest e_max of the points that did not diverge (%)
+  std::vector<double> e_max_normalized;  ///< one per point; a diverged point keeps its e_max / worst
+};
+/// Sizes: result.e_max_normalized has results_by_m1.size() entries. Throws nothing.
+M1Choice ChooseM1(const std::vector<RcSweepResult>& results_by_m1);
+
+/// What a grid sweep's recommendation looks at of one point.
+struct GridPointOutcome {
+  bool exact_stable = false;  ///< ExactStability(...).stable
+  bool diverged = false;      ///< the simulation diverged
+  double e_max_pct = 0.0;     ///< eq. (16)
+};
+/// The recommended grid point: exactly stable, not diverged, the smallest e_max (the first on
+/// ties). Returns its index in `points`, -1 when none qualifies. Throws nothing.
+long BestStableGridPoint(const std::vector<GridPointOutcome>& points);
+
 struct RcMarginTables;  ///< internal (rc_sweep.cpp): |Q| per Q filter and the lead per m2 on omega
 
 /// What every point of a grid sweep shares: G_p(z), the PID, T = PidLoopStateSpace(G_p, PID),

@@ -34,4 +34,9 @@ TrackingErrors WindowErrors(const Eigen::VectorXd& y, const Eigen::VectorXd& r, 
 /// columns when the early cycles' range is not representative. Throws InputError as WindowErrors.
 Eigen::MatrixXd ErrorPerCycle(const Eigen::VectorXd& y, const Eigen::VectorXd& r, int samples_per_period);
 
+/// The reduction of an error by a controller change, as section 5 states it:
+/// 100 (before - after) / before (%); negative when the error grew. before = 0 gives +-inf or NaN.
+/// Throws nothing.
+double ErrorReductionPct(double before, double after);
+
 }  // namespace spm::design
