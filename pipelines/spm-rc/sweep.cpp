@@ -4,6 +4,7 @@
 // [floor(P i / n), floor(P (i+1) / n)) of the P points, and `merge` concatenates the blocks.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "rc_stage.h"
 #include "spm/design/repetitive/rc_sweep.h"
@@ -56,6 +58,45 @@ std::string G17(double v) {
   return buf;
 }
 
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ls(line);
+  std::string cell;
+  while (std::getline(ls, cell, ',')) f.push_back(cell);
+  return f;
+}
+
+/// The columns of sweep.csv that SweepSummary reads, located by name in its header line.
+/// Throws InputError("missing column", where, NAME) for the first one absent.
+struct SweepCsvColumns {
+  size_t index, scan_hz, q_cutoff_hz, krc, m2, m1, exact_stable, diverged, e_max_pct, e_rms_pct;
+
+  SweepCsvColumns(const std::string& header_line, std::string where)
+      : names_(SplitCsvLine(header_line)), where_(std::move(where)) {
+    index = Find("index");
+    scan_hz = Find("scan_hz");
+    q_cutoff_hz = Find("q_cutoff_hz");
+    krc = Find("krc");
+    m2 = Find("m2");
+    m1 = Find("m1");
+    exact_stable = Find("exact_stable");
+    diverged = Find("diverged");
+    e_max_pct = Find("e_max_pct");
+    e_rms_pct = Find("e_rms_pct");
+  }
+  /// Number of columns of the header (every row has as many fields).
+  size_t Size() const { return names_.size(); }
+
+ private:
+  size_t Find(const std::string& name) const {
+    const auto it = std::find(names_.begin(), names_.end(), name);
+    if (it == names_.end()) throw InputError("missing column", where_, name);
+    return static_cast<size_t>(it - names_.begin());
+  }
+  std::vector<std::string> names_;
+  std::string where_;
+};
+
 }  // namespace
 
 ShardSpec ParseShard(const std::string& text) {
@@ -95,12 +136,7 @@ void ValidateSweep(const StageInputs& in) {
       throw e.WithWhere(cfg.Where("sweep.scan_hz"));
     }
     for (int m1 : s.m1) {
-      for (int m2 : s.m2) {
-        if (static_cast<long>(m1) + m2 >= n) {
-          throw InputError("Violated constraint: m1 + m2 < N (causal delay z^(m1+m2-N))", cfg.Where("sweep.m1"),
-                           fmt::format("m1 + m2 = {} at scan_hz = {} (N = {})", m1 + m2, f, n));
-        }
-      }
+      for (int m2 : s.m2) design::RequireLeadsWithinPeriod(m1, m2, n, cfg.Where("sweep.m1"), fmt::format(" at scan_hz = {}", f));
     }
   }
   for (double fc : s.q_cutoff_hz) {
@@ -160,39 +196,42 @@ std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int thre
 }
 
 Json SweepSummary(const std::string& csv) {
-  Json j = Json::object();
   std::istringstream is(csv);
   std::string line;
-  std::getline(is, line);  // header
+  std::getline(is, line);
+  const SweepCsvColumns col(line, "sweep.csv header");
   long points = 0, stable = 0, diverged = 0;
-  double best_e = std::numeric_limits<double>::infinity();
-  Json best = nullptr;
+  std::vector<design::GridPointOutcome> outcomes;
+  std::vector<std::vector<std::string>> rows;
   while (std::getline(is, line)) {
     if (line.empty()) continue;
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    std::string cell;
-    while (std::getline(ls, cell, ',')) f.push_back(cell);
-    if (f.size() != 13) throw InputError("malformed sweep row", "sweep.csv", line);
+    std::vector<std::string> f = SplitCsvLine(line);
+    if (f.size() != col.Size()) throw InputError("malformed sweep row", "sweep.csv", line);
     ++points;
-    const bool st = f[6] == "1";
-    const bool dv = f[9] == "1";
-    stable += st ? 1 : 0;
-    diverged += dv ? 1 : 0;
-    const double e = std::strtod(f[10].c_str(), nullptr);
-    if (st && !dv && e < best_e) {
-      best_e = e;
-      best = Json::object();
-      best["index"] = std::strtol(f[0].c_str(), nullptr, 10);
-      best["scan_hz"] = std::strtod(f[1].c_str(), nullptr);
-      best["q_cutoff_hz"] = std::strtod(f[2].c_str(), nullptr);
-      best["krc"] = std::strtod(f[3].c_str(), nullptr);
-      best["m2"] = std::strtol(f[4].c_str(), nullptr, 10);
-      best["m1"] = std::strtol(f[5].c_str(), nullptr, 10);
-      best["e_max_pct"] = e;
-      best["e_rms_pct"] = std::strtod(f[11].c_str(), nullptr);
-    }
+    design::GridPointOutcome o;
+    o.exact_stable = f[col.exact_stable] == "1";
+    o.diverged = f[col.diverged] == "1";
+    o.e_max_pct = std::strtod(f[col.e_max_pct].c_str(), nullptr);
+    stable += o.exact_stable ? 1 : 0;
+    diverged += o.diverged ? 1 : 0;
+    outcomes.push_back(o);
+    rows.push_back(std::move(f));
   }
+  const long best_row = design::BestStableGridPoint(outcomes);
+  Json best = nullptr;
+  if (best_row >= 0) {
+    const std::vector<std::string>& f = rows[static_cast<size_t>(best_row)];
+    best = Json::object();
+    best["index"] = std::strtol(f[col.index].c_str(), nullptr, 10);
+    best["scan_hz"] = std::strtod(f[col.scan_hz].c_str(), nullptr);
+    best["q_cutoff_hz"] = std::strtod(f[col.q_cutoff_hz].c_str(), nullptr);
+    best["krc"] = std::strtod(f[col.krc].c_str(), nullptr);
+    best["m2"] = std::strtol(f[col.m2].c_str(), nullptr, 10);
+    best["m1"] = std::strtol(f[col.m1].c_str(), nullptr, 10);
+    best["e_max_pct"] = outcomes[static_cast<size_t>(best_row)].e_max_pct;
+    best["e_rms_pct"] = std::strtod(f[col.e_rms_pct].c_str(), nullptr);
+  }
+  Json j = Json::object();
   j["enabled"] = true;
   j["points"] = points;
   j["csv"] = "sweep.csv";
@@ -239,6 +278,7 @@ void RunMerge(const pipeline::CommonOptions& options, const std::vector<std::str
     if (!c) throw InputError("cannot read shard CSV", csv_path, "missing");
     std::string text((std::istreambuf_iterator<char>(c)), std::istreambuf_iterator<char>());
     const std::string header = SweepCsvHeader();
+    static_cast<void>(SweepCsvColumns(text.substr(0, text.find('\n')), csv_path + " header"));  // names a missing column
     if (text.compare(0, header.size(), header) != 0) throw InputError("malformed shard CSV header", csv_path, "header");
     bodies.emplace_back(idx, text.substr(header.size()));
   }

@@ -229,6 +229,11 @@ const std::vector<BadInput>& Catalogue() {
        "calibration.targets.crossover_m2_0_hz, nan"},
       {"AnIncompleteSetOfShardsToMerge", "merged shard 0 of 2 without shard 1",
        "{bin}/spm-rc merge --quiet {dir}/shard0", {{"shard0/results.json", "{}"}}, 2, "shard"},
+      {"AShardSweepCsvWithoutAColumn", "merged a shard whose sweep.csv has lost its e_max_pct column",
+       "{bin}/spm-rc merge --quiet {dir}/shard0",
+       {{"shard0/results.json", "{\"shard\": {\"index\": 0, \"count\": 1, \"grid_points\": 1}, \"config\": {}}"},
+        {"shard0/sweep.csv", "index,scan_hz,q_cutoff_hz,krc,m2,m1,exact_stable,diverged,e_rms_pct\n0,25,250,0.4,0,0,1,0,1\n"}},
+       2, "shard0/sweep.csv header, e_max_pct"},
       // ---- spm-lqr (Braker & Pao) ----
       {"AZeroClqrHorizon", "set the constrained-LQR horizon N to 0", LQR " --set clqr.horizon=0", {}, 2,
        "clqr.horizon"},
