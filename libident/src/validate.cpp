@@ -19,6 +19,32 @@ void FitOptions::Validate() const {
           "FitOptions::max_freq_hz", max_freq_hz, "max_freq_hz = 0 or > min_freq_hz");
 }
 
+void ModelComparisonOptions::Validate() const {
+  Require(std::isfinite(min_freq_hz) && min_freq_hz >= 0.0, "ModelComparisonOptions::min_freq_hz", min_freq_hz,
+          "min_freq_hz >= 0");
+  Require(std::isfinite(max_freq_hz) && (max_freq_hz == 0.0 || max_freq_hz > min_freq_hz),
+          "ModelComparisonOptions::max_freq_hz", max_freq_hz, "max_freq_hz = 0 or > min_freq_hz");
+}
+
+ModelFrfComparison CompareModelFrf(const spm::sim::StateSpace& model, const spm::sim::StateSpace& reference,
+                                   const Eigen::VectorXd& freq_hz, const ModelComparisonOptions& options) {
+  options.Validate();
+  const double hi = options.max_freq_hz > 0 ? options.max_freq_hz : std::numeric_limits<double>::infinity();
+  const Eigen::VectorXd w = 2.0 * std::numbers::pi * freq_hz;
+  ModelFrfComparison c;
+  c.reference = spm::sim::FrequencyResponseSiso(reference, w);
+  c.model = spm::sim::FrequencyResponseSiso(model, w);
+  for (Eigen::Index i = 0; i < freq_hz.size(); ++i) {
+    if (freq_hz(i) < options.min_freq_hz || freq_hz(i) > hi) continue;
+    if (std::abs(c.reference(i)) == 0.0) {
+      throw InputError("reference FRF zero, relative error undefined", "CompareModelFrf reference", ErrorValue(freq_hz(i)));
+    }
+    c.max_rel_error = std::max(c.max_rel_error, std::abs(c.model(i) - c.reference(i)) / std::abs(c.reference(i)));
+    ++c.points;
+  }
+  return c;
+}
+
 FitFigures CompareFrf(const spm::sim::StateSpace& model, const FrfData& data, const FitOptions& options) {
   options.Validate();
   Validate(data);

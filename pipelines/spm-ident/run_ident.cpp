@@ -6,12 +6,10 @@
 
 #include "ident_results.h"
 #include "ident_specs.h"
-#include "spm/ident/delay.h"
-#include "spm/ident/era.h"
 #include "spm/ident/frf_csv.h"
 #include "spm/ident/frf_estimate.h"
 #include "spm/ident/frf_mat.h"
-#include "spm/ident/refine.h"
+#include "spm/ident/identify.h"
 #include "spm/ident/validate.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
@@ -101,7 +99,7 @@ void RunIdent(const pipeline::CommonOptions& options) {
   config.CheckAllConsumed();
 
   const double ts_s = frf_spec.ts_s;
-  pipeline::Progress progress("spm-ident", "identification", 4, options.quiet);
+  pipeline::Progress progress("spm-ident", "identification", 3, options.quiet);
   std::optional<Experiment> experiment;
   ident::FrfData data;
   Eigen::VectorXd rel_std;
@@ -114,35 +112,23 @@ void RunIdent(const pipeline::CommonOptions& options) {
   }
   progress.Update(1);
 
-  const ident::DelayResult delay = ident::HandleDelay(data, ts_s, delay_options);
-  const ident::EraResult era = ident::EraFromFrf(delay.frf, ts_s, delay.delay_samples, era_options);
+  ident::IdentificationOptions steps{delay_options, era_options, refine_switch.enabled, refine_options};
+  const ident::IdentificationResult identified = ident::IdentifyModel(data, ts_s, steps, rel_std);
   progress.Update(2);
-
-  std::optional<ident::RefineResult> refined;
-  if (refine_switch.enabled) {
-    refined = ident::Refine(data, era.g1, delay.delay_samples, refine_options, rel_std);
-    if (refined->status == ident::RefineStatus::kFailed) {
-      throw NumericalError("refinement failed (" + refined->optimizer_message + ")", "refine",
-                           "optimizer code " + std::to_string(refined->optimizer_code));
-    }
-  }
-  progress.Update(3);
 
   ident::FitOptions fit_options;
   fit_options.min_freq_hz = fit_spec.band_hz[0];
   fit_options.max_freq_hz = fit_spec.band_hz[1];
   fit_options.weight_by_coherence = fit_spec.weight_by_coherence;
-  const sim::StateSpace& g1 = refined ? refined->g1 : era.g1;
-  const sim::StateSpace& g2 = refined ? refined->g2 : era.g2;
-  IdentOutcome outcome{data, delay, era, refined, g1, g2,
-                       ident::ValidateModel(g2, data, fit_options),
-                       ident::ValidateModel(era.g2, data, fit_options), fit_spec,
+  IdentOutcome outcome{data, identified.delay, identified.era, identified.refined, identified.g1, identified.g2,
+                       ident::ValidateModel(identified.g2, data, fit_options),
+                       ident::ValidateModel(identified.era.g2, data, fit_options), fit_spec,
                        experiment ? std::optional<sim::StateSpace>(experiment->truth) : std::nullopt};
   pipeline::OutputDir out(options.out_dir);
   auto results = pipeline::StartResults("spm-ident", config.Resolved());
   WriteIdentResults(outcome, results, out);
   out.Commit(results);
-  progress.Update(4);
+  progress.Update(3);
   progress.Finish();
 }
 

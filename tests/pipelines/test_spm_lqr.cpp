@@ -345,8 +345,8 @@ TEST_F(SpmLqr, TheModelG1OfAPreviousRunGivenAsModelFileReproducesItsPlacement) {
   // And on its own terms: the gain places the recipe's poles on the G_3 of the given model.
   EXPECT_TRUE(CompareComplexSets(ClosedLoopPolesOfG3(j), Cs(j["place"]["requested_poles"]), kPlacementTol));
   EXPECT_TRUE(CompareMatrices(V(j["observer"]["l1"]), V(J()["observer"]["l1"]), kSameModelTol));
-  EXPECT_NEAR(j["ident"]["max_rel_frf_error_to_5khz"].get<double>(),
-              J()["ident"]["max_rel_frf_error_to_5khz"].get<double>(), kSameModelTol);
+  EXPECT_NEAR(j["ident"]["max_rel_frf_error"].get<double>(),
+              J()["ident"]["max_rel_frf_error"].get<double>(), kSameModelTol);
   EXPECT_TRUE(std::filesystem::exists(out / "bode_ident_vs_truth.csv"));
   EXPECT_FALSE(std::filesystem::exists(out / "frf_measured.csv")) << "no measurement without the experiment";
 }

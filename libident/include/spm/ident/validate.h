@@ -42,6 +42,37 @@ struct FitFigures {
 /// the band, zero data point).
 FitFigures CompareFrf(const spm::sim::StateSpace& model, const FrfData& data, const FitOptions& options = {});
 
+/// Band of CompareModelFrf: the grid frequencies f with min_freq_hz <= f <= max_freq_hz count.
+struct ModelComparisonOptions {
+  double min_freq_hz = 0.0;       ///< band lower edge, Hz, >= 0
+  double max_freq_hz = 0.0;       ///< band upper edge, Hz, > min_freq_hz; 0 = no upper edge
+
+  /// Throws InputError("Violated constraint: ...").
+  void Validate() const;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("min_freq_hz", min_freq_hz, "Hz", "band lower edge of the model-versus-reference FRF error, >= 0");
+    v("max_freq_hz", max_freq_hz, "Hz", "band upper edge, > min_freq_hz; 0 = up to the highest grid frequency");
+  }
+};
+
+/// Two models' frequency responses on one grid and their distance over a band.
+struct ModelFrfComparison {
+  Eigen::VectorXcd model;         ///< G_model at each grid frequency (its delay included)
+  Eigen::VectorXcd reference;     ///< G_reference at each grid frequency
+  double max_rel_error = 0.0;     ///< max over the band of |G_model - G_reference| / |G_reference|
+  int points = 0;                 ///< grid points in the band
+};
+
+/// G(e^{j w ts}) of both models at w = 2 pi freq_hz (sim::FrequencyResponseSiso: an input delay
+/// or delay states included) and max_k |G_model - G_ref| / |G_ref| over the grid points inside
+/// the band of `options` (0 when none is). Sizes: both vectors as long as freq_hz.
+/// Throws InputError (options, models not SISO or invalid, non-finite frequency, G_ref = 0 at a
+/// point in the band).
+ModelFrfComparison CompareModelFrf(const spm::sim::StateSpace& model, const spm::sim::StateSpace& reference,
+                                   const Eigen::VectorXd& freq_hz, const ModelComparisonOptions& options = {});
+
 /// A pole of the model seen as a mode: s = log(z) / ts.
 struct ModeRow {
   std::complex<double> pole_z;        ///< discrete pole (Im >= 0 for pairs)

@@ -1,0 +1,99 @@
+#pragma once
+// The sections of `spm-lqr run` (run_lqr.h), one builder each: it calls the libraries, adds its
+// part of results.json and queues its CSV figures. RunLqr calls them in order.
+#include <string>
+
+#include "lqr_config.h"
+#include "spm/design/lq/clqr_moves.h"
+#include "spm/design/lq/observer.h"
+#include "spm/design/lq/pole_placement.h"
+#include "spm/design/lq/setpoint_tracking.h"
+#include "spm/ident/frf.h"
+#include "spm/pipeline/config.h"
+#include "spm/pipeline/json_io.h"
+#include "spm/pipeline/output.h"
+#include "spm/plants/npxy100a_stage.h"
+#include "spm/sim/actuators.h"
+
+namespace spm::lqr_stage {
+
+using pipeline::Json;
+
+/// G_1 and G_2 of the design: identified (swept sines on the truth, FRF estimate, then
+/// ident::IdentifyModel) or given (ident.model_file; then frf is empty and era_order 0).
+struct Identified {
+  ident::FrfData frf;  ///< the measured FRF (empty for a given model)
+  sim::StateSpace g1;  ///< with input_delay_samples = n_d, D = 0
+  sim::StateSpace g2;  ///< delay states appended
+  int era_order = 0;
+  std::string refine_status = "not_run";
+};
+
+/// The simulated experiment on `truth` (swept sines on the log grid of spec, FRF estimate with
+/// spec.num_blocks) and ident::IdentifyModel with the known delay truth.input_delay_samples, ERA
+/// of order spec.order on a spec.hankel_size square Hankel matrix, Refine (defaults) when
+/// spec.refine. G_1 = {A, B, C, 0} (eq. (21)) with n_d, G_2 = AppendDelayStates(G_1).
+/// Throws InputError (freq_max_hz at or above Nyquist, options), NumericalError (refinement failed).
+Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec);
+
+/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended.
+Identified FromGivenModel(const sim::StateSpace& g1);
+
+/// results model_g1, model_g2, ident (source, orders, poles and zeros, the model-versus-truth FRF
+/// error ident.max_rel_frf_error over c.frf_error on a 400-point log grid of [ident]'s band);
+/// bode_ident_vs_truth.csv, frf_measured.csv (identified only). `model_where`: "" = identified.
+void WriteIdentification(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
+                         const pipeline::Config& config, const std::string& model_where, Json& results,
+                         pipeline::OutputDir& out);
+
+/// Integral augmentation G_3 of G_2 (8)-(12), the III-B recipe on G_1 placed robustly on
+/// (Phi_aug, Gamma_aug); results place, pole_zero_g3*.csv. Returns the placement (K_aug).
+/// Throws what the library throws, re-thrown naming ident.model_file for a given model.
+design::PolePlacementResult PlaceRecipe(const Identified& id, const design::PoleRecipeOptions& recipe,
+                                        const std::string& model_where, Json& results, pipeline::OutputDir& out);
+
+/// The observer (dual LQR, Sec. III-B) and the estimator check (13) vs (19)-(20) on a random-input
+/// record of the truth (Sec. III-A); results observer. Throws as PlaceRecipe.
+design::ObserverDesign DesignObserverSection(const sim::StateSpace& g1, const sim::StateSpace& truth,
+                                             const LqrConfig& c, const std::string& model_where, Json& results);
+
+/// Linear feedback on the setpoint sequence, sim (G_1) and experiment (truth behind the actuator),
+/// the first-step sweep of Fig. 5 and the slew limit the calibration finds for this controller.
+struct LinearFeedback {
+  design::ClosedLoopRun sim, experiment;
+  design::StepSweepResult sweep;
+  double slew_calibrated_v_per_sample = 0.0;
+};
+
+/// LinearFeedback of `controller`; step_response_linear.csv, slew_sweep.csv, results slew_threshold_um.
+LinearFeedback RunLinearFeedback(const sim::StateSpace& truth, const sim::Actuator& actuator,
+                                 const design::TrackingController& controller, const LqrConfig& c, Json& results,
+                                 pipeline::OutputDir& out);
+
+/// Inverse LQR (37)-(39) of K_lqr placed on G_1 by the LQR recipe (Fig. 7): results inverse_lqr,
+/// pole_zero_lqr*.csv. Throws as PlaceRecipe.
+design::InverseLqrResult InverseLqrSection(const sim::StateSpace& g1, const LqrConfig& c,
+                                           const std::string& model_where, Json& results, pipeline::OutputDir& out);
+
+/// The constrained-LQR moves (design::SolveClqrMoves with (Q, R) of the inverse LQR) and their
+/// tracking (34)-(35) switching after N, sim and experiment; results clqr, step_response_clqr.csv.
+/// Throws NumericalError "infeasible QP: ..." (where clqr.setpoints_um[i]) when a setpoint's
+/// u_ss is at or beyond the saturation, "constrained LQR failed" for another failed move.
+struct ClqrTracking {
+  design::ClosedLoopRun sim, experiment;
+};
+ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& actuator,
+                             const design::TrackingController& controller, const design::InverseLqrResult& inv,
+                             const LqrConfig& c, const pipeline::Config& config, Json& results,
+                             pipeline::OutputDir& out);
+
+/// Table I mirror (settling.table), each row with its kind: fitted (the run's calibration, or
+/// [fitted_offline]), else derived.
+Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c);
+
+/// The surrogate's target-versus-achieved table (surrogate.table, .targets), its parameters and
+/// calibration, and the check of the written slew limit (written_parameters) into `results`.
+void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedback& linear, const ClqrTracking& clqr,
+                    const LqrConfig& c, const pipeline::Config& config, Json& results);
+
+}  // namespace spm::lqr_stage
