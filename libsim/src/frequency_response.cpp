@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 
 namespace spm::sim {
@@ -287,6 +288,21 @@ std::vector<double> MagnitudeCrossings(const StateSpace& sys, const Eigen::Vecto
     f0 = f1;
   }
   return out;
+}
+
+Eigen::VectorXd MagnitudeDb(const Eigen::VectorXcd& response) {
+  Eigen::VectorXd out(response.size());
+  for (Eigen::Index i = 0; i < response.size(); ++i) out(i) = 20.0 * std::log10(std::abs(response(i)));
+  return out;
+}
+
+std::optional<double> BandwidthRad(const StateSpace& sys, const Eigen::VectorXd& omega) {
+  Validate(sys, "BandwidthRad(sys)");
+  RequireSiso(sys, "BandwidthRad(sys)");
+  const double dc = std::abs(DcGain(sys)(0, 0));
+  const std::vector<double> c = MagnitudeCrossings(sys, omega, dc / std::sqrt(2.0));
+  if (c.empty()) return std::nullopt;
+  return c.front();
 }
 
 Eigen::VectorXd LogSpace(double lo, double hi, int n) {

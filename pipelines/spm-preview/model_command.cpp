@@ -34,12 +34,13 @@ void RunModel(const pipeline::CommonOptions& options) {
     results["model"][axis] = r;
 
     const Eigen::VectorXcd g = sim::FrequencyResponseSiso(sys, omega);
+    const Eigen::VectorXd mag_db = sim::MagnitudeDb(g);
     const Eigen::VectorXd phase = sim::UnwrappedPhaseDeg(g);
     pipeline::CsvTable bode{{"omega_rad_per_ms", "freq_hz", "mag_db", "phase_deg"}, {{}, {}, {}, {}}};
     for (Eigen::Index i = 0; i < omega.size(); ++i) {
       bode.columns[0].push_back(omega(i));
       bode.columns[1].push_back(omega(i) * 1000.0 / (2.0 * std::numbers::pi));  // rad/ms -> Hz
-      bode.columns[2].push_back(20.0 * std::log10(std::abs(g(i))));
+      bode.columns[2].push_back(mag_db(i));
       bode.columns[3].push_back(phase(i));
     }
     out.AddCsv("bode_" + axis + ".csv", bode);

@@ -206,6 +206,32 @@ TEST(MagnitudeCrossings, RejectsANonPositiveLevelAndMixedTimeDomains) {
   EXPECT_THROW(spm::sim::MagnitudeCrossings(Lag(1.0), grid, 1.0, &d), InputError);
 }
 
+TEST(BandwidthRad, OfTwoRealPolesSolvesTheHalfPowerQuartic) {
+  // G = 10 / ((s + 1)(s + 10)), G(0) = 1: |G|^2 = 100 / ((1 + w^2)(100 + w^2)) = 1/2 at
+  // w^4 + 101 w^2 - 100 = 0, w^2 = (sqrt(101^2 + 400) - 101) / 2.
+  Zpk z;
+  z.poles = {{-1.0, 0.0}, {-10.0, 0.0}};
+  z.gain = 10.0;
+  const auto w = spm::sim::BandwidthRad(spm::sim::ZpkToStateSpace(z), spm::sim::LogSpace(1e-3, 1e3, 400));
+  ASSERT_TRUE(w.has_value());
+  EXPECT_NEAR(*w, std::sqrt((std::sqrt(101.0 * 101.0 + 400.0) - 101.0) / 2.0), kMarginTol);
+}
+
+TEST(BandwidthRad, IsEmptyWhenTheGridEndsBeforeTheHalfPowerPoint) {
+  // 1/(s + 1) keeps |G| > |G(0)| / sqrt(2) up to w = 1: a grid ending at 0.5 has no crossing.
+  EXPECT_FALSE(spm::sim::BandwidthRad(Lag(1.0), spm::sim::LogSpace(1e-3, 0.5, 50)).has_value());
+}
+
+TEST(MagnitudeDb, IsTwentyLogTenOfTheModulus) {
+  Eigen::VectorXcd g(3);
+  g << Complex(10.0, 0.0), Complex(0.0, -0.1), Complex(0.6, 0.8);
+  const Eigen::VectorXd db = spm::sim::MagnitudeDb(g);
+  ASSERT_EQ(db.size(), 3);
+  EXPECT_NEAR(db(0), 20.0, kClosedFormTol);
+  EXPECT_NEAR(db(1), -20.0, kClosedFormTol * 20);
+  EXPECT_NEAR(db(2), 0.0, kClosedFormTol * 20);
+}
+
 TEST(PhaseCrossings, OfTripleLagAreWhereThreeArctangentsReachTheTarget) {
   // 1/(s+1)^3: phase -3 atan w; -90 deg at w = tan 30 deg = 1/sqrt3, -180 deg at w = sqrt3.
   Zpk z;

@@ -7,6 +7,7 @@
 #include "spm/design/inversion/root_locus.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/frequency_response.h"
 #include "spm/sim/interconnect.h"
 
 namespace spm::design {
@@ -342,6 +343,29 @@ OptimalInverse DesignOptimalInverse(const sim::StateSpace& g, const InverseWeigh
   }
   if (out.poles.empty()) out.min_axis_distance = 0.0;
   out.symmetry_residual = FourFoldSymmetryResidual(out.poles);
+  return out;
+}
+
+WeightDominance CompareWeights(const InverseWeights& weights, double rho, double low_rad_per_ms,
+                               double high_rad_per_ms, double ratio) {
+  sim::StateSpace r = weights.R_o;
+  r.C *= rho;
+  r.D *= rho;
+  const Eigen::VectorXd grid = sim::LogSpace(1e-2, 1e4, 2000);  // rad/ms: 1.6 Hz .. 1.6 MHz
+  auto ratio_at = [](const sim::StateSpace& num, const sim::StateSpace& den, double w_rad_per_ms) {
+    const Eigen::VectorXd wv = Eigen::VectorXd::Constant(1, w_rad_per_ms);
+    return std::abs(sim::FrequencyResponseSiso(num, wv)(0)) / std::abs(sim::FrequencyResponseSiso(den, wv)(0));
+  };
+  auto edge = [&](const sim::StateSpace& num, const sim::StateSpace& den) -> std::optional<double> {
+    const std::vector<double> c = sim::MagnitudeCrossings(num, grid, ratio, &den);
+    if (c.empty()) return std::nullopt;
+    return c.front();
+  };
+  WeightDominance out;
+  out.q_over_r_at_low = ratio_at(weights.Q, r, low_rad_per_ms);
+  out.r_over_q_at_high = ratio_at(r, weights.Q, high_rad_per_ms);
+  out.q_over_r_edge_rad_per_ms = edge(weights.Q, r);
+  out.r_over_q_edge_rad_per_ms = edge(r, weights.Q);
   return out;
 }
 

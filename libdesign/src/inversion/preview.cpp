@@ -441,4 +441,40 @@ PreviewSweepPoint FrequencyDomainPreview::Errors(double tp_ms) const {
   return p;
 }
 
+
+bool PreviewTimeFitsSampleGrid(double tp_ms, double h_ms) {
+  constexpr double kMaxPreviewSamples = 2147483647.0;  // INT_MAX
+  return h_ms > 0.0 && tp_ms / h_ms <= kMaxPreviewSamples;
+}
+
+PreviewCase EvaluatePreviewCase(const PreviewEngine& engine, double tp_ms) {
+  PreviewCase c;
+  c.finite = engine.Evaluate(tp_ms);
+  c.errors = engine.Errors(tp_ms);
+  c.max_input_error_v = (c.finite.u - engine.UOpt()).cwiseAbs().maxCoeff();
+  c.max_output_difference_angstrom = (c.finite.y - engine.YOpt()).cwiseAbs().maxCoeff();
+  return c;
+}
+
+DcGainInverse InvertByDcGain(const sim::StateSpace& g, const SampledSignal& y_d) {
+  DcGainInverse out;
+  out.u = y_d;
+  out.u.values = y_d.values / sim::DcGain(g)(0, 0);
+  out.y = StableResponse(g, out.u);
+  return out;
+}
+
+CheckedPreviewSweep SweepPreviewChecked(const PreviewEngine& engine, const FrequencyDomainPreview& frequency,
+                                        const std::vector<double>& tp_ms) {
+  CheckedPreviewSweep out;
+  out.time_domain = SweepPreview(engine, tp_ms);
+  for (const PreviewSweepPoint& p : out.time_domain) {
+    const PreviewSweepPoint f = frequency.Errors(p.tp_ms);
+    out.max_e_i_difference = std::max(out.max_e_i_difference, std::abs(p.e_i - f.e_i));
+    out.max_e_o_difference = std::max(out.max_e_o_difference, std::abs(p.e_o - f.e_o));
+    out.frequency_domain.push_back(f);
+  }
+  return out;
+}
+
 }  // namespace spm::design

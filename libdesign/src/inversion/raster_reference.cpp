@@ -182,4 +182,20 @@ Eigen::VectorXd StableResponse(const sim::StateSpace& sys, const SampledSignal& 
   return y;
 }
 
+
+Eigen::VectorXd SampleTimesMs(const SampledSignal& signal) {
+  const Eigen::Index n = signal.values.size();
+  Eigen::VectorXd t(n);
+  for (Eigen::Index k = 0; k < n; ++k) t(k) = signal.h_ms * static_cast<double>(k);
+  return t;
+}
+
+Eigen::VectorXd RepeatPeriodically(const Eigen::VectorXd& period, Eigen::Index n) {
+  Require(period.size() > 0, "RepeatPeriodically(period)", period.size(), "at least one sample");
+  Require(n >= 0, "RepeatPeriodically(n)", n, "n >= 0");
+  Eigen::VectorXd out(n);
+  for (Eigen::Index k = 0; k < n; ++k) out(k) = period(k % period.size());
+  return out;
+}
+
 }  // namespace spm::design

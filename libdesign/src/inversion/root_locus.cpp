@@ -283,4 +283,32 @@ RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weigh
   return out;
 }
 
+double MatchedRelativeDistance(const sim::ComplexVector& a, const sim::ComplexVector& b) {
+  if (a.size() != b.size()) return 1e300;
+  double worst = 0.0;
+  const std::vector<int> match = MatchNearest(a, b);
+  for (size_t i = 0; i < match.size(); ++i) {
+    worst = std::max(worst, std::abs(a[i] - b[match[i]]) / std::max(1.0, std::abs(a[i])));
+  }
+  return worst;
+}
+
+PoleCrosscheck CrosscheckPolesByQz(const sim::StateSpace& g, const InverseWeights& weights, double rho,
+                                   const sim::ComplexVector& poles) {
+  const sim::ComplexVector qz = OptimalInversePolesAt(g, weights, rho);
+  return PoleCrosscheck{MatchedRelativeDistance(poles, qz), qz.size()};
+}
+
+std::vector<LocusPoint> FiniteLocusPoints(const RootLocus& locus) {
+  std::vector<LocusPoint> out;
+  for (Eigen::Index b = 0; b < locus.poles.cols(); ++b) {
+    for (size_t k = 0; k < locus.rho.size(); ++k) {
+      const sim::Complex p = locus.poles(static_cast<Eigen::Index>(k), b);
+      if (std::abs(p.real()) >= kInfinitePole || std::abs(p.imag()) >= kInfinitePole) continue;
+      out.push_back(LocusPoint{locus.rho[k], static_cast<int>(b), p});
+    }
+  }
+  return out;
+}
+
 }  // namespace spm::design

@@ -247,5 +247,27 @@ TEST(OptimalInverse, WeightWithAPoleOnTheAxisViolatesAssumption3) {
   EXPECT_THROW(DesignOptimalInverse(g, w, 1.0 / 400.0), InputError);
 }
 
+TEST(CompareWeights, RatiosAndTheirEdgesSolveTheClosedFormOfEquation28) {
+  // r_o(jw) = (1 + w^2/a^2) / (1 + w^2/b^2) (real, >= 1), q = 1/r_o, r = rho r_o:
+  // |q| / |r| = 1 / (rho r_o^2), |r| / |q| = rho r_o^2. A ratio c is reached where
+  // r_o = R, i.e. w^2 = (R - 1) / (1/a^2 - R/b^2).
+  const WeightOptions o;  // a = 4, b = 80 rad/ms, rho = 1/400
+  const double a = o.r_zero_rad_per_ms, b = o.r_pole_rad_per_ms, rho = o.rho;
+  auto r_o = [&](double w) { return (1.0 + w * w / (a * a)) / (1.0 + w * w / (b * b)); };
+  auto w_at = [&](double R) { return std::sqrt((R - 1.0) / (1.0 / (a * a) - R / (b * b))); };
+  const double ratio = 10.0, w_low = 6.0, w_high = 60.0;
+  const WeightDominance d = CompareWeights(ZouDevasiaWeights(o), rho, w_low, w_high, ratio);
+  // One-frequency evaluations of O(1..1e3) values: a few eps relative.
+  EXPECT_NEAR(d.q_over_r_at_low, 1.0 / (rho * r_o(w_low) * r_o(w_low)), 1e-12 * d.q_over_r_at_low);
+  EXPECT_NEAR(d.r_over_q_at_high, rho * r_o(w_high) * r_o(w_high), 1e-12 * d.r_over_q_at_high);
+  // Edges bisected to 1e-15 relative (sim::MagnitudeCrossings).
+  ASSERT_TRUE(d.q_over_r_edge_rad_per_ms.has_value());
+  ASSERT_TRUE(d.r_over_q_edge_rad_per_ms.has_value());
+  EXPECT_NEAR(*d.q_over_r_edge_rad_per_ms, w_at(1.0 / std::sqrt(rho * ratio)), 1e-10);
+  EXPECT_NEAR(*d.r_over_q_edge_rad_per_ms, w_at(std::sqrt(ratio / rho)), 1e-10);
+  // |r| / |q| <= rho (b/a)^4 = 400 everywhere: a ratio of 1000 is never reached.
+  EXPECT_FALSE(CompareWeights(ZouDevasiaWeights(o), rho, w_low, w_high, 1000.0).r_over_q_edge_rad_per_ms);
+}
+
 }  // namespace
 }  // namespace spm::design

@@ -172,5 +172,59 @@ TEST_F(PreviewTest, NegativePreviewTimeIsRejected) {
   EXPECT_THROW(o.Validate(), InputError);
 }
 
+TEST(PreviewTimeFitsSampleGrid, AcceptsUpToTwoToTheThirtyOneMinusOneSamples) {
+  EXPECT_TRUE(PreviewTimeFitsSampleGrid(4.0, 1e-3));
+  EXPECT_TRUE(PreviewTimeFitsSampleGrid(2147483647.0, 1.0));
+  EXPECT_FALSE(PreviewTimeFitsSampleGrid(2147483648.0, 1.0));
+  EXPECT_FALSE(PreviewTimeFitsSampleGrid(1.0, 0.0));
+  EXPECT_FALSE(PreviewTimeFitsSampleGrid(1.0, -1e-3));
+  EXPECT_FALSE(PreviewTimeFitsSampleGrid(std::nan(""), 1e-3));
+}
+
+TEST_F(PreviewTest, APreviewCaseReportsItsDistanceFromTheOptimalInverseAsEquation30Does) {
+  // E_i = ||u_opt - u~||_inf / ||u_opt||_inf (eq. (30)): the case's max input error divided by
+  // ||u_opt||_inf is E_i (Errors uses the correction recursion, not the full u~); likewise E_o.
+  const PreviewEngine& e = *x_->engine;
+  const PreviewCase c = EvaluatePreviewCase(e, 0.26);
+  EXPECT_NEAR(c.max_input_error_v / e.UOpt().cwiseAbs().maxCoeff(), c.errors.e_i, 1e-9 * c.errors.e_i);
+  EXPECT_NEAR(c.max_output_difference_angstrom / e.YOpt().cwiseAbs().maxCoeff(), c.errors.e_o,
+              1e-9 * c.errors.e_o);
+  // The frequency-domain path at the same (rounded) T_p: aliasing O(1/N^2), see above.
+  const PreviewEngine::Finite f = x_->freq->Evaluate(c.errors.tp_ms);
+  const double u_scale = x_->freq->UOpt().cwiseAbs().maxCoeff();
+  EXPECT_NEAR(c.max_input_error_v / u_scale, (f.u - x_->freq->UOpt()).cwiseAbs().maxCoeff() / u_scale, 1e-3);
+}
+
+TEST_F(PreviewTest, CheckedSweepAgreesWithTheFrequencyDomainPathOnBothAxes) {
+  for (const Axis* ax : {x_, y_}) {
+    const CheckedPreviewSweep s = SweepPreviewChecked(*ax->engine, *ax->freq, {0.05, 0.26, 4.0});
+    ASSERT_EQ(s.time_domain.size(), 3u);
+    ASSERT_EQ(s.frequency_domain.size(), 3u);
+    // The brief's requirement (as above): 1e-3 absolute.
+    EXPECT_LT(s.max_e_i_difference, 1e-3);
+    EXPECT_LT(s.max_e_o_difference, 1e-3);
+    // E_i falls with the preview time on both paths (Fig. 6).
+    EXPECT_GT(s.time_domain[0].e_i, s.time_domain[2].e_i);
+    EXPECT_GT(s.frequency_domain[0].e_i, s.frequency_domain[2].e_i);
+  }
+}
+
+TEST(InvertByDcGain, HoldsAConstantDesiredOutputExactly) {
+  // G = 6 / (s + 2): G(0) = 3. A constant y_d = 1.5 needs u = 0.5, and the periodic steady state
+  // of G then is 1.5 again.
+  sim::StateSpace g;
+  g.A = Eigen::MatrixXd::Constant(1, 1, -2.0);
+  g.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  g.C = Eigen::MatrixXd::Constant(1, 1, 6.0);
+  g.D = Eigen::MatrixXd::Zero(1, 1);
+  SampledSignal y_d;
+  y_d.h_ms = 0.1;
+  y_d.values = Eigen::VectorXd::Constant(50, 1.5);
+  const DcGainInverse d = InvertByDcGain(g, y_d);
+  EXPECT_TRUE(test::CompareMatrices(d.u.values, Eigen::VectorXd::Constant(50, 0.5), 1e-15));
+  EXPECT_EQ(d.u.h_ms, 0.1);
+  EXPECT_TRUE(test::CompareMatrices(d.y, y_d.values, 1e-12));
+}
+
 }  // namespace
 }  // namespace spm::design

@@ -128,5 +128,26 @@ TEST(FohIntegration, UnstableMatricesAreRejectedByTheForwardAndStableByTheBackwa
   EXPECT_THROW(BackwardStates(A, B, u), InputError);
 }
 
+TEST(SampleTimesMs, AreMultiplesOfTheSampleTime) {
+  SampledSignal s;
+  s.h_ms = 0.25;
+  s.values = Eigen::VectorXd::Zero(4);
+  const Eigen::VectorXd t = SampleTimesMs(s);
+  ASSERT_EQ(t.size(), 4);
+  EXPECT_EQ(t(0), 0.0);
+  EXPECT_EQ(t(3), 0.75);
+}
+
+TEST(RepeatPeriodically, WrapsTheSampleIndexAroundThePeriod) {
+  const Eigen::Vector3d period(1.0, 2.0, 3.0);
+  const Eigen::VectorXd out = RepeatPeriodically(period, 7);
+  Eigen::VectorXd expected(7);
+  expected << 1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0;
+  EXPECT_EQ(out, expected);
+  EXPECT_EQ(RepeatPeriodically(period, 0).size(), 0);
+  EXPECT_THROW(RepeatPeriodically(Eigen::VectorXd(0), 3), InputError);
+  EXPECT_THROW(RepeatPeriodically(period, -1), InputError);
+}
+
 }  // namespace
 }  // namespace spm::design

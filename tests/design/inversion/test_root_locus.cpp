@@ -145,5 +145,47 @@ TEST_F(RootLocusX, BadRhoRangeIsRejected) {
   EXPECT_THROW(OptimalInversePolesAt(*g_, *w_, -1.0), InputError);
 }
 
+TEST(MatchedRelativeDistance, IsTheWorstDisplacementAfterMatchingRelativeToTheLargerOfOneAndThePoint) {
+  // a = {1 + i, -3, 0.5}; b the same points permuted with -3 moved by 0.03 and 0.5 by 0.2:
+  // relative displacements 0, 0.03 / 3 = 0.01 and 0.2 / max(1, 0.5) = 0.2.
+  const ComplexVector a = {Complex(1.0, 1.0), Complex(-3.0, 0.0), Complex(0.5, 0.0)};
+  const ComplexVector b = {Complex(0.7, 0.0), Complex(-2.97, 0.0), Complex(1.0, 1.0)};
+  EXPECT_NEAR(MatchedRelativeDistance(a, b), 0.2, 1e-15);
+  EXPECT_NEAR(MatchedRelativeDistance({a[0], a[1]}, {b[1], b[2]}), 0.01, 1e-15);
+  EXPECT_EQ(MatchedRelativeDistance({}, {}), 0.0);
+  EXPECT_EQ(MatchedRelativeDistance(a, {b[0]}), 1e300);
+}
+
+TEST_F(RootLocusX, QzCrosscheckOfTheMinimalFilterPolesAgreesAndSeesAMovedPole) {
+  const OptimalInverse inv = DesignOptimalInverse(*g_, *w_, 1.0 / 400.0);
+  const PoleCrosscheck c = CrosscheckPolesByQz(*g_, *w_, 1.0 / 400.0, inv.poles);
+  // Two algorithms on the same 16 poles (test_optimal_inverse: both match the Chang-Letov
+  // polynomial to 1e-6 relative).
+  EXPECT_EQ(c.qz_count, 16u);
+  EXPECT_LT(c.worst_relative_distance, 1e-6);
+  // One pole moved by 1e-3 along the real axis: the cross-check reports 1e-3 / max(1, |p|).
+  ComplexVector moved = inv.poles;
+  moved[0] += Complex(1e-3, 0.0);
+  const PoleCrosscheck m = CrosscheckPolesByQz(*g_, *w_, 1.0 / 400.0, moved);
+  EXPECT_NEAR(m.worst_relative_distance, 1e-3 / std::max(1.0, std::abs(inv.poles[0])), 1e-6);
+}
+
+TEST(FiniteLocusPoints, ListsBranchByBranchWithoutThePointsAtInfinity) {
+  RootLocus locus;
+  locus.rho = {0.1, 1.0, 10.0};
+  locus.poles.resize(3, 2);
+  locus.poles << Complex(-1.0, 0.0), Complex(kInfinitePole, 0.0),  //
+      Complex(-2.0, 1.0), Complex(-5.0, 0.0),                       //
+      Complex(-3.0, 2.0), Complex(0.0, -kInfinitePole);
+  const std::vector<LocusPoint> p = FiniteLocusPoints(locus);
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_EQ(p[0].branch, 0);
+  EXPECT_EQ(p[0].rho, 0.1);
+  EXPECT_EQ(p[2].pole, Complex(-3.0, 2.0));
+  EXPECT_EQ(p[3].branch, 1);
+  EXPECT_EQ(p[3].rho, 1.0);
+  EXPECT_EQ(p[3].pole, Complex(-5.0, 0.0));
+}
+
 }  // namespace
 }  // namespace spm::design

@@ -52,6 +52,17 @@ std::vector<double> PhaseCrossings(const StateSpace& sys, const Eigen::VectorXd&
 std::vector<double> MagnitudeCrossings(const StateSpace& sys, const Eigen::VectorXd& omega, double level,
                                        const StateSpace* divisor = nullptr);
 
+/// Magnitude in decibels, 20 log10 |g_k|, of each value of a frequency response (same size; a zero
+/// gives -inf).
+Eigen::VectorXd MagnitudeDb(const Eigen::VectorXcd& response);
+
+/// The -3 dB bandwidth of a SISO model: the first frequency of `omega` (refined by bisection as in
+/// MagnitudeCrossings) where |G(jw)| = |G(0)| / sqrt(2), rad per the model's time unit (rad/s for a
+/// discrete model); empty when |G| does not reach that level on the grid. Preconditions: G(0)
+/// finite and nonzero. Throws InputError as MagnitudeCrossings (non-SISO, bad grid, G(0) zero or
+/// not finite: level <= 0 or not finite).
+std::optional<double> BandwidthRad(const StateSpace& sys, const Eigen::VectorXd& omega);
+
 /// Logarithmically spaced grid of n points from lo to hi (both > 0, lo < hi, n >= 2), endpoints
 /// exact. Throws InputError otherwise.
 Eigen::VectorXd LogSpace(double lo, double hi, int n);

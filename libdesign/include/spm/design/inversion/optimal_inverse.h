@@ -5,6 +5,7 @@
 // state-space inverse (A - B D^-1 C, B D^-1, -D^-1 C, D^-1) and a minimal realization by an
 // orthogonal staircase (Kalman) reduction. No polynomial is multiplied out.
 // Units: s in the model's own time unit (rad/ms for the STM models of the paper).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,26 @@ struct InverseWeights {
 /// sim::ZpkToStateSpace: r_o = (b/a)^2 (s^2 - a^2)/(s^2 - b^2), q = (a/b)^2 (s^2 - b^2)/(s^2 - a^2).
 /// Throws InputError (options violate their constraints, p < 1).
 InverseWeights ZouDevasiaWeights(const WeightOptions& options, int p = 1);
+
+/// The weights of eq. (28) against each other, behind Fig. 3's claims (Sec. IV-A: |q| > ratio |r| at
+/// low frequencies, |r| > ratio |q| at high ones), r = rho r_o and q of `weights` (SISO).
+struct WeightDominance {
+  double q_over_r_at_low = 0.0;   ///< |q(j w_low)| / |r(j w_low)|
+  double r_over_q_at_high = 0.0;  ///< |r(j w_high)| / |q(j w_high)|
+  /// First frequency (rad/ms) where |q| / |r| crosses `ratio` (the edge of the low-frequency claim);
+  /// empty when it does not cross on the grid.
+  std::optional<double> q_over_r_edge_rad_per_ms;
+  /// First frequency (rad/ms) where |r| / |q| crosses `ratio`; empty when it does not cross.
+  std::optional<double> r_over_q_edge_rad_per_ms;
+};
+
+/// |q| / |r| at w_low, |r| / |q| at w_high (rad/ms) and the first crossings of `ratio` (> 0) by
+/// each, found by sim::MagnitudeCrossings on a 2000-point log grid from 1e-2 to 1e4 rad/ms (1.6 Hz
+/// to 1.6 MHz). For eq. (28): |q / r|(jw) = 1 / (rho r_o(jw)^2), r_o(jw) = (1 + w^2/a^2) / (1 + w^2/b^2).
+/// Preconditions: SISO weights, rho > 0, w_low and w_high finite. Throws InputError (from the
+/// frequency-response calls: non-SISO weights, ratio <= 0).
+WeightDominance CompareWeights(const InverseWeights& weights, double rho, double low_rad_per_ms,
+                               double high_rad_per_ms, double ratio);
 
 /// Checks Assumption 1 (Zou & Devasia): G square, invertible (normal rank p) and hyperbolic
 /// (no pole and no transmission zero on the imaginary axis, tolerance axis_tol).

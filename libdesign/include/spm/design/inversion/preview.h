@@ -150,6 +150,31 @@ class PreviewEngine {
 /// E_i, E_o for each T_p (eq. (30), Fig. 6). Throws InputError for a T_p < 0.
 std::vector<PreviewSweepPoint> SweepPreview(const PreviewEngine& engine, const std::vector<double>& tp_ms);
 
+/// Whether a preview time can be counted on the sample grid: PreviewEngine::PreviewSamples counts
+/// round(T_p / h) in an int, so h > 0 and T_p / h <= 2^31 - 1 are needed (false as well for a NaN).
+bool PreviewTimeFitsSampleGrid(double tp_ms, double h_ms);
+
+/// One finite-preview case in full (Fig. 7): u~, y~ and how far they are from u_opt, y_opt.
+struct PreviewCase {
+  PreviewEngine::Finite finite;                 ///< PreviewEngine::Evaluate(T_p)
+  PreviewSweepPoint errors;                     ///< E_i, E_o of eq. (30) at T_p
+  double max_input_error_v = 0.0;               ///< max_k |u~_k - u_opt,k| (V)
+  double max_output_difference_angstrom = 0.0;  ///< max_k |y~_k - y_opt,k| (angstrom)
+};
+
+/// The case T_p of `engine` (T_p rounded as PreviewSamples). Throws InputError as Evaluate.
+PreviewCase EvaluatePreviewCase(const PreviewEngine& engine, double tp_ms);
+
+/// The inverse by the DC gain alone (the baseline of Fig. 7 and Table I): u = y_d / G(0) and its
+/// output y = G u (StableResponse).
+struct DcGainInverse {
+  SampledSignal u;    ///< input (V), same grid as y_d
+  Eigen::VectorXd y;  ///< output at the samples (angstrom)
+};
+
+/// u = y_d / G(0), y = G u for a stable SISO G with G(0) != 0. Throws InputError as StableResponse.
+DcGainInverse InvertByDcGain(const sim::StateSpace& g, const SampledSignal& y_d);
+
 /// Independent frequency-domain path for a periodic y_d: Y = FFT(y_d) (Eigen's FFT), u_opt =
 /// IFFT(G_opt(jw_k) Y_k) with G_opt(jw) from sim::FrequencyResponse, y_opt = IFFT(G G_opt Y), and the
 /// finite-preview filter in closed form: u~ = IFFT(H_Tp(jw) Y) with
@@ -177,5 +202,19 @@ class FrequencyDomainPreview {
   double d_u_ = 0.0;
   Eigen::VectorXd u_opt_, y_opt_;
 };
+
+/// The sweep of E_i, E_o (eq. (30), Fig. 6) by both paths: the time-domain engine at each T_p and
+/// the frequency-domain path at the T_p the engine used (rounded to its grid).
+struct CheckedPreviewSweep {
+  std::vector<PreviewSweepPoint> time_domain;       ///< SweepPreview(engine, tp_ms)
+  std::vector<PreviewSweepPoint> frequency_domain;  ///< frequency.Errors(time_domain[k].tp_ms)
+  double max_e_i_difference = 0.0;                  ///< max_k |E_i time - E_i frequency|
+  double max_e_o_difference = 0.0;                  ///< max_k |E_o time - E_o frequency|
+};
+
+/// The sweep above over tp_ms for the two paths of the same axis (same g, split and y_d).
+/// Throws InputError for a T_p < 0 (SweepPreview).
+CheckedPreviewSweep SweepPreviewChecked(const PreviewEngine& engine, const FrequencyDomainPreview& frequency,
+                                        const std::vector<double>& tp_ms);
 
 }  // namespace spm::design

@@ -47,6 +47,13 @@ struct SampledSignal {
   double DurationMs() const { return h_ms * Size(); }
 };
 
+/// Sample times t_k = k h_ms, k = 0..N-1, of a sampled signal (ms).
+Eigen::VectorXd SampleTimesMs(const SampledSignal& signal);
+
+/// n samples of a periodic signal given over one period of N samples: out_k = period_{k mod N}
+/// (e.g. the x raster over a whole frame). Throws InputError when the period is empty or n < 0.
+Eigen::VectorXd RepeatPeriodically(const Eigen::VectorXd& period, Eigen::Index n);
+
 /// The raster of Fig. 2: x a triangle from -L/2 to L/2 (forward stroke) and back (return
 /// stroke), one period per 1/s_r; y a staircase from -L/2 to L/2 that steps by L/(lines - 1)
 /// during each return stroke (a linear ramp over the return stroke) and retraces to -L/2 during

@@ -91,4 +91,32 @@ RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weigh
 sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights,
                                          double rho);
 
+/// Worst relative distance between two point sets of the same size after the minimum-cost
+/// assignment MatchNearest(a, b): max_i |a_i - b[match[i]]| / max(1, |a_i|); 0 for two empty sets,
+/// 1e300 when the sizes differ (the sets cannot be the same).
+double MatchedRelativeDistance(const sim::ComplexVector& a, const sim::ComplexVector& b);
+
+/// A second algorithm for the poles of G_opt: the QZ branch points at rho (OptimalInversePolesAt)
+/// against the eigenvalues `poles` of the minimal realization (DesignOptimalInverse).
+struct PoleCrosscheck {
+  double worst_relative_distance = 0.0;  ///< MatchedRelativeDistance(poles, QZ points)
+  size_t qz_count = 0;                   ///< number of QZ branch points
+};
+
+/// The cross-check above for G at rho (as DesignOptimalInverse: SISO or square G, weights of the
+/// same size). Throws as OptimalInversePolesAt.
+PoleCrosscheck CrosscheckPolesByQz(const sim::StateSpace& g, const InverseWeights& weights, double rho,
+                                   const sim::ComplexVector& poles);
+
+/// One finite point of a root locus (Fig. 4).
+struct LocusPoint {
+  double rho = 0.0;   ///< the weight factor
+  int branch = 0;     ///< column of RootLocus::poles
+  sim::Complex pole;  ///< rad per time unit of G
+};
+
+/// The points of a locus branch by branch (b = 0, 1, ...), in increasing rho within each branch,
+/// without the points at infinity (|Re| or |Im| >= kInfinitePole).
+std::vector<LocusPoint> FiniteLocusPoints(const RootLocus& locus);
+
 }  // namespace spm::design
