@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <fstream>
 #include <set>
+#include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "report.h"
 #include "spm/pipeline/value_kind.h"
@@ -204,112 +206,123 @@ struct TrendOutcome {
   std::string failures;  // "values 1.1, 2.5" (empty when it holds)
 };
 
-// Evaluates one trend on the computed values.
-TrendOutcome EvaluateTrend(const TrendSpec& t, const std::vector<Row>& rows) {
-  auto find = [&](const std::string& key) -> const Row* {
-    for (const auto& r : rows) {
-      if (r.key == key && r.data) return &r;
-    }
-    return nullptr;
-  };
-  std::vector<std::string> failures;
+// The computed row with key `key`, nullptr when there is none.
+const Row* FindComputedRow(const std::vector<Row>& rows, const std::string& key) {
+  for (const auto& r : rows) {
+    if (r.key == key && r.data) return &r;
+  }
+  return nullptr;
+}
+
+// A trend checked on the values, before its label and the summary of its failures.
+struct TrendCheck {
   bool holds = true;
   std::string text;
-  if (t.relation == "increasing" || t.relation == "decreasing") {
-    std::vector<const Row*> seq;
-    if (t.order.empty()) {
-      for (const auto& r : rows) {
-        if (r.data) seq.push_back(&r);
-      }
-    } else {
-      for (const auto& k : t.order) {
-        const Row* r = find(k);
-        if (!r) failures.push_back(fmt::format("no row {}", k));
-        seq.push_back(r);
-      }
+  std::vector<std::string> failures;
+};
+
+// "increasing" / "decreasing": the field over `order` (or every computed row) in that order.
+TrendCheck CheckMonotoneTrend(const TrendSpec& t, const std::vector<Row>& rows) {
+  TrendCheck c;
+  std::vector<const Row*> seq;
+  if (t.order.empty()) {
+    for (const auto& r : rows) {
+      if (r.data) seq.push_back(&r);
     }
-    const char* op = t.relation == "increasing" ? " < " : " > ";
-    std::vector<std::string> labels, values;
-    double prev = 0.0;
-    bool has_prev = false;
-    for (size_t i = 0; i < seq.size(); ++i) {
-      labels.push_back(seq[i] ? seq[i]->label : t.order[i]);
-      auto v = seq[i] ? GetValue(*seq[i]->data, t.field) : std::nullopt;
-      if (seq[i] && (!v || v->complex)) failures.push_back(fmt::format("{} has no real {}", labels.back(), t.field));
-      values.push_back(v && !v->complex ? FormatNumber("%.4g", v->z.real()) : "?");
-      if (v && !v->complex) {
-        const double x = v->z.real();
-        if (has_prev && !(t.relation == "increasing" ? x > prev : x < prev)) holds = false;
-        prev = x;
-        has_prev = true;
-      } else {
-        has_prev = false;
-      }
-    }
-    if (seq.size() < 2) failures.push_back("fewer than 2 rows");
-    text = fmt::format("{} {} over {}", t.field, t.relation, fmt::join(labels, op));
-    if (!holds && failures.empty()) failures.push_back(fmt::format("values {}", fmt::join(values, ", ")));
   } else {
-    std::vector<const Row*> targets;
-    if (!t.row.empty()) {
-      const Row* r = find(t.row);
-      if (!r) failures.push_back(fmt::format("no row {}", t.row));
-      else targets.push_back(r);
-    } else {
-      for (const auto& r : rows) targets.push_back(&r);
-    }
-    for (const Row* r : targets) {
-      if (!r->data) {
-        if (t.paper) failures.push_back(fmt::format("{}: paper value without a computed one", r->label));
-        continue;
-      }
-      auto v = GetValue(*r->data, t.field);
-      if (!v) {
-        failures.push_back(fmt::format("{}: no {}", r->label, t.field));
-        continue;
-      }
-      Value target{t.target, false, 0.0};
-      if (t.paper) {
-        auto p = PaperComplex(*r, t.field);
-        if (!p) {
-          failures.push_back(fmt::format("{}: no paper value", r->label));
-          continue;
-        }
-        target = *p;
-      }
-      bool ok;
-      if (t.relation == "within") {
-        ok = std::abs(v->z - target.z) <= t.tolerance + t.tolerance_rel * std::abs(target.z);
-      } else {
-        if (v->complex) {
-          failures.push_back(fmt::format("{}: {} is complex", r->label, t.field));
-          continue;
-        }
-        ok = t.relation == "less" ? v->z.real() < target.z.real() : v->z.real() > target.z.real();
-      }
-      if (!ok) {
-        failures.push_back(t.relation == "within"
-                               ? fmt::format("{}: {} vs {}, |Δ| {}", r->label, ValueText(*v), ValueText(target),
-                                             FormatNumber("%.3g", std::abs(v->z - target.z)))
-                               : fmt::format("{}: {}", r->label, ValueText(*v)));
-      }
-    }
-    const std::string subject = t.row.empty() ? fmt::format("every {}", t.field) : fmt::format("{} of {}", t.field, targets.empty() ? t.row : targets[0]->label);
-    if (t.relation == "within") {
-      text = t.paper ? fmt::format("{} {} of the paper", subject, TolText(t))
-                     : fmt::format("{} {} of {}", subject, TolText(t), FormatNumber("%.6g", t.target));
-    } else {
-      text = fmt::format("{} {} {}", subject, t.relation == "less" ? "<" : ">", FormatNumber("%.6g", t.target));
+    for (const auto& k : t.order) {
+      const Row* r = FindComputedRow(rows, k);
+      if (!r) c.failures.push_back(fmt::format("no row {}", k));
+      seq.push_back(r);
     }
   }
-  if (!failures.empty()) holds = false;
-  if (!t.label.empty()) text = t.label;
-  TrendOutcome out{holds, text, ""};
-  if (!holds && !failures.empty()) {
-    const size_t shown = std::min<size_t>(failures.size(), 3);
-    std::vector<std::string> head(failures.begin(), failures.begin() + static_cast<long>(shown));
+  const char* op = t.relation == "increasing" ? " < " : " > ";
+  std::vector<std::string> labels, values;
+  double prev = 0.0;
+  bool has_prev = false;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    labels.push_back(seq[i] ? seq[i]->label : t.order[i]);
+    auto v = seq[i] ? GetValue(*seq[i]->data, t.field) : std::nullopt;
+    if (seq[i] && (!v || v->complex)) c.failures.push_back(fmt::format("{} has no real {}", labels.back(), t.field));
+    values.push_back(v && !v->complex ? FormatNumber("%.4g", v->z.real()) : "?");
+    if (v && !v->complex) {
+      const double x = v->z.real();
+      if (has_prev && !(t.relation == "increasing" ? x > prev : x < prev)) c.holds = false;
+      prev = x;
+      has_prev = true;
+    } else {
+      has_prev = false;
+    }
+  }
+  if (seq.size() < 2) c.failures.push_back("fewer than 2 rows");
+  c.text = fmt::format("{} {} over {}", t.field, t.relation, fmt::join(labels, op));
+  if (!c.holds && c.failures.empty()) c.failures.push_back(fmt::format("values {}", fmt::join(values, ", ")));
+  return c;
+}
+
+// "within" / "less" / "greater" on one row: the failure text, none when the row satisfies it.
+std::optional<std::string> CompareRowWithTarget(const TrendSpec& t, const Row& r) {
+  if (!r.data) {
+    if (t.paper) return fmt::format("{}: paper value without a computed one", r.label);
+    return std::nullopt;
+  }
+  auto v = GetValue(*r.data, t.field);
+  if (!v) return fmt::format("{}: no {}", r.label, t.field);
+  Value target{t.target, false, 0.0};
+  if (t.paper) {
+    auto p = PaperComplex(r, t.field);
+    if (!p) return fmt::format("{}: no paper value", r.label);
+    target = *p;
+  }
+  bool ok;
+  if (t.relation == "within") {
+    ok = std::abs(v->z - target.z) <= t.tolerance + t.tolerance_rel * std::abs(target.z);
+  } else {
+    if (v->complex) return fmt::format("{}: {} is complex", r.label, t.field);
+    ok = t.relation == "less" ? v->z.real() < target.z.real() : v->z.real() > target.z.real();
+  }
+  if (ok) return std::nullopt;
+  return t.relation == "within" ? fmt::format("{}: {} vs {}, |Δ| {}", r.label, ValueText(*v), ValueText(target),
+                                              FormatNumber("%.3g", std::abs(v->z - target.z)))
+                                : fmt::format("{}: {}", r.label, ValueText(*v));
+}
+
+// "within" / "less" / "greater": the field of `row` (or of every row) against the paper or target.
+TrendCheck CheckValueTrend(const TrendSpec& t, const std::vector<Row>& rows) {
+  TrendCheck c;
+  std::vector<const Row*> targets;
+  if (!t.row.empty()) {
+    const Row* r = FindComputedRow(rows, t.row);
+    if (!r) c.failures.push_back(fmt::format("no row {}", t.row));
+    else targets.push_back(r);
+  } else {
+    for (const auto& r : rows) targets.push_back(&r);
+  }
+  for (const Row* r : targets) {
+    if (auto failure = CompareRowWithTarget(t, *r)) c.failures.push_back(*failure);
+  }
+  const std::string subject = t.row.empty() ? fmt::format("every {}", t.field) : fmt::format("{} of {}", t.field, targets.empty() ? t.row : targets[0]->label);
+  if (t.relation == "within") {
+    c.text = t.paper ? fmt::format("{} {} of the paper", subject, TolText(t))
+                     : fmt::format("{} {} of {}", subject, TolText(t), FormatNumber("%.6g", t.target));
+  } else {
+    c.text = fmt::format("{} {} {}", subject, t.relation == "less" ? "<" : ">", FormatNumber("%.6g", t.target));
+  }
+  return c;
+}
+
+// Evaluates one trend on the computed values: its check, its label, at most three failures.
+TrendOutcome EvaluateTrend(const TrendSpec& t, const std::vector<Row>& rows) {
+  const bool monotone = t.relation == "increasing" || t.relation == "decreasing";
+  TrendCheck c = monotone ? CheckMonotoneTrend(t, rows) : CheckValueTrend(t, rows);
+  if (!c.failures.empty()) c.holds = false;
+  if (!t.label.empty()) c.text = t.label;
+  TrendOutcome out{c.holds, c.text, ""};
+  if (!c.holds && !c.failures.empty()) {
+    const size_t shown = std::min<size_t>(c.failures.size(), 3);
+    std::vector<std::string> head(c.failures.begin(), c.failures.begin() + static_cast<long>(shown));
     out.failures = fmt::format("{}{}", fmt::join(head, "; "),
-                               failures.size() > shown ? fmt::format("; {} more", failures.size() - shown) : "");
+                               c.failures.size() > shown ? fmt::format("; {} more", c.failures.size() - shown) : "");
   }
   return out;
 }
@@ -425,6 +438,207 @@ void EvaluateTrends(const TableSpec& spec, const std::vector<Row>& rows, Rendere
   out.verdict = fmt::format("{}", fmt::join(parts, ". "));
 }
 
+// The value at JSON pointer `pointer` of `doc`; null with `unavailable` set when it is missing or
+// malformed (`what` names it in the message).
+const Json* ResolvePointer(const Json& doc, const TableSpec& spec, const std::string& pointer, const char* what,
+                           std::string& unavailable) {
+  try {
+    const Json::json_pointer ptr(pointer);
+    if (!doc.contains(ptr)) {
+      unavailable = fmt::format("{} has no {} ({})", spec.results, pointer, what);
+      return nullptr;
+    }
+    return &doc.at(ptr);
+  } catch (const Json::exception&) {
+    unavailable = fmt::format("bad JSON pointer {} ({})", pointer, what);
+    return nullptr;
+  }
+}
+
+// The computed rows and their keys: the `key` field of an object row, else the object key, else
+// label_prefix + index (1-based).
+std::vector<Row> ReadRows(const TableSpec& spec, const Json& rows_json) {
+  std::vector<Row> rows;
+  size_t index = 0;
+  for (auto it = rows_json.begin(); it != rows_json.end(); ++it, ++index) {
+    Row r;
+    r.data = &*it;
+    r.object = it->is_object();
+    if (r.object && !spec.key.empty() && it->contains(spec.key)) {
+      r.key = KeyText((*it)[spec.key]);
+    } else if (rows_json.is_object()) {
+      r.key = it.key();
+    } else {
+      r.key = spec.label_prefix + std::to_string(index + 1);
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// Pairs rows with an array of paper values: by `match` = "nearest" (greedy by increasing distance,
+// exact for well separated sets such as poles) or in order; paper values that no computed row
+// matches get rows of their own.
+void PairPaperArray(const TableSpec& spec, const Json& paper_json, std::vector<Row>& rows) {
+  std::vector<bool> used(paper_json.size(), false);
+  if (spec.match == "nearest") {
+    std::vector<std::tuple<double, size_t, size_t>> pairs;
+    for (size_t i = 0; i < rows.size(); ++i) {
+      for (size_t k = 0; k < paper_json.size(); ++k) {
+        const double d = Distance(*rows[i].data, paper_json[k]);
+        if (std::isfinite(d)) pairs.emplace_back(d, i, k);
+      }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<bool> row_done(rows.size(), false);
+    for (const auto& [d, i, k] : pairs) {
+      if (row_done[i] || used[k]) continue;
+      rows[i].paper = &paper_json[k];
+      row_done[i] = true;
+      used[k] = true;
+    }
+  } else {
+    for (size_t i = 0; i < rows.size() && i < paper_json.size(); ++i) {
+      rows[i].paper = &paper_json[i];
+      used[i] = true;
+    }
+  }
+  for (size_t k = 0; k < paper_json.size(); ++k) {
+    if (used[k]) continue;
+    Row r;
+    r.key = spec.label_prefix + std::to_string(rows.size() + 1);
+    r.paper = &paper_json[k];
+    r.object = paper_json[k].is_object();
+    rows.push_back(r);
+  }
+}
+
+// Attaches the paper entries to the rows: an object keyed by row or an array with the key field
+// (object rows), an array (PairPaperArray). Returns an error text when they do not fit.
+std::string AttachPaper(const TableSpec& spec, const Json& paper_json, std::vector<Row>& rows) {
+  const bool value_rows = !rows.empty() && !rows[0].object;
+  if (paper_json.is_object() && !value_rows) {
+    for (auto& r : rows) {
+      auto it = paper_json.find(r.key);
+      if (it != paper_json.end()) r.paper = &*it;
+    }
+  } else if (paper_json.is_array() && !value_rows && !spec.key.empty()) {
+    for (auto& r : rows) {
+      for (const auto& e : paper_json) {
+        if (e.is_object() && e.contains(spec.key) && KeyText(e[spec.key]) == r.key) r.paper = &e;
+      }
+    }
+  } else if (paper_json.is_array()) {
+    PairPaperArray(spec, paper_json, rows);
+  } else {
+    return fmt::format("paper values {} do not fit the rows (object rows take an object keyed "
+                       "by row or an array with the key field; value rows an array)", spec.paper);
+  }
+  return "";
+}
+
+// Printed labels: spec.labels or the key, " (paper only)" for rows without data, made unique.
+void AssignLabels(const TableSpec& spec, std::vector<Row>& rows) {
+  std::set<std::string> seen;
+  for (auto& r : rows) {
+    auto it = spec.labels.find(r.key);
+    r.label = it != spec.labels.end() ? it->second : r.key;
+    if (!r.data) r.label += " (paper only)";
+    std::string label = r.label;
+    for (int n = 2; !seen.insert(label).second; ++n) label = fmt::format("{} ({})", r.label, n);
+    r.label = label;
+  }
+}
+
+// One printed column after the row label (and kind): a spec column's value, paper value or
+// deviation.
+struct SubColumn {
+  enum Part { kValue, kPaper, kAbsDeviation, kRelDeviation };
+  size_t column;  // index in spec.columns
+  Part part;
+};
+
+// The headers and column names of the table (row, kind, then each spec column with its paper
+// value and deviations) into `out`; returns what each column after row and kind shows.
+std::vector<SubColumn> LayoutColumns(const TableSpec& spec, bool has_paper, bool kind_column, RenderedTable& out) {
+  auto add = [&](const std::string& header, const std::string& name) {
+    out.headers.push_back(header);
+    out.column_names.push_back(name);
+  };
+  add(spec.key_header.empty() ? "row" : spec.key_header, spec.key_header.empty() ? "row" : spec.key_header);
+  if (kind_column) add("kind", "kind");
+  std::vector<SubColumn> subs;
+  for (size_t c = 0; c < spec.columns.size(); ++c) {
+    const auto& col = spec.columns[c];
+    add(col.header, col.header);
+    subs.push_back({c, SubColumn::kValue});
+    if (!(has_paper && col.paper)) continue;
+    add("paper", col.header + " paper");
+    subs.push_back({c, SubColumn::kPaper});
+    if (col.deviation == "both" || col.deviation == "abs") {
+      add("Δ", col.header + " Δ");
+      subs.push_back({c, SubColumn::kAbsDeviation});
+    }
+    if (col.deviation == "both" || col.deviation == "rel") {
+      add("Δ %", col.header + " Δ %");
+      subs.push_back({c, SubColumn::kRelDeviation});
+    }
+  }
+  return subs;
+}
+
+// Index of the first spec column with paper values, spec.columns.size() when none has them.
+size_t FirstPaperColumn(const TableSpec& spec) {
+  for (size_t c = 0; c < spec.columns.size(); ++c) {
+    if (spec.columns[c].paper) return c;
+  }
+  return spec.columns.size();
+}
+
+// The cell of row `r` in sub-column `sub`: the value or paper value in the column's format, or
+// the absolute or relative (%) deviation with the scale of its operands; "—" when absent.
+Cell RenderCell(const TableSpec& spec, const SubColumn& sub, const Row& r, size_t first_paper_column) {
+  const auto& col = spec.columns[sub.column];
+  double vscale = 0.0, pscale = 0.0;
+  const auto v = GetReal(r.data, col.field, &vscale);
+  const auto p = PaperValue(r, col.field, sub.column == first_paper_column, &pscale);
+  switch (sub.part) {
+    case SubColumn::kValue:
+      if (v) return Cell{FormatNumber(col.format, *v), *v, vscale};
+      break;
+    case SubColumn::kPaper:
+      if (p) return Cell{FormatNumber(col.format, *p), *p, pscale};
+      break;
+    case SubColumn::kAbsDeviation:
+      if (v && p) {
+        const double d = *v - *p;
+        return Cell{FormatNumber(col.deviation_format, d), d, std::max({std::abs(*v), std::abs(*p), vscale, pscale})};
+      }
+      break;
+    case SubColumn::kRelDeviation:
+      if (v && p && *p != 0.0) {
+        const double d = 100.0 * (*v - *p) / std::abs(*p);
+        const double s = 100.0 * std::max({std::abs(*v), std::abs(*p), vscale, pscale}) / std::abs(*p);
+        return Cell{FormatNumber(col.deviation_format, d), d, s};
+      }
+      break;
+  }
+  return Cell{"—", std::nullopt, 0.0};
+}
+
+// The row labels and cells of every row into `out` (the kind column first when shown).
+void FillCells(const TableSpec& spec, const std::vector<Row>& rows, const std::vector<SubColumn>& subs,
+               bool kind_column, RenderedTable& out) {
+  const size_t first_paper_column = FirstPaperColumn(spec);
+  for (const auto& r : rows) {
+    out.row_labels.push_back(r.label);
+    std::vector<Cell> line;
+    if (kind_column) line.push_back(Cell{r.data ? KindText(r, spec, first_paper_column) : "—", std::nullopt, 0.0});
+    for (const auto& sub : subs) line.push_back(RenderCell(spec, sub, r, first_paper_column));
+    out.cells.push_back(line);
+  }
+}
+
 }  // namespace
 
 RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
@@ -437,194 +651,29 @@ RenderedTable BuildTable(const TableSpec& spec, ResultsCache& results) {
     out.unavailable = error;
     return out;
   }
-  auto resolve = [&](const std::string& pointer, const char* what) -> const Json* {
-    try {
-      const Json::json_pointer ptr(pointer);
-      if (!doc->contains(ptr)) {
-        out.unavailable = fmt::format("{} has no {} ({})", spec.results, pointer, what);
-        return nullptr;
-      }
-      return &doc->at(ptr);
-    } catch (const Json::exception&) {
-      out.unavailable = fmt::format("bad JSON pointer {} ({})", pointer, what);
-      return nullptr;
-    }
-  };
-  const Json* rows_json = resolve(spec.rows, "rows");
+  const Json* rows_json = ResolvePointer(*doc, spec, spec.rows, "rows", out.unavailable);
   if (!rows_json) return out;
   const Json* paper_json = nullptr;
   if (!spec.paper.empty()) {
-    paper_json = resolve(spec.paper, "paper values");
+    paper_json = ResolvePointer(*doc, spec, spec.paper, "paper values", out.unavailable);
     if (!paper_json) return out;
   }
   if (!rows_json->is_array() && !rows_json->is_object()) {
     out.unavailable = fmt::format("{} in {} is neither an array nor an object", spec.rows, spec.results);
     return out;
   }
-
-  // Rows and their keys.
-  std::vector<Row> rows;
-  size_t index = 0;
-  for (auto it = rows_json->begin(); it != rows_json->end(); ++it, ++index) {
-    Row r;
-    r.data = &*it;
-    r.object = it->is_object();
-    if (r.object && !spec.key.empty() && it->contains(spec.key)) {
-      r.key = KeyText((*it)[spec.key]);
-    } else if (rows_json->is_object()) {
-      r.key = it.key();
-    } else {
-      r.key = spec.label_prefix + std::to_string(index + 1);
-    }
-    rows.push_back(r);
-  }
-
-  // Paper entries.
+  std::vector<Row> rows = ReadRows(spec, *rows_json);
   if (paper_json) {
-    const bool value_rows = !rows.empty() && !rows[0].object;
-    if (paper_json->is_object() && !value_rows) {
-      for (auto& r : rows) {
-        auto it = paper_json->find(r.key);
-        if (it != paper_json->end()) r.paper = &*it;
-      }
-    } else if (paper_json->is_array() && !value_rows && !spec.key.empty()) {
-      for (auto& r : rows) {
-        for (const auto& e : *paper_json) {
-          if (e.is_object() && e.contains(spec.key) && KeyText(e[spec.key]) == r.key) r.paper = &e;
-        }
-      }
-    } else if (paper_json->is_array()) {
-      std::vector<bool> used(paper_json->size(), false);
-      if (spec.match == "nearest") {
-        // Greedy pairing by increasing distance (exact for well separated sets such as poles).
-        std::vector<std::tuple<double, size_t, size_t>> pairs;
-        for (size_t i = 0; i < rows.size(); ++i) {
-          for (size_t k = 0; k < paper_json->size(); ++k) {
-            const double d = Distance(*rows[i].data, (*paper_json)[k]);
-            if (std::isfinite(d)) pairs.emplace_back(d, i, k);
-          }
-        }
-        std::sort(pairs.begin(), pairs.end());
-        std::vector<bool> row_done(rows.size(), false);
-        for (const auto& [d, i, k] : pairs) {
-          if (row_done[i] || used[k]) continue;
-          rows[i].paper = &(*paper_json)[k];
-          row_done[i] = true;
-          used[k] = true;
-        }
-      } else {
-        for (size_t i = 0; i < rows.size() && i < paper_json->size(); ++i) {
-          rows[i].paper = &(*paper_json)[i];
-          used[i] = true;
-        }
-      }
-      // Paper values that no computed row matches get rows of their own.
-      for (size_t k = 0; k < paper_json->size(); ++k) {
-        if (used[k]) continue;
-        Row r;
-        r.key = spec.label_prefix + std::to_string(rows.size() + 1);
-        r.paper = &(*paper_json)[k];
-        r.object = (*paper_json)[k].is_object();
-        rows.push_back(r);
-      }
-    } else {
-      out.unavailable = fmt::format("paper values {} do not fit the rows (object rows take an object keyed "
-                                    "by row or an array with the key field; value rows an array)", spec.paper);
-      return out;
-    }
+    out.unavailable = AttachPaper(spec, *paper_json, rows);
+    if (!out.unavailable.empty()) return out;
   }
-  // Printed labels, unique.
-  std::set<std::string> seen;
-  for (auto& r : rows) {
-    auto it = spec.labels.find(r.key);
-    r.label = it != spec.labels.end() ? it->second : r.key;
-    if (!r.data) r.label += " (paper only)";
-    std::string label = r.label;
-    for (int n = 2; !seen.insert(label).second; ++n) label = fmt::format("{} ({})", r.label, n);
-    r.label = label;
-  }
-
-  if (const std::string error = AssignKinds(spec, rows); !error.empty()) {
-    out.unavailable = error;
-    return out;
-  }
+  AssignLabels(spec, rows);
+  out.unavailable = AssignKinds(spec, rows);
+  if (!out.unavailable.empty()) return out;
   const bool kind_column = std::any_of(rows.begin(), rows.end(), [](const Row& r) { return r.kind.has_value(); });
   for (const auto& r : rows) out.fitted_rows += r.data && r.kind == ValueKind::kFitted ? 1 : 0;
-
-  // Columns.
-  out.headers.push_back(spec.key_header.empty() ? "row" : spec.key_header);
-  out.column_names.push_back(out.headers[0]);
-  if (kind_column) {
-    out.headers.push_back("kind");
-    out.column_names.push_back("kind");
-  }
-  struct Sub { size_t column; int kind; };  // kind 0 value, 1 paper, 2 abs dev, 3 rel dev
-  std::vector<Sub> subs;
-  for (size_t c = 0; c < spec.columns.size(); ++c) {
-    const auto& col = spec.columns[c];
-    const bool paper = paper_json && col.paper;
-    out.headers.push_back(col.header);
-    out.column_names.push_back(col.header);
-    subs.push_back({c, 0});
-    if (!paper) continue;
-    out.headers.push_back("paper");
-    out.column_names.push_back(col.header + " paper");
-    subs.push_back({c, 1});
-    if (col.deviation == "both" || col.deviation == "abs") {
-      out.headers.push_back("Δ");
-      out.column_names.push_back(col.header + " Δ");
-      subs.push_back({c, 2});
-    }
-    if (col.deviation == "both" || col.deviation == "rel") {
-      out.headers.push_back("Δ %");
-      out.column_names.push_back(col.header + " Δ %");
-      subs.push_back({c, 3});
-    }
-  }
-  size_t first_paper_column = spec.columns.size();
-  for (size_t c = 0; c < spec.columns.size(); ++c) {
-    if (spec.columns[c].paper) {
-      first_paper_column = c;
-      break;
-    }
-  }
-  const std::string kNone = "—";
-  for (const auto& r : rows) {
-    out.row_labels.push_back(r.label);
-    std::vector<Cell> line;
-    if (kind_column) line.push_back(Cell{r.data ? KindText(r, spec, first_paper_column) : kNone, std::nullopt, 0.0});
-    for (const auto& sub : subs) {
-      const auto& col = spec.columns[sub.column];
-      double vscale = 0.0, pscale = 0.0;
-      const auto v = GetReal(r.data, col.field, &vscale);
-      const auto p = PaperValue(r, col.field, sub.column == first_paper_column, &pscale);
-      Cell cell{kNone, std::nullopt, 0.0};
-      switch (sub.kind) {
-        case 0:
-          if (v) cell = Cell{FormatNumber(col.format, *v), *v, vscale};
-          break;
-        case 1:
-          if (p) cell = Cell{FormatNumber(col.format, *p), *p, pscale};
-          break;
-        case 2:
-          if (v && p) {
-            const double d = *v - *p;
-            cell = Cell{FormatNumber(col.deviation_format, d), d, std::max({std::abs(*v), std::abs(*p), vscale, pscale})};
-          }
-          break;
-        case 3:
-          if (v && p && *p != 0.0) {
-            const double d = 100.0 * (*v - *p) / std::abs(*p);
-            const double s = 100.0 * std::max({std::abs(*v), std::abs(*p), vscale, pscale}) / std::abs(*p);
-            cell = Cell{FormatNumber(col.deviation_format, d), d, s};
-          }
-          break;
-      }
-      line.push_back(cell);
-    }
-    out.cells.push_back(line);
-  }
-
+  const std::vector<SubColumn> subs = LayoutColumns(spec, paper_json != nullptr, kind_column, out);
+  FillCells(spec, rows, subs, kind_column, out);
   EvaluateTrends(spec, rows, out);
   return out;
 }
