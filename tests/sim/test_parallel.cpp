@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <stdexcept>
 #include <vector>
 
@@ -38,6 +40,9 @@ TEST(ParallelFor, AJobsExceptionReachesTheCallerWithItsTypeAndStopsTheHandingOut
     spm::sim::ParallelFor(100000, 4, [&](long i) {
       ++ran;
       if (i == 37) throw spm::InputError("bad point", "job", "37");
+      // Jobs of some length, as the sweeps' are: without the stop the other workers would need
+      // seconds for the rest; with it they end within the few jobs already handed out.
+      if (i > 37) std::this_thread::sleep_for(std::chrono::microseconds(100));
     });
     FAIL() << "no exception";
   } catch (const spm::InputError& e) {
