@@ -53,6 +53,18 @@ const char* LmStatusName(int code) {
   }
 }
 
+// The report's status: kConverged / kMaxIterations as RefineStatus; kFailed -> kInvalidInput
+// (ImproperInputParameters), kFailed (UserAsked) or kNumericalFailure (non-finite parameters or
+// model).
+spm::sim::SolverStatus SolverStatusOf(RefineStatus status, int lm_code) {
+  using spm::sim::SolverStatus;
+  if (status == RefineStatus::kConverged) return SolverStatus::kConverged;
+  if (status == RefineStatus::kMaxEvaluations) return SolverStatus::kMaxIterations;
+  if (lm_code == Eigen::LevenbergMarquardtSpace::ImproperInputParameters) return SolverStatus::kInvalidInput;
+  if (lm_code == Eigen::LevenbergMarquardtSpace::UserAsked) return SolverStatus::kFailed;
+  return SolverStatus::kNumericalFailure;
+}
+
 // Residuals e_k = c_k G_1(z_k) - t_k, c_k = w_k e^{-j w_k ts n_d} / s_k, t_k = w_k G_k / s_k,
 // stacked [Re e; Im e]. Parameters: per pair (omega_n / omega_n0, zeta, Re R, Im R), per real
 // pole (theta, r), then d when fitted. Stability-preserving where the start is stable: a pair's
@@ -290,9 +302,10 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
   const auto status = lm.minimize(x);
   f(x, fvec);
   res.final_cost = fvec.squaredNorm();
-  res.optimizer_code = static_cast<int>(status);
-  res.optimizer_message = LmStatusName(res.optimizer_code);
-  res.iterations = static_cast<int>(lm.iter);
+  res.solver.native_code = static_cast<int>(status);
+  res.solver.native_name = LmStatusName(res.solver.native_code);
+  res.solver.iterations = static_cast<int>(lm.iter);
+  res.solver.primal_residual = res.final_cost;
   res.evaluations = static_cast<int>(lm.nfev);
   using namespace Eigen::LevenbergMarquardtSpace;
   if (!x.allFinite() || !std::isfinite(res.final_cost) || status == ImproperInputParameters || status == UserAsked) {
@@ -310,6 +323,7 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
     res.modal = modal0;
     res.g1 = FromModal(modal0);
   }
+  res.solver.status = SolverStatusOf(res.status, res.solver.native_code);
   res.g1.input_delay_samples = 0;
   spm::sim::StateSpace delayed = res.g1;
   delayed.input_delay_samples = delay_samples;

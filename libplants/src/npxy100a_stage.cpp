@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <limits>
-#include <nlopt.hpp>
 #include <numbers>
 
 #include "spm/design/lq/integral_augment.h"
@@ -13,6 +12,7 @@
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/interconnect.h"
+#include "spm/sim/nlopt_run.h"
 #include "spm/sim/simulate.h"
 #include "spm/sim/step_metrics.h"
 
@@ -243,19 +243,13 @@ SurrogateCalibration CalibrateSurrogate(const StageSurrogateParams& initial, con
     std::pair<decltype(evaluate)*, int*> data{&evaluate, &evals};
     opt.set_min_objective(fn, &data);
     double fval = 0.0;
-    try {
-      const nlopt::result res = opt.optimize(x, fval);
-      cal.nlopt_code = static_cast<int>(res);
-    } catch (const std::exception& e) {
-      cal.nlopt_code = static_cast<int>(opt.last_optimize_result());
-    }
-    cal.nlopt_status = nlopt_result_to_string(static_cast<nlopt_result>(cal.nlopt_code));
-    cal.evaluations = evals;
+    cal.solver = sim::RunNlopt(opt, x, fval);
+    cal.solver.iterations = evals;
     cal.objective = fval;
     cal.free_values = x;
     for (size_t i = 0; i < x.size(); ++i) SurrogateParameter(cal.params, options.free[i]) = x[i];
   } else {
-    cal.nlopt_status = "not_run";
+    cal.solver.native_name = "not_run";
     cal.objective = evaluate(cal.free_values);
   }
   const sim::StateSpace truth = BuildStageSurrogate(cal.params);

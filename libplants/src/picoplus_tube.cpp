@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <nlopt.hpp>
 #include <numbers>
 
 #include "spm/design/repetitive/scan_reference.h"
@@ -14,6 +13,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/nlopt_run.h"
 #include "spm/sim/pade.h"
 
 namespace spm::plants {
@@ -388,19 +388,10 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::P
   opt.set_min_objective(CalibrationObjective, &data);
   opt.set_maxeval(options.max_evaluations);
   opt.set_xtol_rel(options.xtol_rel);
-  nlopt::result code = nlopt::FAILURE;
   double fval = 0.0;
-  try {
-    code = opt.optimize(x, fval);
-  } catch (const nlopt::roundoff_limited&) {
-    code = nlopt::ROUNDOFF_LIMITED;
-  } catch (const nlopt::forced_stop&) {
-    code = nlopt::FORCED_STOP;
-  } catch (const std::exception&) {
-    code = nlopt::FAILURE;
-  }
-  out.nlopt_status = static_cast<int>(code);
-  out.nlopt_status_name = nlopt_result_to_string(static_cast<nlopt_result>(code));  // NLopt's own names
+  const int start_evaluations = data.evaluations;
+  out.solver = sim::RunNlopt(opt, x, fval);
+  out.solver.iterations = data.evaluations - start_evaluations;
   out.evaluations = data.evaluations;
   out.plant = data.Plant(data.best_x.empty() ? x : data.best_x);
   out.objective = data.best;

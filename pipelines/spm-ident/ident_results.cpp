@@ -69,11 +69,12 @@ void WriteIdentResults(const IdentOutcome& o, pipeline::Json& results, pipeline:
                       {"spectral_radius", o.report.spectral_radius}};
   if (o.refined) {
     const auto& r = *o.refined;
-    results["refine"] = {{"status", StatusName(r.status)}, {"optimizer_code", r.optimizer_code},
-                         {"optimizer_message", r.optimizer_message}, {"iterations", r.iterations},
+    results["refine"] = {{"status", StatusName(r.status)}, {"optimizer_code", r.solver.native_code},
+                         {"optimizer_message", r.solver.native_name}, {"iterations", r.solver.iterations},
                          {"evaluations", r.evaluations}, {"initial_cost", r.initial_cost},
                          {"final_cost", r.final_cost}, {"points", r.points},
-                         {"start_reduction", r.start_reduction}, {"weighting", r.weighting_used}};
+                         {"start_reduction", r.start_reduction}, {"weighting", r.weighting_used},
+                         {"solver", pipeline::SolverReportToJson(r.solver)}};
   }
   if (o.truth) {
     sim::StateSpace truth_g1 = *o.truth;

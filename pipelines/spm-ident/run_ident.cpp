@@ -122,8 +122,8 @@ void RunIdent(const pipeline::CommonOptions& options) {
   if (refine_switch.enabled) {
     refined = ident::Refine(data, era.g1, delay.delay_samples, refine_options, rel_std);
     if (refined->status == ident::RefineStatus::kFailed) {
-      throw NumericalError("refinement failed (" + refined->optimizer_message + ")", "refine",
-                           "optimizer code " + std::to_string(refined->optimizer_code));
+      throw NumericalError("refinement failed (" + refined->solver.native_name + ")", "refine",
+                           "optimizer code " + std::to_string(refined->solver.native_code));
     }
   }
   progress.Update(3);

@@ -98,11 +98,11 @@ Identified Identify(const sim::StateSpace& truth, const IdentSpec& spec) {
   if (spec.refine) {
     const auto refined = ident::Refine(estimate.frf, era.g1, d.delay_samples, ident::RefineOptions{}, estimate.rel_std);
     if (refined.status == ident::RefineStatus::kFailed) {
-      throw NumericalError("refinement failed (" + refined.optimizer_message + ")", "ident.refine",
-                           "optimizer code " + std::to_string(refined.optimizer_code));
+      throw NumericalError("refinement failed (" + refined.solver.native_name + ")", "ident.refine",
+                           "optimizer code " + std::to_string(refined.solver.native_code));
     }
     id.g1 = refined.g1;
-    id.refine_status = refined.optimizer_message;
+    id.refine_status = refined.solver.native_name;
   }
   id.g1.D.setZero();  // G_1 = {A, B, C, 0} (eq. (21))
   id.g1.input_delay_samples = d.delay_samples;
@@ -342,6 +342,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
                            {"dare_residual", obs.dare.residual},
                            {"dare_status", design::ToString(obs.dare.status)},
                            {"dare_method", obs.dare.method_used},
+                           {"dare_solver", pipeline::SolverReportToJson(obs.dare.Report())},
                            {"estimator_poles", pipeline::ComplexListToJson(obs.estimator_poles)},
                            {"structured_vs_full_max_rel_diff", mismatch},
                            {"check_samples", estimator_check.samples},
@@ -405,8 +406,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
   {
     auto path = [](const design::InverseLqrPath& p) {
       return Json{{"ran", p.ran}, {"k_residual_rel", p.k_residual_rel}, {"riccati_residual", p.riccati_residual},
-                  {"solver_return_code", p.solver_return_code}, {"solver_status", p.solver_status},
-                  {"iterations", p.iterations}, {"poles", pipeline::ComplexListToJson(p.poles)}};
+                  {"solver_return_code", p.solver.native_code}, {"solver_status", p.solver.native_name},
+                  {"iterations", p.solver.iterations}, {"poles", pipeline::ComplexListToJson(p.poles)},
+                  {"solver", pipeline::SolverReportToJson(p.solver)}};
     };
     results["inverse_lqr"] = {{"status", design::ToString(inv.status)},
                               {"reachable", inv.status == design::InverseLqrStatus::kReachable},
@@ -450,32 +452,34 @@ void RunLqr(const pipeline::CommonOptions& options) {
     if (!sol.Ok()) {
       throw NumericalError("constrained LQR failed (" + std::string(design::ToString(sol.status)) + ": " + sol.message + ")",
                            config.Where("clqr.setpoints_um"),
-                           sol.formulation + " solver code " + std::to_string(sol.solver_return_code));
+                           sol.formulation + " solver code " + std::to_string(sol.solver.native_code));
     }
     const design::SetpointTrajectory traj = design::BuildSetpointTrajectory(g1, sol, x0, u_before, controller.gain.K);
     clqr_segments.push_back(design::TrajectorySegment(traj, samples));
     for (int k = 0; k < samples; ++k) y_star(static_cast<Eigen::Index>(i) * samples + k) = k < traj.Y.size() ? traj.Y(k) : traj.y_ss;
     double max_du = 0.0;
     for (Eigen::Index k = 0; k < sol.u.size(); ++k) max_du = std::max(max_du, std::abs(sol.u(k) - (k ? sol.u(k - 1) : u_before)));
-    moves.push_back({{"from_um", from}, {"to_um", setpoints[i]}, {"iterations", sol.iterations},
+    moves.push_back({{"from_um", from}, {"to_um", setpoints[i]}, {"iterations", sol.solver.iterations},
                      {"solve_time_ms", sol.solve_time_ms}, {"kkt_residual", sol.kkt_residual},
                      {"max_abs_u_v", sol.u.cwiseAbs().maxCoeff()}, {"max_abs_du_v", max_du},
                      {"first_step_v", std::abs(sol.u(0) - u_before)},
-                     {"status", design::ToString(sol.status)}, {"solver_return_code", sol.solver_return_code},
+                     {"status", design::ToString(sol.status)}, {"solver_return_code", sol.solver.native_code},
                      {"u_ss_v", sol.u_ss}, {"cost", sol.cost}, {"complementarity", sol.complementarity},
                      {"max_box_violation_v", sol.max_box_violation}, {"max_slew_violation_v", sol.max_slew_violation},
                      {"dynamics_residual", sol.dynamics_residual}, {"num_box_active", sol.num_box_active},
-                     {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished}});
+                     {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished},
+                     {"solver", pipeline::SolverReportToJson(sol.solver)}});
     if (clqr_spec.cross_check) {
       design::ClqrOptions other = clqr_options;
       other.formulation = clqr_spec.formulation == "riccati" ? "sparse" : "riccati";
       const design::ClqrSolution alt = design::SolveClqr(pb, other);
       moves.back()["cross_check"] = {
           {"formulation", other.formulation}, {"status", design::ToString(alt.status)},
-          {"iterations", alt.iterations}, {"solve_time_ms", alt.solve_time_ms},
+          {"iterations", alt.solver.iterations}, {"solve_time_ms", alt.solve_time_ms},
           {"kkt_residual", alt.kkt_residual}, {"multipliers_polished", alt.multipliers_polished},
           {"max_abs_u_diff_v", alt.u_bar.size() == sol.u_bar.size() ? (alt.u_bar - sol.u_bar).lpNorm<Eigen::Infinity>() : kNan},
-          {"cost_rel_diff", std::abs(alt.cost - sol.cost) / std::max(1.0, std::abs(sol.cost))}};
+          {"cost_rel_diff", std::abs(alt.cost - sol.cost) / std::max(1.0, std::abs(sol.cost))},
+          {"solver", pipeline::SolverReportToJson(alt.solver)}};
     }
     x0 = sol.x_ss;
     u_before = sol.u_ss;
@@ -566,12 +570,13 @@ void RunLqr(const pipeline::CommonOptions& options) {
     results["written_parameters"] = Json::array({pipeline::SetKind(check, pipeline::ValueKind::kCheck)});
   }
   results["surrogate"] = {{"params", FieldsToJson(cal.params)},
-                          {"calibration", {{"nlopt_status", cal.nlopt_status}, {"nlopt_code", cal.nlopt_code},
-                                           {"evaluations", cal.evaluations}, {"objective", cal.objective},
+                          {"calibration", {{"nlopt_status", cal.solver.native_name}, {"nlopt_code", cal.solver.native_code},
+                                           {"evaluations", cal.solver.iterations}, {"objective", cal.objective},
                                            {"free", calibration.free}, {"free_values", cal.free_values},
                                            {"slew_max_v_per_sample_on_truth_design", cal.slew_max_v_per_sample},
                                            {"slew_max_v_per_sample", slew_calibrated},
-                                           {"slew_max_v_per_sample_used", actuator_spec.slew_max_v_per_sample}}},
+                                           {"slew_max_v_per_sample_used", actuator_spec.slew_max_v_per_sample},
+                                           {"solver", pipeline::SolverReportToJson(cal.solver)}}},
                           {"hinf_loop", {{"max_abs_pole", cal.hinf.max_abs_pole}, {"stable", cal.hinf.max_abs_pole < 1.0},
                                          {"rise_time_s", OptionalToJson(cal.hinf.rise_time_s)},
                                          {"overshoot_pct", cal.hinf.overshoot_pct}}},

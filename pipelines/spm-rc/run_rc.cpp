@@ -722,8 +722,9 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
   const plants::RcPlantCalibration cal =
       plants::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration);
   Json c = Json::object();
-  c["nlopt_status"] = cal.nlopt_status;
-  c["nlopt_status_name"] = cal.nlopt_status_name;
+  c["nlopt_status"] = cal.solver.native_code;
+  c["nlopt_status_name"] = cal.solver.native_name;
+  c["solver"] = pipeline::SolverReportToJson(cal.solver);
   c["evaluations"] = cal.evaluations;
   c["objective_start"] = cal.objective_start;
   c["objective"] = cal.objective;

@@ -58,7 +58,7 @@ void RunClqr(benchmark::State& state, const spm::design::ClqrProblem& pb, const 
   bool ok = true;
   for (auto _ : state) {
     const auto sol = spm::design::SolveClqr(pb, opt);
-    iterations = sol.iterations;
+    iterations = sol.solver.iterations;
     active = sol.num_slew_active;
     ok = ok && sol.Ok();
     benchmark::DoNotOptimize(sol.u_bar.data());

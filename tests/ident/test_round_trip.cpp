@@ -57,6 +57,23 @@ constexpr double kFreqTolRel = 0.01;   // modal frequencies within 1 %
 constexpr double kZetaTolRel = 0.15;   // damping within 15 %
 constexpr double kRmsDbMax = 0.5;      // RMS magnitude error below 5 kHz
 
+TEST(RoundTrip, ARefinementCappedAtOneEvaluationIsReportedAsMaxIterations) {
+  const auto data = NoisyData(20261213);
+  const auto free = spm::ident::RemoveDelay(data, kTs, kDelaySamples);
+  spm::ident::EraOptions eo;
+  eo.hankel_rows = eo.hankel_cols = 100;
+  eo.order = 12;
+  const auto era = spm::ident::EraFromFrf(free, kTs, kDelaySamples, eo);
+  spm::ident::RefineOptions ro;
+  ro.order = 12;
+  ro.max_evaluations = 1;
+  const auto ref = spm::ident::Refine(data, era.g1, kDelaySamples, ro);
+  EXPECT_EQ(ref.status, spm::ident::RefineStatus::kMaxEvaluations) << ref.solver.native_name;
+  EXPECT_FALSE(ref.Ok());
+  EXPECT_EQ(ref.solver.status, spm::sim::SolverStatus::kMaxIterations);
+  EXPECT_EQ(ref.solver.native_name, "TooManyFunctionEvaluation");
+}
+
 TEST(RoundTrip, NoisyLogGridRefinedModelMatchesTheTrueModesAndFrequencyResponse) {
   const auto data = NoisyData(20261213);
   const auto free = spm::ident::RemoveDelay(data, kTs, kDelaySamples);
@@ -67,7 +84,9 @@ TEST(RoundTrip, NoisyLogGridRefinedModelMatchesTheTrueModesAndFrequencyResponse)
   spm::ident::RefineOptions ro;
   ro.order = 12;
   const auto ref = spm::ident::Refine(data, era.g1, kDelaySamples, ro);
-  EXPECT_EQ(ref.status, spm::ident::RefineStatus::kConverged) << ref.optimizer_message;
+  EXPECT_EQ(ref.status, spm::ident::RefineStatus::kConverged) << ref.solver.native_name;
+  EXPECT_TRUE(ref.Ok());
+  EXPECT_EQ(ref.solver.status, spm::sim::SolverStatus::kConverged);
   EXPECT_LE(ref.final_cost, ref.initial_cost);
 
   const auto fe = FiguresOf(era.g2, data), fr = FiguresOf(ref.g2, data);
@@ -75,7 +94,7 @@ TEST(RoundTrip, NoisyLogGridRefinedModelMatchesTheTrueModesAndFrequencyResponse)
   std::printf("  %-28s %12.4f %12.4f\n", "RMS magnitude error, dB", fe.fit.rms_mag_error_db, fr.fit.rms_mag_error_db);
   std::printf("  %-28s %12.4f %12.4f\n", "max magnitude error, dB", fe.fit.max_mag_error_db, fr.fit.max_mag_error_db);
   std::printf("  %-28s %12.5f %12.5f\n", "RMS complex relative error", fe.fit.rms_rel_error, fr.fit.rms_rel_error);
-  std::printf("  LM: %s, %d iterations, cost %.5g -> %.5g\n", ref.optimizer_message.c_str(), ref.iterations,
+  std::printf("  LM: %s, %d iterations, cost %.5g -> %.5g\n", ref.solver.native_name.c_str(), ref.solver.iterations,
               ref.initial_cost, ref.final_cost);
   EXPECT_LT(fr.fit.rms_mag_error_db, kRmsDbMax);
 
@@ -108,7 +127,7 @@ TEST(RoundTrip, RefinementFromALargerEraModelReducesByBalancedTruncationFirst) {
   EXPECT_EQ(ref.g1.NumStates(), 12);
   EXPECT_EQ(ref.g2.NumStates(), 12 + kDelaySamples);
   EXPECT_NE(ref.start_reduction.find("16 -> 12"), std::string::npos) << ref.start_reduction;
-  std::printf("  start: %s; LM %s, cost %.5g -> %.5g\n", ref.start_reduction.c_str(), ref.optimizer_message.c_str(),
+  std::printf("  start: %s; LM %s, cost %.5g -> %.5g\n", ref.start_reduction.c_str(), ref.solver.native_name.c_str(),
               ref.initial_cost, ref.final_cost);
   EXPECT_LT(FiguresOf(ref.g2, data).fit.rms_mag_error_db, kRmsDbMax);
 }
@@ -124,7 +143,7 @@ TEST(RoundTrip, RefinementOnExactDataFromAPerturbedStartReturnsTheTruth) {
   spm::ident::RefineOptions ro;
   ro.weighting = "none";
   const auto ref = spm::ident::Refine(d, spm::ident::FromModal(start), kDelaySamples, ro);
-  EXPECT_EQ(ref.status, spm::ident::RefineStatus::kConverged) << ref.optimizer_message;
+  EXPECT_EQ(ref.status, spm::ident::RefineStatus::kConverged) << ref.solver.native_name;
   std::vector<std::complex<double>> poles;
   const Eigen::VectorXcd e = ref.g1.A.eigenvalues();
   for (Eigen::Index i = 0; i < e.size(); ++i) poles.push_back(e(i));
@@ -152,7 +171,7 @@ TEST(RoundTrip, RealPolesOfAStableStartStayInsideTheUnitCircle) {
   const auto era = spm::ident::EraFromFrf(spm::ident::RemoveDelay(data, kTs, kDelaySamples), kTs, kDelaySamples, eo);
   ASSERT_LT(era.g1.A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
   const auto ref = spm::ident::Refine(data, era.g1, kDelaySamples, spm::ident::RefineOptions{});
-  EXPECT_NE(ref.status, spm::ident::RefineStatus::kFailed) << ref.optimizer_message;
+  EXPECT_NE(ref.status, spm::ident::RefineStatus::kFailed) << ref.solver.native_name;
   EXPECT_LT(ref.g1.A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
   EXPECT_LE(ref.final_cost, ref.initial_cost);
   spm::ident::FrfData clean = data;

@@ -176,7 +176,7 @@ TEST(AfmSurrogate, CalibrationMeetsAReachableSettlingTargetAndTheSlewThreshold) 
   const SurrogateCalibration cal = CalibrateSurrogate(p, PoleRecipeOptions{}, o, 10.0);
   ASSERT_TRUE(cal.linear.settling_s.has_value());
   EXPECT_NEAR(*cal.linear.settling_s, 0.006, kCalibratedSettlingRelTol * 0.006);
-  EXPECT_GT(cal.nlopt_code, 0) << cal.nlopt_status;
+  EXPECT_GT(cal.solver.native_code, 0) << cal.solver.native_name;
   // The slew limit puts the breakdown edge at the 7.5 um step: just above it breaks, below not.
   const sim::StateSpace g = BuildStageSurrogate(cal.params);
   TrackingController c{g, DesignObserver(g).L1, SplitAugmentedGain(cal.linear.K_aug)};

@@ -173,7 +173,7 @@ TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
   o.grid_points = 1000;
   o.pid_periods = 3;
   const RcPlantCalibration c = CalibrateRcPlant(start, PidOptions{}, PaperRcTargets(), o);
-  EXPECT_GT(c.nlopt_status, 0) << c.nlopt_status_name;
+  EXPECT_GT(c.solver.native_code, 0) << c.solver.native_name;
   EXPECT_LE(c.objective, c.objective_start);
   EXPECT_LE(c.evaluations, o.max_evaluations + 1);
   // The objective reported is the objective of the returned plant (recomputed independently).

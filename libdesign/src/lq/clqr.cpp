@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "clqr_riccati_ipm.h"
+#include "ipopt_report.h"
 #include "spm/design/lq/riccati.h"
 #include "spm/sim/errors.h"
 
@@ -155,7 +156,7 @@ QpResult SolveQp(const QpData& d, const ClqrOptions& opt, double* kkt, double* c
   st = app->OptimizeTNLP(nlp);
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   r.return_code = static_cast<int>(st);
-  if (Ipopt::IsValid(app->Statistics())) r.iterations = app->Statistics()->IterationCount();
+  r.iterations = detail::IpoptIterations(*app);
   if (r.z.size() == d.n) {
     // Stationarity of the Lagrangian (Ipopt's sign convention): H z + g + J^T lambda - z_L + z_U = 0.
     const VectorXd grad = nlp->Hfull() * r.z + d.g;
@@ -292,6 +293,15 @@ void AddSlewRows(const SlewPairs& slew, int N, double du, int first_row, QpData&
   }
 }
 
+/// Report of a CLQR found infeasible before any solve (the solver not run).
+sim::SolverReport NotRunInfeasible(const std::string& message) {
+  sim::SolverReport r;
+  r.status = sim::SolverStatus::kInfeasible;
+  r.native_name = "not_run";
+  r.message = message;
+  return r;
+}
+
 /// The checks of every formulation on (u_bar, x_e): dynamics residual, cost, box and slew
 /// violations (the pairs of `slew`) and active counts, and the status from the tolerances.
 void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, double lo, double hi,
@@ -318,6 +328,8 @@ void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const Vec
       if (du - step < kActive) ++s.num_slew_active;
     }
   }
+  s.solver.primal_residual = std::max({s.max_box_violation, s.max_slew_violation, s.dynamics_residual});
+  s.solver.dual_residual = s.kkt_residual;
   if (s.status == ClqrStatus::kSuccess) {
     const double scale = std::max(1.0, xe0.lpNorm<Eigen::Infinity>());
     if (!(s.kkt_residual <= opt.kkt_tol) || !(s.max_box_violation <= opt.feasibility_tol) ||
@@ -366,6 +378,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     s.status = ClqrStatus::kInfeasibleSetpoint;
     s.message = fmt::format("setpoint y_ref = {} needs steady-state input u_ss = {} V at or beyond the limit u_max_v = {} V",
                             pb.y_ref, s.u_ss, opt.u_max_v);
+    s.solver = NotRunInfeasible(s.message);
     return s;
   }
   // The k = 0 slew pair needs an admissible u(0) strictly within du_max of u_prev (an interior, as
@@ -375,6 +388,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     s.message = fmt::format("previous input u_prev = {} V is not strictly within the slew limit {} V of the input range "
                             "+-{} V (slew_from_previous_input: |u(0) - u_prev| <= slew limit)",
                             pb.u_prev_v, opt.slew_max_v_per_sample, opt.u_max_v);
+    s.solver = NotRunInfeasible(s.message);
     return s;
   }
   if (pb.Q_p.size() == 0) {
@@ -393,15 +407,14 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     const detail::RiccatiIpmResult ipm =
         detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, slew,
                                     0.1 * opt.kkt_tol, 0.01 * opt.feasibility_tol, opt.max_iterations);
-    s.solver_return_code = ipm.status;
-    s.iterations = ipm.iterations;
+    s.solver = detail::RiccatiIpmReport(ipm.status, ipm.iterations);
     s.solve_time_ms = ipm.time_ms;
     s.kkt_residual = ipm.kkt;
     s.complementarity = ipm.complementarity;
     s.multipliers_polished = ipm.polished;
     // Status 3 (stalled at the rounding level, the best iterate returned) is the analogue of
     // Ipopt's Solved_To_Acceptable_Level: accepted when that iterate passes the checks below.
-    if (ipm.status != 0 && ipm.status != 3) {
+    if (!s.solver.Ok()) {
       s.status = ClqrStatus::kSolverFailed;
       s.message = fmt::format("Riccati interior-point method returned {} after {} iterations", ipm.status, ipm.iterations);
     }
@@ -471,12 +484,11 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
     d.z0 = VectorXd::Zero(N);
   }
   const QpResult r = SolveQp(d, opt, &kkt, &compl_);
-  s.solver_return_code = r.return_code;
-  s.iterations = r.iterations;
+  s.solver = detail::IpoptReport(r.return_code, r.iterations);
   s.solve_time_ms = r.time_ms;
   s.kkt_residual = kkt;
   s.complementarity = compl_;
-  if (r.z.size() != d.n || (r.return_code != Ipopt::Solve_Succeeded && r.return_code != Ipopt::Solved_To_Acceptable_Level)) {
+  if (r.z.size() != d.n || !s.solver.Ok()) {
     s.status = ClqrStatus::kSolverFailed;
     s.message = fmt::format("Ipopt returned {} after {} iterations", r.return_code, r.iterations);
     if (r.z.size() != d.n) return s;

@@ -159,6 +159,20 @@ constexpr double kMinStep = 1e-12;
 
 }  // namespace
 
+sim::SolverReport RiccatiIpmReport(int code, int iterations) {
+  sim::SolverReport r;
+  r.native_code = code;
+  r.iterations = iterations;
+  switch (code) {
+    case kIpmConverged: r.status = sim::SolverStatus::kConverged, r.native_name = "converged"; break;
+    case kIpmIterationLimit: r.status = sim::SolverStatus::kMaxIterations, r.native_name = "iteration_limit"; break;
+    case kIpmStepCollapsed: r.status = sim::SolverStatus::kNumericalFailure, r.native_name = "step_collapsed"; break;
+    case kIpmStalled: r.status = sim::SolverStatus::kAcceptable, r.native_name = "stalled"; break;
+    default: r.status = sim::SolverStatus::kFailed, r.native_name = "unknown"; break;
+  }
+  return r;
+}
+
 RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const MatrixXd& Q, double r,
                                      const MatrixXd& Q_p, const VectorXd& x0, int N, double lo, double hi,
                                      double du, const SlewPairs& slew, double kkt_tol, double compl_tol,

@@ -4,6 +4,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 
+#include "spm/sim/solver_report.h"
+
 namespace spm::design::detail {
 
 /// The slew pairs of (28e), the one description every formulation and the checks of SolveClqr
@@ -17,6 +19,19 @@ struct SlewPairs {
   /// u_bar(k) - u_bar(k-1) for k >= first (u_bar(-1) = u_bar_before).
   double Slew(const Eigen::VectorXd& u_bar, int k) const { return u_bar(k) - (k > 0 ? u_bar(k - 1) : u_bar_before); }
 };
+
+/// The interior point's own codes (RiccatiIpmResult::status).
+enum RiccatiIpmCode : int {
+  kIpmConverged = 0,      ///< kkt_tol and compl_tol met
+  kIpmIterationLimit = 1, ///< max_iterations reached
+  kIpmStepCollapsed = 2,  ///< step length below 1e-12 or not finite
+  kIpmStalled = 3,        ///< complementarity on target, the dual residual no longer shrinking
+};
+
+/// Report of the interior point in the solver convention: code 0 -> kConverged ("converged"),
+/// 1 -> kMaxIterations ("iteration_limit"), 2 -> kNumericalFailure ("step_collapsed"),
+/// 3 -> kAcceptable ("stalled": the best iterate, accepted by SolveClqr when its checks pass).
+sim::SolverReport RiccatiIpmReport(int code, int iterations);
 
 /// Result of SolveClqrRiccatiIpm.
 struct RiccatiIpmResult {

@@ -11,7 +11,9 @@
 #include <fmt/format.h>
 #include <limits>
 
+#include "ipopt_report.h"
 #include "spm/design/lq/riccati.h"
+#include "spm/sim/nlopt_run.h"
 #include "spm/sim/errors.h"
 
 namespace spm::design {
@@ -188,27 +190,6 @@ class InverseLqrTnlp : public Ipopt::TNLP {
   int n_ = 0, nv_ = 0;
 };
 
-const char* IpoptName(int code) {
-  switch (code) {
-    case 0: return "Solve_Succeeded";
-    case 1: return "Solved_To_Acceptable_Level";
-    case 2: return "Infeasible_Problem_Detected";
-    case 3: return "Search_Direction_Becomes_Too_Small";
-    case 4: return "Diverging_Iterates";
-    case 5: return "User_Requested_Stop";
-    case 6: return "Feasible_Point_Found";
-    case -1: return "Maximum_Iterations_Exceeded";
-    case -2: return "Restoration_Failed";
-    case -3: return "Error_In_Step_Computation";
-    case -4: return "Maximum_CpuTime_Exceeded";
-    case -10: return "Not_Enough_Degrees_Of_Freedom";
-    case -11: return "Invalid_Problem_Definition";
-    case -12: return "Invalid_Option";
-    case -13: return "Invalid_Number_Detected";
-    default: return "Ipopt_Error";
-  }
-}
-
 // Fills K, residual and poles of a path from its Q.
 void EvaluatePath(InverseLqrPath& p, const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, double r) {
   p.R = MatrixXd::Constant(1, 1, r);
@@ -341,13 +322,12 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
     app->Options()->SetIntegerValue("max_iter", opt.ipopt_max_iterations);
     app->Initialize();
     const auto st = app->OptimizeTNLP(nlp);
-    p.solver_return_code = static_cast<int>(st);
-    p.solver_status = IpoptName(p.solver_return_code);
-    if (Ipopt::IsValid(app->Statistics())) p.iterations = app->Statistics()->IterationCount();
+    p.solver = detail::IpoptReport(static_cast<int>(st), detail::IpoptIterations(*app));
     if (nlp->x.size() == 2 * v.size()) {
       const MatrixXd L = v.LowerFrom(nlp->x.data());
       p.Q = L * L.transpose();
       p.riccati_residual = nlp->constraint_violation / std::max(1e-300, KRK.norm());
+      p.solver.primal_residual = p.riccati_residual;
       EvaluatePath(p, A, B, K_lqr, r);
     } else {
       p.k_residual_rel = std::numeric_limits<double>::infinity();
@@ -383,19 +363,8 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
     o.set_xtol_rel(opt.nlopt_xtol_rel);
     o.set_stopval(0.01 * opt.reach_tol * opt.reach_tol);
     double fmin = 0.0;
-    nlopt::result code;
-    try {
-      code = o.optimize(x, fmin);
-    } catch (const nlopt::roundoff_limited&) {
-      code = nlopt::ROUNDOFF_LIMITED;
-    } catch (const nlopt::forced_stop&) {
-      code = nlopt::FORCED_STOP;
-    } catch (const std::runtime_error&) {
-      code = nlopt::FAILURE;
-    }
-    p.solver_return_code = static_cast<int>(code);
-    p.solver_status = nlopt_result_to_string(static_cast<nlopt_result>(p.solver_return_code));  // NLopt's own names
-    p.iterations = d.evaluations;
+    p.solver = sim::RunNlopt(o, x, fmin);
+    p.solver.iterations = d.evaluations;
     if (!d.best_x.empty()) {
       const MatrixXd L = v.LowerFrom(d.best_x.data());
       p.Q = L * L.transpose();
@@ -420,7 +389,7 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
     res.status = InverseLqrStatus::kNotReachable;
     res.message = fmt::format("K_lqr not reachable by LQR: closest achievable gain ({} path) has relative residual "
                               "{:.3e} > reach_tol {:.1e} (Ipopt: {}, NLopt: {})", res.best_path, res.k_residual_rel,
-                              opt.reach_tol, res.ipopt.solver_status, res.nlopt.solver_status);
+                              opt.reach_tol, res.ipopt.solver.native_name, res.nlopt.solver.native_name);
   }
   // (39): certified for Schur-stable A; otherwise by detectability of (Q, A).
   {

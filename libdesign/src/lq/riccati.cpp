@@ -310,6 +310,22 @@ const char* ToString(RiccatiStatus status) {
   return "unknown";
 }
 
+sim::SolverReport RiccatiResult::Report() const {
+  sim::SolverReport r;
+  switch (status) {
+    case RiccatiStatus::kSuccess: r.status = sim::SolverStatus::kConverged; break;
+    case RiccatiStatus::kNoStabilizingSolution: r.status = sim::SolverStatus::kInfeasible; break;
+    case RiccatiStatus::kNotConverged: r.status = sim::SolverStatus::kMaxIterations; break;
+    case RiccatiStatus::kQzFailed: r.status = sim::SolverStatus::kNumericalFailure; break;
+  }
+  r.native_code = static_cast<int>(status);
+  r.native_name = ToString(status);
+  r.iterations = iterations;
+  r.primal_residual = residual;
+  r.message = message;
+  return r;
+}
+
 void RiccatiOptions::Validate() const {
   Require(pbh_tol > 0.0 && pbh_tol <= 1e-3, "RiccatiOptions::pbh_tol", pbh_tol, "0 < pbh_tol <= 1e-3");
   Require(stability_margin >= 0.0 && stability_margin <= 1e-3, "RiccatiOptions::stability_margin",

@@ -45,6 +45,13 @@ Json ModelToJson(const sim::StateSpace& sys) {
   return out;
 }
 
+Json SolverReportToJson(const sim::SolverReport& report) {
+  return Json{{"status", sim::ToString(report.status)}, {"ok", report.Ok()},
+              {"native_code", report.native_code}, {"native_name", report.native_name},
+              {"iterations", report.iterations},   {"primal_residual", report.primal_residual},
+              {"dual_residual", report.dual_residual}, {"message", report.message}};
+}
+
 namespace {
 
 // Matrix from an array of rows; `rows`/`cols` of -1 mean "take from the data". An empty array is

@@ -54,7 +54,7 @@ TEST(Clqr, ConstrainedSolveSatisfiesKktAndConstraintsTo1e8) {
   opt.slew_max_v_per_sample = 0.05;
   const auto sol = SolveClqr(MakeProblem(g, 7.0), opt);
   ASSERT_TRUE(sol.Ok()) << sol.message;
-  std::cout << "sparse: " << sol.iterations << " iterations, " << sol.solve_time_ms << " ms, active slews "
+  std::cout << "sparse: " << sol.solver.iterations << " iterations, " << sol.solve_time_ms << " ms, active slews "
             << sol.num_slew_active << ", active bounds " << sol.num_box_active << "\n";
   EXPECT_LT(sol.kkt_residual, kKktTol);
   EXPECT_LE(sol.max_box_violation, kKktTol);
@@ -145,10 +145,10 @@ TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
     const auto ipm = SolveClqr(pb, opt);
     ASSERT_TRUE(sparse.Ok()) << file << ": " << sparse.message;
     ASSERT_TRUE(ipm.Ok()) << file << ": " << ipm.message;
-    std::cout << file << ": riccati " << ipm.iterations << " iterations, KKT " << ipm.kkt_residual << ", "
-              << ipm.num_slew_active << " slews active, return code " << ipm.solver_return_code
+    std::cout << file << ": riccati " << ipm.solver.iterations << " iterations, KKT " << ipm.kkt_residual << ", "
+              << ipm.num_slew_active << " slews active, return code " << ipm.solver.native_code
               << (ipm.multipliers_polished ? ", polished multipliers" : "") << "\n";
-    EXPECT_EQ(ipm.solver_return_code, 0) << file << ": converged, not a stall (3) or a collapse (2)";
+    EXPECT_EQ(ipm.solver.native_code, 0) << file << ": converged, not a stall (3) or a collapse (2)";
     // On these moves the interior point's own multipliers lag when u has converged (why they once
     // failed): the certificate is the least-squares one on the active set; its inputs are checked
     // against Ipopt's below.
@@ -268,7 +268,7 @@ TEST(Clqr, WithoutSlewFromPreviousInputThePreviousInputIsIgnoredBitForBit) {
     ASSERT_GT(InputSteps(reference, kSlewLimitedMoveUPrev)(0), opt.slew_max_v_per_sample) << f << ": the first step is free";
     EXPECT_EQ(sol.u, reference.u) << f;
     EXPECT_EQ(sol.cost, reference.cost) << f;
-    EXPECT_EQ(sol.iterations, reference.iterations) << f;
+    EXPECT_EQ(sol.solver.iterations, reference.solver.iterations) << f;
     EXPECT_EQ(sol.num_slew_active, reference.num_slew_active) << f;
     EXPECT_EQ(sol.max_slew_violation, reference.max_slew_violation) << f;
   }

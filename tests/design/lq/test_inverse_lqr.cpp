@@ -31,9 +31,9 @@ TEST(InverseLqr, GainFromAKnownWeightPairIsRecoveredByBothFormulations) {
   const auto lqr = SolveDare(A, B, Q0, R0);
   ASSERT_TRUE(lqr.Ok());
   const auto res = InverseLqr(A, B, lqr.K);
-  std::cout << "ipopt: " << res.ipopt.solver_status << " residual " << res.ipopt.k_residual_rel << " ("
-            << res.ipopt.iterations << " it); nlopt: " << res.nlopt.solver_status << " residual "
-            << res.nlopt.k_residual_rel << " (" << res.nlopt.iterations << " evals)\n";
+  std::cout << "ipopt: " << res.ipopt.solver.native_name << " residual " << res.ipopt.k_residual_rel << " ("
+            << res.ipopt.solver.iterations << " it); nlopt: " << res.nlopt.solver.native_name << " residual "
+            << res.nlopt.k_residual_rel << " (" << res.nlopt.solver.iterations << " evals)\n";
   EXPECT_EQ(res.status, InverseLqrStatus::kReachable) << res.message;
   EXPECT_LT(res.ipopt.k_residual_rel, kRecoverTol);
   EXPECT_LT(res.nlopt.k_residual_rel, kRecoverTol);

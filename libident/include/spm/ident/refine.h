@@ -6,6 +6,7 @@
 
 #include "spm/ident/frf.h"
 #include "spm/ident/modal.h"
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::ident {
@@ -51,15 +52,18 @@ struct RefineResult {
   ModalModel modal;                 ///< the refined parameters
   ModalModel start;                 ///< the parameters the optimizer started from
   RefineStatus status = RefineStatus::kFailed;
-  int optimizer_code = 0;           ///< Eigen::LevenbergMarquardtSpace::Status
-  std::string optimizer_message;    ///< its name
-  int iterations = 0;               ///< LM iterations
+  /// The optimizer's report: native_code the Eigen::LevenbergMarquardtSpace::Status, native_name
+  /// its name ("RelativeReductionTooSmall", ...), iterations the LM iterations, primal_residual
+  /// final_cost; status kConverged, kMaxIterations (TooManyFunctionEvaluation) or kFailed /
+  /// kNumericalFailure (improper input, user stop / non-finite parameters or model), as status.
+  sim::SolverReport solver;
   int evaluations = 0;              ///< function evaluations
   double initial_cost = 0.0;        ///< sum of squared weighted residuals at the start
   double final_cost = 0.0;          ///< same at the end
   int points = 0;                   ///< FRF points in the fit band
   std::string start_reduction;      ///< "none", "balanced truncation n -> r" or "leading states (unstable start)"
   std::string weighting_used;       ///< weighting actually applied
+  bool Ok() const { return status == RefineStatus::kConverged; }
 };
 
 /// Refines a discrete SISO start model (typically EraResult::g1) on the measured FRF `data`

@@ -16,6 +16,7 @@
 #include "spm/design/lq/braker_pao_recipe.h"
 #include "spm/design/lq/setpoint_tracking.h"
 #include "spm/sim/actuators.h"
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::plants {
@@ -150,13 +151,16 @@ struct SurrogateCalibration {
   StageSurrogateParams params;       ///< calibrated parameters
   double slew_max_v_per_sample = 0;  ///< slew limit with which the limit is reached at target_threshold_um
   std::vector<double> free_values;   ///< final values of the free parameters
-  int nlopt_code = 0;                ///< nlopt_result (0 when not run)
-  std::string nlopt_status;
-  int evaluations = 0;
+  /// NLopt's report (sim::RunNlopt): native_code the nlopt_result, native_name its name,
+  /// iterations the objective evaluations; status kNotRun, native_name "not_run" when the
+  /// calibration is disabled or has no free parameter.
+  sim::SolverReport solver;
   double objective = 0.0;            ///< final squared relative settling mismatch
   std::vector<CalibrationRow> rows;  ///< facts computed on the calibrated surrogate (settling, D(z) loop)
   LinearDesignFacts linear;          ///< of the calibrated surrogate
   HinfLoopFacts hinf;
+  /// NLopt converged, or the calibration was not asked for (disabled, no free parameter).
+  bool Ok() const { return solver.Ok() || solver.status == sim::SolverStatus::kNotRun; }
 };
 
 
@@ -172,7 +176,7 @@ double CalibrateSlewLimit(const sim::StateSpace& plant, const design::TrackingCo
 /// target_settling_s of the linear design on the surrogate, then finds the slew limit (du)_max by
 /// bisection at which the first step of target_threshold_um is at the edge of breakdown (behind
 /// saturation u_max_v) and evaluates the D(z) loop. Throws InputError (options, params, names);
-/// NLopt failures are reported in nlopt_code/nlopt_status.
+/// NLopt failures are reported in solver (not thrown).
 SurrogateCalibration CalibrateSurrogate(const StageSurrogateParams& initial, const design::PoleRecipeOptions& recipe,
                                         const SurrogateCalibrationOptions& options, double u_max_v);
 

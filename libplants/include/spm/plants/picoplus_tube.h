@@ -16,6 +16,7 @@
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/actuators.h"
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::plants {
@@ -195,15 +196,17 @@ RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::Pid
 double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets,
                           const RcPlantCalibrationOptions& options);
 
-/// Result of the calibration; status is NLopt's own result code (nlopt::result, > 0 success).
+/// Result of the calibration; solver holds NLopt's report (sim::RunNlopt).
 struct RcPlantCalibration {
   RcPlantOptions plant;     ///< calibrated parameters
   RcPlantFacts facts;            ///< facts of the calibrated plant (exact stability included)
   double objective_start = 0.0;    ///< objective at the start plant
   double objective = 0.0;          ///< objective at the result
-  int evaluations = 0;             ///< objective evaluations used
-  int nlopt_status = 0;            ///< nlopt::result code
-  std::string nlopt_status_name;   ///< its name
+  int evaluations = 0;             ///< objective evaluations used (the start's included)
+  /// NLopt's report: native_code the nlopt_result, native_name its name, iterations NLopt's
+  /// own evaluations (evaluations less the start's).
+  sim::SolverReport solver;
+  bool Ok() const { return solver.Ok(); }
 };
 
 /// Calibrates the free parameters of `start` (options.free, default all: dc_gain, delay_s, every
@@ -212,7 +215,7 @@ struct RcPlantCalibration {
 /// RcPlantObjective (the PID, the targets, the structure - Pade order, numbers of pairs - and
 /// the other parameters are fixed). Deterministic. Throws InputError (invalid options, an unknown
 /// or repeated free parameter, more free parameters than FittedFactCount); NLopt failures are
-/// returned in nlopt_status.
+/// returned in solver (not thrown).
 RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::PidOptions& pid,
                                         const RcPlantTargets& targets, const RcPlantCalibrationOptions& options);
 

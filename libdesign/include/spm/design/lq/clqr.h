@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
@@ -80,7 +81,7 @@ struct ClqrProblem {
 enum class ClqrStatus {
   kSuccess = 0,
   kInfeasibleSetpoint,  ///< |u_ss| > u_max: the setpoint cannot be held (stage: exit 1)
-  kSolverFailed,        ///< Ipopt returned an error / not converged (solver_return_code)
+  kSolverFailed,        ///< the solver did not converge (ClqrSolution::solver: its status and own code)
   kCheckFailed,         ///< Ipopt converged but the KKT / feasibility checks exceed the tolerances
   /// slew_from_previous_input with |u_prev| >= u_max + (du)_max: no u(0) within the box is
   /// (strictly) within the slew limit of the previous input
@@ -92,8 +93,13 @@ const char* ToString(ClqrStatus status);
 struct ClqrSolution {
   ClqrStatus status = ClqrStatus::kSuccess;
   std::string message;           ///< reason when status != kSuccess (names setpoint, u_ss, limit)
-  int solver_return_code = 0;    ///< Ipopt::ApplicationReturnStatus (0 = Solve_Succeeded); riccati: 0 converged, 1 iteration limit, 2 step collapsed, 3 stalled at the rounding level (best iterate, accepted when the checks pass)
-  int iterations = 0;            ///< Ipopt / interior-point iterations
+  /// The solver's report: sparse / dense: Ipopt's ApplicationReturnStatus and name
+  /// (Solve_Succeeded, Solved_To_Acceptable_Level accepted); riccati: the interior point's code
+  /// (detail::RiccatiIpmCode: 0 converged, 1 iteration_limit, 2 step_collapsed, 3 stalled at the
+  /// rounding level = kAcceptable, the best iterate, accepted when the checks pass); iterations;
+  /// primal_residual = max(box, slew, dynamics) violation, dual_residual = kkt_residual.
+  /// status kInfeasible (not run) for kInfeasibleSetpoint and kInfeasibleFirstStep.
+  sim::SolverReport solver;
   std::string formulation;       ///< "sparse", "dense" or "riccati"
   double y_ref = 0.0;            ///< setpoint
   double u_ss = 0.0;             ///< steady-state input u_ss = y_ref / (C (I - A)^-1 B)  (V)

@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
@@ -62,9 +63,10 @@ struct InverseLqrPath {
   double k_residual_rel = 0.0;     ///< ||K(Q,R) - K_lqr||_F / ||K_lqr||_F
   double riccati_residual = 0.0;   ///< max |(37)|, |(38)| at the solver's (Q, P), relative to ||K^T R K||
   sim::ComplexVector poles;        ///< eig(A - B K(Q, R)), sorted
-  int solver_return_code = 0;      ///< Ipopt ApplicationReturnStatus / nlopt_result
-  std::string solver_status;       ///< the code's name
-  int iterations = 0;              ///< Ipopt iterations / NLopt evaluations
+  /// The solver's report: Ipopt's ApplicationReturnStatus and name, iterations, primal_residual =
+  /// riccati_residual; NLopt's nlopt_result and name (sim::RunNlopt), iterations = objective
+  /// evaluations. status kNotRun when the path did not run.
+  sim::SolverReport solver;
 };
 
 enum class InverseLqrStatus {
@@ -83,6 +85,8 @@ struct InverseLqrResult {
   sim::ComplexVector requested_poles;  ///< eig(A - B K_lqr), sorted
   sim::ComplexVector poles;            ///< eig(A - B K) of the best path
   bool lmi39_certified = false;     ///< (39) holds (A Schur stable, or (Q, A) detectable by PBH)
+  /// K_lqr reached (status kReachable); the paths' own outcomes are in ipopt.solver, nlopt.solver.
+  bool Ok() const { return status == InverseLqrStatus::kReachable; }
 };
 
 /// Inverse LQR (37)-(39) for a discrete (A, B) (n x n, n x 1) and a 1 x n gain K_lqr.

@@ -18,6 +18,7 @@
 #include <Eigen/Dense>
 #include <string>
 
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
@@ -79,6 +80,11 @@ struct RiccatiResult {
                             ///< Schur path fails its graph/residual checks and R > 0)
   std::string message;    ///< reason when status != kSuccess (or the fallback note)
   bool Ok() const { return status == RiccatiStatus::kSuccess; }
+  /// The solve in the project's solver-report convention: kSuccess -> kConverged,
+  /// kNoStabilizingSolution -> kInfeasible, kNotConverged -> kMaxIterations, kQzFailed ->
+  /// kNumericalFailure; native_code the RiccatiStatus value, native_name ToString(status)
+  /// ("success", ...), iterations (doubling), primal_residual = residual, message.
+  sim::SolverReport Report() const;
 };
 
 /// Relative DARE residual

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::pipeline {
@@ -18,6 +19,12 @@ Json ComplexListToJson(const std::vector<std::complex<double>>& zs);
 Json MatrixToJson(const Eigen::MatrixXd& M);
 Json VectorToJson(const Eigen::VectorXd& v);
 Json ModelToJson(const sim::StateSpace& sys);
+
+/// The one JSON form of a solver report, the same keys in every stage:
+/// {"status": ToString(status), "ok", "native_code", "native_name", "iterations",
+///  "primal_residual", "dual_residual", "message"} (a residual the solver does not have, NaN, is
+/// null).
+Json SolverReportToJson(const sim::SolverReport& report);
 
 /// Model object of the conventions -> StateSpace, validated (sizes, finiteness, ts_s, delay).
 /// Throws InputError naming `where` (e.g. "model.json: b") and the offending value.
