@@ -279,6 +279,87 @@ namespace {
 
 using detail::SlewPairs;
 
+/// The constraints (28d)-(28e) in the error coordinates.
+struct ClqrBounds {
+  double lo = 0.0, hi = 0.0;  ///< box of u_bar (28d): -u_max - u_ss, u_max - u_ss (V)
+  double du = 0.0;            ///< slew limit (28e) (V per sample)
+  SlewPairs slew;             ///< the pairs of (28e); u_bar(-1) = u_prev - u_ss
+};
+
+/// Sizes and finiteness of the problem data (throws InputError).
+void ValidateClqrProblem(const ClqrProblem& pb) {
+  const auto n = pb.A.rows();
+  if (pb.A.cols() != n || pb.B.rows() != n || pb.B.cols() != 1 || pb.C.rows() != 1 || pb.C.cols() != n || n == 0) {
+    throw InputError("inconsistent sizes of G_1", "ClqrProblem(A, B, C)",
+                     fmt::format("A {}x{}, B {}x{}, C {}x{}", pb.A.rows(), pb.A.cols(), pb.B.rows(), pb.B.cols(), pb.C.rows(), pb.C.cols()));
+  }
+  if (!pb.A.allFinite() || !pb.B.allFinite() || !pb.C.allFinite()) throw InputError("non-finite entry", "ClqrProblem(A, B, C)", "NaN or Inf");
+  CheckSquare(pb.Q, n, "ClqrProblem::Q");
+  CheckSquare(pb.R, 1, "ClqrProblem::R");
+  Require(pb.R(0, 0) > 0.0, "ClqrProblem::R", pb.R(0, 0), "R > 0");
+  Require(pb.x0.size() == n && pb.x0.allFinite(), "ClqrProblem::x0", pb.x0.size(), "x0 finite with n_s entries");
+  Require(std::isfinite(pb.y_ref), "ClqrProblem::y_ref", pb.y_ref, "finite setpoint");
+  Require(std::isfinite(pb.u_prev_v), "ClqrProblem::u_prev_v", pb.u_prev_v, "finite previous input");
+}
+
+/// Steady state of the setpoint: x_ss = (I - A)^-1 B u_ss, y_ref = C x_ss (into s.u_ss, s.x_ss).
+/// Throws InputError for a pole at z = 1 or a zero DC gain.
+void SetSteadyState(const ClqrProblem& pb, ClqrSolution& s) {
+  const auto n = pb.A.rows();
+  Eigen::PartialPivLU<MatrixXd> lu(MatrixXd::Identity(n, n) - pb.A);
+  Require(lu.rcond() > 1e-13, "ClqrProblem::A", lu.rcond(), "no pole at z = 1 (rcond(I - A) > 1e-13)");
+  const VectorXd xb = lu.solve(pb.B.col(0));
+  const double dc = pb.C.row(0).dot(xb);
+  // Zero when |dc| is at rounding level of the sum's terms.
+  const double dc_terms = pb.C.row(0).cwiseAbs().dot(xb.cwiseAbs());
+  Require(std::abs(dc) > 1e-13 * dc_terms, "ClqrProblem(C (I - A)^-1 B)", dc, "nonzero DC gain");
+  s.u_ss = pb.y_ref / dc;
+  s.x_ss = xb * s.u_ss;
+}
+
+/// Report of a CLQR found infeasible before any solve (the solver not run).
+sim::SolverReport NotRunInfeasible(const std::string& message) {
+  sim::SolverReport r;
+  r.status = sim::SolverStatus::kInfeasible;
+  r.native_name = "not_run";
+  r.message = message;
+  return r;
+}
+
+/// The infeasibilities seen before solving (status, message and solver of s; true when found):
+/// |u_ss| >= u_max leaves no interior to (28d) around the steady state (the interior point needs
+/// lo < 0 < hi); with slew_from_previous_input the k = 0 slew pair needs an admissible u(0)
+/// strictly within du_max of u_prev, |u_prev| < u_max + du_max (the later pairs add nothing
+/// infeasible: hold u(0)).
+bool MarkInfeasible(const ClqrProblem& pb, const ClqrOptions& opt, ClqrSolution& s) {
+  if (std::abs(s.u_ss) >= opt.u_max_v) {
+    s.status = ClqrStatus::kInfeasibleSetpoint;
+    s.message = fmt::format("setpoint y_ref = {} needs steady-state input u_ss = {} V at or beyond the limit u_max_v = {} V",
+                            pb.y_ref, s.u_ss, opt.u_max_v);
+  } else if (opt.slew_from_previous_input && !(std::abs(pb.u_prev_v) < opt.u_max_v + opt.slew_max_v_per_sample)) {
+    s.status = ClqrStatus::kInfeasibleFirstStep;
+    s.message = fmt::format("previous input u_prev = {} V is not strictly within the slew limit {} V of the input range "
+                            "+-{} V (slew_from_previous_input: |u(0) - u_prev| <= slew limit)",
+                            pb.u_prev_v, opt.slew_max_v_per_sample, opt.u_max_v);
+  } else {
+    return false;
+  }
+  s.solver = NotRunInfeasible(s.message);
+  return true;
+}
+
+/// Q_p of (28a): the problem's, or the stabilizing DARE solution of (A, B, Q, R) when empty.
+/// Throws InputError (Q_p's size / symmetry), NumericalError (the DARE failed).
+MatrixXd TerminalWeight(const ClqrProblem& pb) {
+  if (pb.Q_p.size() == 0) {
+    const auto dare = SolveDare(pb.A, pb.B, pb.Q, pb.R);
+    if (!dare.Ok()) throw NumericalError("terminal weight DARE failed: " + dare.message, "SolveClqr(Q_p)", ToString(dare.status));
+    return dare.P;
+  }
+  CheckSquare(pb.Q_p, pb.A.rows(), "ClqrProblem::Q_p");
+  return pb.Q_p;
+}
+
 /// The slew rows (28e) of the Ipopt formulations (u_bar(k) is z(k) in both): row first_row + i
 /// for the i-th pair k of `slew`, -du <= u_bar(k) - u_bar(k-1) <= du; at k = 0 u_bar(-1) is data,
 /// u_bar(-1) - du <= u_bar(0) <= u_bar(-1) + du. d.cl, d.cu already sized.
@@ -293,19 +374,79 @@ void AddSlewRows(const SlewPairs& slew, int N, double du, int first_row, QpData&
   }
 }
 
-/// Report of a CLQR found infeasible before any solve (the solver not run).
-sim::SolverReport NotRunInfeasible(const std::string& message) {
-  sim::SolverReport r;
-  r.status = sim::SolverStatus::kInfeasible;
-  r.native_name = "not_run";
-  r.message = message;
-  return r;
+/// Sparse formulation: z = [u(0..N-1); x(1..N)] (x(k) at N + (k-1) n), the dynamics as equality
+/// rows x(k+1) - A x(k) - B u(k) = [A x0; 0...], then the slew rows; Hessian 2 diag(R.., Q.., Q_p).
+/// Start: u = 0 (feasible for the inequalities but a k = 0 slew row, which Ipopt's infeasible
+/// start handles), states of the free response.
+QpData BuildSparseQp(const ClqrProblem& pb, const MatrixXd& Q_p, const VectorXd& xe0, const ClqrBounds& b, int N) {
+  const auto n = pb.A.rows();
+  QpData d;
+  d.n = N + N * static_cast<int>(n);
+  d.m = N * static_cast<int>(n) + b.slew.Count(N);
+  d.g = VectorXd::Zero(d.n);
+  d.zl = VectorXd::Constant(d.n, -kInf);
+  d.zu = VectorXd::Constant(d.n, kInf);
+  d.zl.head(N).setConstant(b.lo);
+  d.zu.head(N).setConstant(b.hi);
+  d.cl.resize(d.m);
+  d.cu.resize(d.m);
+  auto xi = [&](int k) { return N + (k - 1) * static_cast<int>(n); };  // k = 1..N
+  for (int k = 1; k <= N; ++k) {
+    const MatrixXd& W = (k == N) ? Q_p : pb.Q;
+    for (int a = 0; a < n; ++a)
+      for (int c = 0; c <= a; ++c)
+        if (W(a, c) != 0.0) d.H.emplace_back(xi(k) + a, xi(k) + c, 2.0 * W(a, c));
+  }
+  for (int k = 0; k < N; ++k) d.H.emplace_back(k, k, 2.0 * pb.R(0, 0));
+  const VectorXd Ax0 = pb.A * xe0;
+  for (int k = 0; k < N; ++k) {
+    const int row = k * static_cast<int>(n);
+    for (int a = 0; a < n; ++a) {
+      d.J.emplace_back(row + a, xi(k + 1) + a, 1.0);
+      if (pb.B(a, 0) != 0.0) d.J.emplace_back(row + a, k, -pb.B(a, 0));
+      if (k > 0) {
+        for (int c = 0; c < n; ++c)
+          if (pb.A(a, c) != 0.0) d.J.emplace_back(row + a, xi(k) + c, -pb.A(a, c));
+      }
+      const double rhs = (k == 0) ? Ax0(a) : 0.0;
+      d.cl(row + a) = rhs;
+      d.cu(row + a) = rhs;
+    }
+  }
+  AddSlewRows(b.slew, N, b.du, N * static_cast<int>(n), d);
+  d.z0 = VectorXd::Zero(d.n);
+  VectorXd x = xe0;
+  for (int k = 1; k <= N; ++k) {
+    x = pb.A * x;
+    d.z0.segment(xi(k), n) = x;
+  }
+  return d;
+}
+
+/// Dense formulation: the condensed QP (29)-(30) in z = u_bar (CondenseClqr), box bounds and the
+/// slew rows; start u = 0.
+QpData BuildDenseQp(const ClqrProblem& pb, const MatrixXd& Q_p, const VectorXd& xe0, const ClqrBounds& b, int N) {
+  const CondensedQp c = CondenseClqr(pb.A, pb.B, pb.Q, pb.R, Q_p, xe0, N);
+  QpData d;
+  d.n = N;
+  d.m = b.slew.Count(N);
+  for (int j = 0; j < N; ++j)
+    for (int i = j; i < N; ++i) d.H.emplace_back(i, j, c.H(i, j));
+  d.g = c.g;
+  d.zl = VectorXd::Constant(N, b.lo);
+  d.zu = VectorXd::Constant(N, b.hi);
+  d.cl.resize(d.m);
+  d.cu.resize(d.m);
+  AddSlewRows(b.slew, N, b.du, 0, d);
+  d.z0 = VectorXd::Zero(N);
+  return d;
 }
 
 /// The checks of every formulation on (u_bar, x_e): dynamics residual, cost, box and slew
-/// violations (the pairs of `slew`) and active counts, and the status from the tolerances.
-void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, double lo, double hi,
-                        double du, const SlewPairs& slew, double objective, ClqrSolution& s) {
+/// violations (the pairs of `slew`) and active counts, the solver report's residuals, and the
+/// status from the tolerances.
+void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, const ClqrBounds& b,
+                        double objective, ClqrSolution& s) {
   const int N = opt.horizon;
   for (int k = 0; k < N; ++k) {
     const VectorXd res = s.x_e.row(k + 1).transpose() - pb.A * s.x_e.row(k).transpose() - pb.B * s.u_bar(k);
@@ -320,12 +461,12 @@ void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const Vec
   s.cost += xN.dot(s.Q_p * xN);
   constexpr double kActive = 1e-6;  // V: an input / slew this close to its limit counts as active
   for (int k = 0; k < N; ++k) {
-    s.max_box_violation = std::max({s.max_box_violation, lo - s.u_bar(k), s.u_bar(k) - hi});
-    if (s.u_bar(k) - lo < kActive || hi - s.u_bar(k) < kActive) ++s.num_box_active;
-    if (k >= slew.first) {
-      const double step = std::abs(slew.Slew(s.u_bar, k));
-      s.max_slew_violation = std::max(s.max_slew_violation, step - du);
-      if (du - step < kActive) ++s.num_slew_active;
+    s.max_box_violation = std::max({s.max_box_violation, b.lo - s.u_bar(k), s.u_bar(k) - b.hi});
+    if (s.u_bar(k) - b.lo < kActive || b.hi - s.u_bar(k) < kActive) ++s.num_box_active;
+    if (k >= b.slew.first) {
+      const double step = std::abs(b.slew.Slew(s.u_bar, k));
+      s.max_slew_violation = std::max(s.max_slew_violation, step - b.du);
+      if (b.du - step < kActive) ++s.num_slew_active;
     }
   }
   s.solver.primal_residual = std::max({s.max_box_violation, s.max_slew_violation, s.dynamics_residual});
@@ -342,147 +483,39 @@ void FinishClqrSolution(const ClqrProblem& pb, const ClqrOptions& opt, const Vec
   }
 }
 
-}  // namespace
+/// The "riccati" formulation: the structured interior point (clqr_riccati_ipm.h), then the checks.
+void SolveByRiccatiIpm(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, const ClqrBounds& b,
+                       ClqrSolution& s) {
+  const detail::RiccatiIpmProblem problem{pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, opt.horizon,
+                                          b.lo, b.hi, b.du, b.slew};
+  const detail::RiccatiIpmSettings settings{0.1 * opt.kkt_tol, 0.01 * opt.feasibility_tol, opt.max_iterations};
+  const detail::RiccatiIpmResult ipm = detail::SolveClqrRiccatiIpm(problem, settings);
+  s.solver = detail::RiccatiIpmReport(ipm.status, ipm.iterations);
+  s.solve_time_ms = ipm.time_ms;
+  s.kkt_residual = ipm.kkt;
+  s.complementarity = ipm.complementarity;
+  s.multipliers_polished = ipm.polished;
+  // Status 3 (stalled at the rounding level, the best iterate returned) is the analogue of
+  // Ipopt's Solved_To_Acceptable_Level: accepted when that iterate passes the checks below.
+  if (!s.solver.Ok()) {
+    s.status = ClqrStatus::kSolverFailed;
+    s.message = fmt::format("Riccati interior-point method returned {} after {} iterations", ipm.status, ipm.iterations);
+  }
+  s.u_bar = ipm.u;
+  s.u = s.u_bar.array() + s.u_ss;
+  s.x_e = ipm.x;
+  FinishClqrSolution(pb, opt, xe0, b, ipm.objective, s);
+}
 
-ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
-  opt.Validate();
-  const auto n = pb.A.rows();
-  if (pb.A.cols() != n || pb.B.rows() != n || pb.B.cols() != 1 || pb.C.rows() != 1 || pb.C.cols() != n || n == 0) {
-    throw InputError("inconsistent sizes of G_1", "ClqrProblem(A, B, C)",
-                     fmt::format("A {}x{}, B {}x{}, C {}x{}", pb.A.rows(), pb.A.cols(), pb.B.rows(), pb.B.cols(), pb.C.rows(), pb.C.cols()));
-  }
-  if (!pb.A.allFinite() || !pb.B.allFinite() || !pb.C.allFinite()) throw InputError("non-finite entry", "ClqrProblem(A, B, C)", "NaN or Inf");
-  CheckSquare(pb.Q, n, "ClqrProblem::Q");
-  CheckSquare(pb.R, 1, "ClqrProblem::R");
-  Require(pb.R(0, 0) > 0.0, "ClqrProblem::R", pb.R(0, 0), "R > 0");
-  Require(pb.x0.size() == n && pb.x0.allFinite(), "ClqrProblem::x0", pb.x0.size(), "x0 finite with n_s entries");
-  Require(std::isfinite(pb.y_ref), "ClqrProblem::y_ref", pb.y_ref, "finite setpoint");
-  Require(std::isfinite(pb.u_prev_v), "ClqrProblem::u_prev_v", pb.u_prev_v, "finite previous input");
+/// The "sparse" and "dense" formulations: Ipopt on the QP, the states (the sparse ones from the
+/// solution, checked; the dense ones simulated), then the checks.
+void SolveByIpopt(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd& xe0, const ClqrBounds& b,
+                  ClqrSolution& s) {
   const int N = opt.horizon;
-  ClqrSolution s;
-  s.formulation = opt.formulation;
-  s.y_ref = pb.y_ref;
-  // Steady state: x_ss = (I - A)^-1 B u_ss, y_ref = C x_ss.
-  Eigen::PartialPivLU<MatrixXd> lu(MatrixXd::Identity(n, n) - pb.A);
-  Require(lu.rcond() > 1e-13, "ClqrProblem::A", lu.rcond(), "no pole at z = 1 (rcond(I - A) > 1e-13)");
-  const VectorXd xb = lu.solve(pb.B.col(0));
-  const double dc = pb.C.row(0).dot(xb);
-  // Zero when |dc| is at rounding level of the sum's terms.
-  const double dc_terms = pb.C.row(0).cwiseAbs().dot(xb.cwiseAbs());
-  Require(std::abs(dc) > 1e-13 * dc_terms, "ClqrProblem(C (I - A)^-1 B)", dc, "nonzero DC gain");
-  s.u_ss = pb.y_ref / dc;
-  s.x_ss = xb * s.u_ss;
-  // |u_ss| = u_max leaves no interior to (28d) around the steady state (the interior point
-  // needs lo < 0 < hi): infeasible too.
-  if (std::abs(s.u_ss) >= opt.u_max_v) {
-    s.status = ClqrStatus::kInfeasibleSetpoint;
-    s.message = fmt::format("setpoint y_ref = {} needs steady-state input u_ss = {} V at or beyond the limit u_max_v = {} V",
-                            pb.y_ref, s.u_ss, opt.u_max_v);
-    s.solver = NotRunInfeasible(s.message);
-    return s;
-  }
-  // The k = 0 slew pair needs an admissible u(0) strictly within du_max of u_prev (an interior, as
-  // for u_ss above): |u_prev| < u_max + du_max. The later pairs add nothing infeasible (hold u(0)).
-  if (opt.slew_from_previous_input && !(std::abs(pb.u_prev_v) < opt.u_max_v + opt.slew_max_v_per_sample)) {
-    s.status = ClqrStatus::kInfeasibleFirstStep;
-    s.message = fmt::format("previous input u_prev = {} V is not strictly within the slew limit {} V of the input range "
-                            "+-{} V (slew_from_previous_input: |u(0) - u_prev| <= slew limit)",
-                            pb.u_prev_v, opt.slew_max_v_per_sample, opt.u_max_v);
-    s.solver = NotRunInfeasible(s.message);
-    return s;
-  }
-  if (pb.Q_p.size() == 0) {
-    const auto dare = SolveDare(pb.A, pb.B, pb.Q, pb.R);
-    if (!dare.Ok()) throw NumericalError("terminal weight DARE failed: " + dare.message, "SolveClqr(Q_p)", ToString(dare.status));
-    s.Q_p = dare.P;
-  } else {
-    CheckSquare(pb.Q_p, n, "ClqrProblem::Q_p");
-    s.Q_p = pb.Q_p;
-  }
-  const VectorXd xe0 = pb.x0 - s.x_ss;
-  const double lo = -opt.u_max_v - s.u_ss, hi = opt.u_max_v - s.u_ss, du = opt.slew_max_v_per_sample;
-  // The pairs of (28e); u_bar(-1) = u_prev - u_ss in the error coordinates.
-  const SlewPairs slew{opt.slew_from_previous_input ? 0 : 1, pb.u_prev_v - s.u_ss};
-  if (opt.formulation == "riccati") {
-    const detail::RiccatiIpmResult ipm =
-        detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, slew,
-                                    0.1 * opt.kkt_tol, 0.01 * opt.feasibility_tol, opt.max_iterations);
-    s.solver = detail::RiccatiIpmReport(ipm.status, ipm.iterations);
-    s.solve_time_ms = ipm.time_ms;
-    s.kkt_residual = ipm.kkt;
-    s.complementarity = ipm.complementarity;
-    s.multipliers_polished = ipm.polished;
-    // Status 3 (stalled at the rounding level, the best iterate returned) is the analogue of
-    // Ipopt's Solved_To_Acceptable_Level: accepted when that iterate passes the checks below.
-    if (!s.solver.Ok()) {
-      s.status = ClqrStatus::kSolverFailed;
-      s.message = fmt::format("Riccati interior-point method returned {} after {} iterations", ipm.status, ipm.iterations);
-    }
-    s.u_bar = ipm.u;
-    s.u = s.u_bar.array() + s.u_ss;
-    s.x_e = ipm.x;
-    FinishClqrSolution(pb, opt, xe0, lo, hi, du, slew, ipm.objective, s);
-    return s;
-  }
-  QpData d;
+  const auto n = pb.A.rows();
+  const bool sparse = opt.formulation == "sparse";
+  const QpData d = sparse ? BuildSparseQp(pb, s.Q_p, xe0, b, N) : BuildDenseQp(pb, s.Q_p, xe0, b, N);
   double kkt = 0.0, compl_ = 0.0;
-  if (opt.formulation == "sparse") {
-    // z = [u(0..N-1); x(1..N)] (x(k) at N + (k-1) n). Equalities x(k+1) - A x(k) - B u(k) = [A x0; 0...].
-    d.n = N + N * static_cast<int>(n);
-    d.m = N * static_cast<int>(n) + slew.Count(N);
-    d.g = VectorXd::Zero(d.n);
-    d.zl = VectorXd::Constant(d.n, -kInf);
-    d.zu = VectorXd::Constant(d.n, kInf);
-    d.zl.head(N).setConstant(lo);
-    d.zu.head(N).setConstant(hi);
-    d.cl.resize(d.m);
-    d.cu.resize(d.m);
-    auto xi = [&](int k) { return N + (k - 1) * static_cast<int>(n); };  // k = 1..N
-    for (int k = 1; k <= N; ++k) {
-      const MatrixXd& W = (k == N) ? s.Q_p : pb.Q;
-      for (int a = 0; a < n; ++a)
-        for (int b = 0; b <= a; ++b)
-          if (W(a, b) != 0.0) d.H.emplace_back(xi(k) + a, xi(k) + b, 2.0 * W(a, b));
-    }
-    for (int k = 0; k < N; ++k) d.H.emplace_back(k, k, 2.0 * pb.R(0, 0));
-    const VectorXd Ax0 = pb.A * xe0;
-    for (int k = 0; k < N; ++k) {
-      const int row = k * static_cast<int>(n);
-      for (int a = 0; a < n; ++a) {
-        d.J.emplace_back(row + a, xi(k + 1) + a, 1.0);
-        if (pb.B(a, 0) != 0.0) d.J.emplace_back(row + a, k, -pb.B(a, 0));
-        if (k > 0) {
-          for (int b = 0; b < n; ++b)
-            if (pb.A(a, b) != 0.0) d.J.emplace_back(row + a, xi(k) + b, -pb.A(a, b));
-        }
-        const double rhs = (k == 0) ? Ax0(a) : 0.0;
-        d.cl(row + a) = rhs;
-        d.cu(row + a) = rhs;
-      }
-    }
-    AddSlewRows(slew, N, du, N * static_cast<int>(n), d);
-    // Start: u = 0 (feasible for the inequalities but a k = 0 slew row, which Ipopt's infeasible
-    // start handles), states of the free response.
-    d.z0 = VectorXd::Zero(d.n);
-    VectorXd x = xe0;
-    for (int k = 1; k <= N; ++k) {
-      x = pb.A * x;
-      d.z0.segment(xi(k), n) = x;
-    }
-  } else {
-    const CondensedQp c = CondenseClqr(pb.A, pb.B, pb.Q, pb.R, s.Q_p, xe0, N);
-    d.n = N;
-    d.m = slew.Count(N);
-    for (int j = 0; j < N; ++j)
-      for (int i = j; i < N; ++i) d.H.emplace_back(i, j, c.H(i, j));
-    d.g = c.g;
-    d.zl = VectorXd::Constant(N, lo);
-    d.zu = VectorXd::Constant(N, hi);
-    d.cl.resize(d.m);
-    d.cu.resize(d.m);
-    AddSlewRows(slew, N, du, 0, d);
-    d.z0 = VectorXd::Zero(N);
-  }
   const QpResult r = SolveQp(d, opt, &kkt, &compl_);
   s.solver = detail::IpoptReport(r.return_code, r.iterations);
   s.solve_time_ms = r.time_ms;
@@ -491,21 +524,42 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   if (r.z.size() != d.n || !s.solver.Ok()) {
     s.status = ClqrStatus::kSolverFailed;
     s.message = fmt::format("Ipopt returned {} after {} iterations", r.return_code, r.iterations);
-    if (r.z.size() != d.n) return s;
+    if (r.z.size() != d.n) return;
   }
   s.u_bar = r.z.head(N);
   s.u = s.u_bar.array() + s.u_ss;
-  // States from the inputs (the dense formulation has none; the sparse ones are checked).
   s.x_e.resize(N + 1, n);
   s.x_e.row(0) = xe0.transpose();
   for (int k = 0; k < N; ++k) {
-    if (opt.formulation == "sparse") {
+    if (sparse) {
       s.x_e.row(k + 1) = r.z.segment(N + k * n, n).transpose();
     } else {
       s.x_e.row(k + 1) = (pb.A * s.x_e.row(k).transpose() + pb.B * s.u_bar(k)).transpose();
     }
   }
-  FinishClqrSolution(pb, opt, xe0, lo, hi, du, slew, r.obj, s);
+  FinishClqrSolution(pb, opt, xe0, b, r.obj, s);
+}
+
+}  // namespace
+
+ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
+  opt.Validate();
+  ValidateClqrProblem(pb);
+  ClqrSolution s;
+  s.formulation = opt.formulation;
+  s.y_ref = pb.y_ref;
+  SetSteadyState(pb, s);
+  if (MarkInfeasible(pb, opt, s)) return s;
+  s.Q_p = TerminalWeight(pb);
+  const VectorXd xe0 = pb.x0 - s.x_ss;
+  // u_bar(-1) = u_prev - u_ss in the error coordinates.
+  const ClqrBounds bounds{-opt.u_max_v - s.u_ss, opt.u_max_v - s.u_ss, opt.slew_max_v_per_sample,
+                          SlewPairs{opt.slew_from_previous_input ? 0 : 1, pb.u_prev_v - s.u_ss}};
+  if (opt.formulation == "riccati") {
+    SolveByRiccatiIpm(pb, opt, xe0, bounds, s);
+  } else {
+    SolveByIpopt(pb, opt, xe0, bounds, s);
+  }
   return s;
 }
 

@@ -93,6 +93,15 @@ Rows Map(const Rows& a, const Rows& b, F f) {
   return r;
 }
 
+Rows Plus(const Rows& a, const Rows& b) { return Map(a, b, [](double x, double y) { return x + y; }); }
+Rows Minus(const Rows& a, const Rows& b) { return Map(a, b, [](double x, double y) { return x - y; }); }
+Rows Times(const Rows& a, const Rows& b) { return Map(a, b, [](double x, double y) { return x * y; }); }
+Rows Over(const Rows& a, const Rows& b) { return Map(a, b, [](double x, double y) { return x / y; }); }
+/// a + alpha b.
+Rows PlusScaled(const Rows& a, double alpha, const Rows& b) {
+  return Map(a, b, [&](double x, double y) { return x + alpha * y; });
+}
+
 /// Largest alpha in (0, 1] with v + alpha dv >= 0 (v > 0).
 double MaxStep(const Rows& v, const Rows& dv) {
   double a = 1.0;
@@ -157,6 +166,317 @@ constexpr double kFractionToBoundary = 0.995;
 // ... and the step length below which the iteration counts as collapsed (status 2).
 constexpr double kMinStep = 1e-12;
 
+/// The interior point's state (primal u with its trajectory x, slacks s, multipliers lambda, the
+/// Riccati factors of the current Newton matrix, the best iterate) and its steps.
+class RiccatiIpm {
+ public:
+  RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSettings& settings);
+  RiccatiIpmResult Solve();
+
+ private:
+  /// A Newton direction (inputs, slacks, multipliers).
+  struct Direction {
+    VectorXd dU;
+    Rows ds, dl;
+  };
+  /// Residuals and stopping ratios at the current iterate.
+  struct Measures {
+    double gscale = 1.0;        ///< max(1, ||g||_inf)
+    double compl_target = 0.0;  ///< compl_tol max(1, |J|)
+    double merit = 0.0;         ///< max(kkt / kkt_tol, complementarity / compl_target)
+  };
+
+  void Simulate(const VectorXd& u, MatrixXd& x) const;
+  double Objective(const VectorXd& u, const MatrixXd& x) const;
+  void Gradient(const VectorXd& u, const MatrixXd& x, VectorXd& g) const;
+  Measures Measure();
+  bool Polish(const Measures& m);
+  bool Stalled(const Measures& m);
+  void FactorNewtonMatrix(const Rows& W);
+  void SolveNewton(const VectorXd& q, VectorXd& dU);
+  Direction NewtonDirection(const Rows& rc);
+  Direction Predictor(double mu, double& sigma);
+  double StepLength(const Direction& d) const;
+  void TakeStep(const Direction& d, double alpha);
+  RiccatiIpmResult Finish(int it);
+
+  const RiccatiIpmProblem& pb_;
+  const RiccatiIpmSettings& set_;
+  const int N_, n_;
+  const MatrixXd Q2_, Qp2_, At_;
+  const double r2_;
+  std::chrono::steady_clock::time_point t0_;
+  RiccatiIpmResult res_;
+  VectorXd u_;
+  MatrixXd x_;  // rows
+  Rows h_, s_, lam_;
+  int m_ = 0;   // number of inequality rows
+  VectorXd g_;  // reduced gradient at u_
+  Rows rp_;     // primal residual G u + s - h at u_
+  // Riccati factors of the Newton matrix M = H + G^T W G (FactorNewtonMatrix).
+  std::vector<MatrixXd> P11_;
+  VectorXd Huu_, Wown_, Wsl_;
+  VectorXd p1_, dx_;
+  std::vector<VectorXd> hxs_;
+  std::vector<double> kff_;
+  // Best iterate by the larger of the two stopping ratios: near the rounding level the dual
+  // residual stops shrinking while mu still falls (W = lambda / s reaches ~1e14 and the Newton
+  // solve loses the digits the dual update needs), and the last iterates can be worse than an
+  // earlier one; a stall or a collapsed step then returns the best one seen.
+  struct Best {
+    double merit = std::numeric_limits<double>::infinity();
+    VectorXd u;
+    double kkt = 0.0, complementarity = 0.0;
+  } best_;
+  int stalled_ = 0;  // iterations since the merit last improved, with complementarity on target
+};
+
+RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSettings& settings)
+    : pb_(problem),
+      set_(settings),
+      N_(problem.N),
+      n_(static_cast<int>(problem.A.rows())),
+      Q2_(2.0 * problem.Q),
+      Qp2_(2.0 * problem.Q_p),
+      At_(problem.A.transpose()),
+      r2_(2.0 * problem.r),
+      t0_(std::chrono::steady_clock::now()),
+      P11_(problem.N + 1),
+      Huu_(problem.N),
+      Wown_(problem.N),
+      Wsl_(problem.N),
+      p1_(n_),
+      dx_(n_),
+      hxs_(problem.N),
+      kff_(problem.N) {
+  const SlewPairs& slew = pb_.slew;
+  u_ = slew.first == 0 ? InteriorStart(N_, pb_.lo, pb_.hi, pb_.du, slew.u_bar_before) : VectorXd::Zero(N_);
+  x_.resize(N_ + 1, n_);
+  Simulate(u_, x_);
+  h_ = Resize(N_, slew);
+  h_.hi.setConstant(pb_.hi);
+  h_.lo.setConstant(-pb_.lo);
+  h_.sp.setConstant(pb_.du);
+  h_.sm.setConstant(pb_.du);
+  if (slew.first == 0) {  // u_0 - u_{-1} <= du and -(u_0 - u_{-1}) <= du
+    h_.sp(0) += slew.u_bar_before;
+    h_.sm(0) -= slew.u_bar_before;
+  }
+  // The slacks are iterates of their own (s + alpha ds), not h - G u recomputed: at an active
+  // slew row h - G u cancels to the rounding level of |u| (~1e-15 V) while the central path wants
+  // s ~ mu / lambda, far below it near convergence; W = lambda / s then turned to noise (the
+  // solver_failed cases of the afm_clqr real-zero scan). The primal residual r_p = G u + s - h
+  // (zero at the start, rounding afterwards) enters the Newton step instead.
+  s_ = Minus(h_, ApplyG(u_, slew));
+  m_ = s_.Size();
+  lam_ = Map(s_, s_, [](double, double) { return 1.0; });
+}
+
+void RiccatiIpm::Simulate(const VectorXd& u, MatrixXd& x) const {
+  x.row(0) = pb_.x0.transpose();
+  for (int k = 0; k < N_; ++k) x.row(k + 1) = (pb_.A * x.row(k).transpose() + pb_.B * u(k)).transpose();
+}
+
+double RiccatiIpm::Objective(const VectorXd& u, const MatrixXd& x) const {
+  double J = x.row(N_).dot(pb_.Q_p * x.row(N_).transpose());
+  for (int k = 0; k < N_; ++k) J += x.row(k).dot(pb_.Q * x.row(k).transpose()) + pb_.r * u(k) * u(k);
+  return J;
+}
+
+/// Reduced gradient of J (adjoint sweep) along the trajectory x of u.
+void RiccatiIpm::Gradient(const VectorXd& u, const MatrixXd& x, VectorXd& g) const {
+  g.resize(N_);
+  VectorXd mu = Qp2_ * x.row(N_).transpose();
+  for (int k = N_ - 1; k >= 0; --k) {
+    g(k) = r2_ * u(k) + pb_.B.dot(mu);
+    mu = Q2_ * x.row(k).transpose() + At_ * mu;
+  }
+}
+
+/// Gradient, primal residual, KKT residual and complementarity of the current iterate (into
+/// res_), and the stopping ratios.
+RiccatiIpm::Measures RiccatiIpm::Measure() {
+  Gradient(u_, x_, g_);
+  const VectorXd rd = g_ + ApplyGt(lam_);
+  rp_ = Minus(Plus(ApplyG(u_, pb_.slew), s_), h_);
+  Measures m;
+  m.gscale = std::max(1.0, g_.lpNorm<Eigen::Infinity>());
+  res_.kkt = rd.lpNorm<Eigen::Infinity>() / m.gscale;
+  res_.complementarity = Times(s_, lam_).Max();
+  // Complementarity relative to the cost scale, as SolveClqr checks it (tighter targets only
+  // drive s_i, lambda_i into the rounding level where W = lambda / s overflows).
+  m.compl_target = set_.compl_tol * std::max(1.0, std::abs(Objective(u_, x_)));
+  m.merit = std::max(res_.kkt / set_.kkt_tol, res_.complementarity / m.compl_target);
+  return m;
+}
+
+/// Once complementarity is on target: the primal iterate is accurate long before the dual one
+/// (once mu is small the dual update dl = W G dU - ... multiplies the rounding of G dU by
+/// W = lambda / s, ~1e15 on chains of active slews). Least-squares multipliers on the active set
+/// certify u directly: true (res_ polished) when they meet both targets.
+bool RiccatiIpm::Polish(const Measures& m) {
+  if (!(res_.complementarity <= m.compl_target)) return false;
+  double kkt_p = 0.0, compl_p = 0.0;
+  if (!PolishedMultipliers(u_, g_, h_, s_, lam_, pb_.slew, m.gscale, kkt_p, compl_p) ||
+      !(std::max(kkt_p / set_.kkt_tol, compl_p / m.compl_target) <= 1.0)) {
+    return false;
+  }
+  res_.kkt = kkt_p;
+  res_.complementarity = compl_p;
+  res_.polished = true;
+  return true;
+}
+
+/// Keeps the best iterate; true when complementarity is on target and the merit has not improved
+/// for kMaxStalled iterations.
+bool RiccatiIpm::Stalled(const Measures& m) {
+  if (m.merit < best_.merit) {
+    best_ = {m.merit, u_, res_.kkt, res_.complementarity};
+    stalled_ = 0;
+    return false;
+  }
+  return res_.complementarity <= m.compl_target && ++stalled_ >= kMaxStalled;
+}
+
+/// Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only).
+/// Stage k decides u_k on the state (x_k, z = u_{k-1}); its own barrier weights are the box rows
+/// of u_k and the slew rows of u_k - u_{k-1} (wsl(k)); the slew rows of u_{k+1} - u_k reach it
+/// through the value function (P22). A k = 0 slew pair has the known u_{-1} (dz = 0): its
+/// weight is one more of u_0's own (Wown(0)), and Wsl(0) stays 0. On a chain of active slews
+/// wsl ~ 1e15: P22 = wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl,
+/// summed without wsl), since the difference form cancels to the rounding level of wsl and
+/// leaves the next pivot with no correct digit.
+void RiccatiIpm::FactorNewtonMatrix(const Rows& W) {
+  const SlewPairs& slew = pb_.slew;
+  const MatrixXd& A = pb_.A;
+  const VectorXd& B = pb_.B;
+  Wown_ = W.hi + W.lo;
+  Wsl_.setZero();
+  for (int k = slew.first; k < N_; ++k) {
+    const double w = W.sp(k - slew.first) + W.sm(k - slew.first);
+    (k > 0 ? Wsl_(k) : Wown_(0)) += w;
+  }
+  P11_[N_] = Qp2_;
+  VectorXd P12 = VectorXd::Zero(n_);
+  double P22 = 0.0;
+  for (int k = N_ - 1; k >= 0; --k) {
+    const MatrixXd& P = P11_[k + 1];
+    const VectorXd PB = P * B;
+    const double rest = r2_ + Wown_(k) + B.dot(PB) + 2.0 * P12.dot(B) + P22;
+    const double huu = rest + Wsl_(k);
+    const VectorXd hx = At_ * (PB + P12);  // (B^T P11 + P12^T) A, as a column
+    Huu_(k) = huu;
+    hxs_[k] = hx;
+    MatrixXd Pn = (k == 0 ? MatrixXd::Zero(n_, n_) : Q2_) + At_ * P * A;
+    Pn.noalias() -= hx * hx.transpose() / huu;
+    P11_[k] = std::move(Pn);
+    P12 = hx * (Wsl_(k) / huu);
+    P22 = Wsl_(k) * (rest / huu);
+  }
+}
+
+/// Solves M dU = -q with the factors (the LQ problem with input-linear term q and no state-
+/// linear terms: q already holds them, mapped through the adjoint).
+void RiccatiIpm::SolveNewton(const VectorXd& q, VectorXd& dU) {
+  const MatrixXd& A = pb_.A;
+  const VectorXd& B = pb_.B;
+  p1_.setZero();
+  double p2 = 0.0;
+  for (int k = N_ - 1; k >= 0; --k) {
+    const double hu = q(k) + B.dot(p1_) + p2;
+    kff_[k] = -hu / Huu_(k);
+    p1_ = At_ * p1_ - hxs_[k] * hu / Huu_(k);
+    p2 = Wsl_(k) * hu / Huu_(k);
+  }
+  dU.resize(N_);
+  dx_.setZero();
+  double du_prev = 0.0;
+  for (int k = 0; k < N_; ++k) {
+    dU(k) = kff_[k] - (hxs_[k].dot(dx_) - Wsl_(k) * du_prev) / Huu_(k);
+    dx_ = A * dx_ + B * dU(k);
+    du_prev = dU(k);
+  }
+}
+
+/// Newton step for a complementarity target rc: with ds = -r_p - G dU and
+/// dl = -(rc + lambda ds) / s, the dual row H dU + G^T dl = -r_d becomes
+/// M dU = -(g + G^T (lambda - (rc - lambda r_p) / s)).
+RiccatiIpm::Direction RiccatiIpm::NewtonDirection(const Rows& rc) {
+  Direction d;
+  const Rows rc_p = Minus(rc, Times(lam_, rp_));
+  const VectorXd q = g_ + ApplyGt(Minus(lam_, Over(rc_p, s_)));
+  SolveNewton(q, d.dU);
+  d.ds = Map(rp_, ApplyG(d.dU, pb_.slew), [](double a, double b) { return -a - b; });
+  d.dl = Map(Plus(rc, Times(lam_, d.ds)), s_, [](double a, double b) { return -a / b; });
+  return d;
+}
+
+/// Mehrotra's predictor: the affine direction (target s lambda), its step to the boundary and
+/// the centering sigma = (mu_aff / mu)^3 (mu = s^T lambda / m). Returns the affine direction.
+RiccatiIpm::Direction RiccatiIpm::Predictor(double mu, double& sigma) {
+  Direction aff = NewtonDirection(Times(s_, lam_));
+  const double a_aff = std::min(MaxStep(s_, aff.ds), MaxStep(lam_, aff.dl));
+  const Rows s_a = PlusScaled(s_, a_aff, aff.ds);
+  const Rows l_a = PlusScaled(lam_, a_aff, aff.dl);
+  const double mu_aff = s_a.Dot(l_a) / m_;
+  sigma = std::pow(mu_aff / mu, 3);
+  return aff;
+}
+
+/// One step length for primal and dual (the dual residual then shrinks by 1 - alpha).
+double RiccatiIpm::StepLength(const Direction& d) const {
+  return std::min(1.0, kFractionToBoundary * std::min(MaxStep(s_, d.ds), MaxStep(lam_, d.dl)));
+}
+
+void RiccatiIpm::TakeStep(const Direction& d, double alpha) {
+  u_ += alpha * d.dU;
+  lam_ = PlusScaled(lam_, alpha, d.dl);
+  s_ = PlusScaled(s_, alpha, d.ds);
+  Simulate(u_, x_);
+}
+
+RiccatiIpmResult RiccatiIpm::Finish(int it) {
+  if (it == set_.max_iterations && res_.status == kIpmConverged) res_.status = kIpmIterationLimit;
+  if (res_.status != kIpmConverged && best_.u.size() == N_) {
+    u_ = best_.u;
+    Simulate(u_, x_);
+    res_.kkt = best_.kkt;
+    res_.complementarity = best_.complementarity;
+  }
+  res_.iterations = it;
+  res_.u = u_;
+  res_.x = x_;
+  res_.objective = Objective(u_, x_);
+  res_.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+  return res_;
+}
+
+RiccatiIpmResult RiccatiIpm::Solve() {
+  int it = 0;
+  for (; it < set_.max_iterations; ++it) {
+    const Measures m = Measure();
+    if (m.merit <= 1.0 || Polish(m)) break;
+    if (Stalled(m)) {
+      res_.status = kIpmStalled;
+      break;
+    }
+    const double mu = s_.Dot(lam_) / m_;
+    FactorNewtonMatrix(Over(lam_, s_));
+    double sigma = 0.0;
+    const Direction aff = Predictor(mu, sigma);
+    // Corrector: complementarity target s lambda + ds_aff dl_aff - sigma mu.
+    const Rows rc = Map(Times(s_, lam_), Times(aff.ds, aff.dl), [&](double a, double b) { return a + b - sigma * mu; });
+    const Direction d = NewtonDirection(rc);
+    const double alpha = StepLength(d);
+    if (!(alpha > kMinStep) || !d.dU.allFinite() || !std::isfinite(sigma)) {
+      res_.status = kIpmStepCollapsed;
+      break;
+    }
+    TakeStep(d, alpha);
+  }
+  return Finish(it);
+}
+
 }  // namespace
 
 sim::SolverReport RiccatiIpmReport(int code, int iterations) {
@@ -173,210 +493,8 @@ sim::SolverReport RiccatiIpmReport(int code, int iterations) {
   return r;
 }
 
-RiccatiIpmResult SolveClqrRiccatiIpm(const MatrixXd& A, const VectorXd& B, const MatrixXd& Q, double r,
-                                     const MatrixXd& Q_p, const VectorXd& x0, int N, double lo, double hi,
-                                     double du, const SlewPairs& slew, double kkt_tol, double compl_tol,
-                                     int max_iterations) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const int n = static_cast<int>(A.rows());
-  const MatrixXd Q2 = 2.0 * Q, Qp2 = 2.0 * Q_p, At = A.transpose();
-  const double r2 = 2.0 * r;
-  RiccatiIpmResult res;
-  VectorXd u = slew.first == 0 ? InteriorStart(N, lo, hi, du, slew.u_bar_before) : VectorXd::Zero(N);
-  MatrixXd x(N + 1, n);  // rows
-  auto simulate = [&](const VectorXd& uu, MatrixXd& xx) {
-    xx.row(0) = x0.transpose();
-    for (int k = 0; k < N; ++k) xx.row(k + 1) = (A * xx.row(k).transpose() + B * uu(k)).transpose();
-  };
-  simulate(u, x);
-  Rows h = Resize(N, slew);
-  h.hi.setConstant(hi);
-  h.lo.setConstant(-lo);
-  h.sp.setConstant(du);
-  h.sm.setConstant(du);
-  if (slew.first == 0) {  // u_0 - u_{-1} <= du and -(u_0 - u_{-1}) <= du
-    h.sp(0) += slew.u_bar_before;
-    h.sm(0) -= slew.u_bar_before;
-  }
-  // The slacks are iterates of their own (s + alpha ds), not h - G u recomputed: at an active
-  // slew row h - G u cancels to the rounding level of |u| (~1e-15 V) while the central path wants
-  // s ~ mu / lambda, far below it near convergence; W = lambda / s then turned to noise (the
-  // solver_failed cases of the afm_clqr real-zero scan). The primal residual r_p = G u + s - h
-  // (zero at the start, rounding afterwards) enters the Newton step instead.
-  Rows s = Map(h, ApplyG(u, slew), [](double a, double b) { return a - b; });
-  const int m = s.Size();
-  Rows lam = Map(s, s, [](double, double) { return 1.0; });
-
-  auto objective = [&](const VectorXd& uu, const MatrixXd& xx) {
-    double J = xx.row(N).dot(Q_p * xx.row(N).transpose());
-    for (int k = 0; k < N; ++k) J += xx.row(k).dot(Q * xx.row(k).transpose()) + r * uu(k) * uu(k);
-    return J;
-  };
-  // Reduced gradient of J (adjoint sweep) along the trajectory xx of uu.
-  auto gradient = [&](const VectorXd& uu, const MatrixXd& xx, VectorXd& g) {
-    g.resize(N);
-    VectorXd mu = Qp2 * xx.row(N).transpose();
-    for (int k = N - 1; k >= 0; --k) {
-      g(k) = r2 * uu(k) + B.dot(mu);
-      mu = Q2 * xx.row(k).transpose() + At * mu;
-    }
-  };
-
-  // Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only).
-  // Stage k decides u_k on the state (x_k, z = u_{k-1}); its own barrier weights are the box rows
-  // of u_k and the slew rows of u_k - u_{k-1} (wsl(k)); the slew rows of u_{k+1} - u_k reach it
-  // through the value function (P22). A k = 0 slew pair has the known u_{-1} (dz = 0): its
-  // weight is one more of u_0's own (Wown(0)), and Wsl(0) stays 0. On a chain of active slews
-  // wsl ~ 1e15: P22 = wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl,
-  // summed without wsl), since the difference form cancels to the rounding level of wsl and
-  // leaves the next pivot with no correct digit.
-  std::vector<MatrixXd> P11(N + 1);
-  VectorXd Huu(N), Wown(N), Wsl(N);
-  VectorXd p1(n), dx(n);
-  std::vector<VectorXd> hxs(N);
-  auto factor = [&](const Rows& W) {
-    Wown = W.hi + W.lo;
-    Wsl.setZero();
-    for (int k = slew.first; k < N; ++k) {
-      const double w = W.sp(k - slew.first) + W.sm(k - slew.first);
-      (k > 0 ? Wsl(k) : Wown(0)) += w;
-    }
-    P11[N] = Qp2;
-    VectorXd P12 = VectorXd::Zero(n);
-    double P22 = 0.0;
-    for (int k = N - 1; k >= 0; --k) {
-      const MatrixXd& P = P11[k + 1];
-      const VectorXd PB = P * B;
-      const double rest = r2 + Wown(k) + B.dot(PB) + 2.0 * P12.dot(B) + P22;
-      const double huu = rest + Wsl(k);
-      const VectorXd hx = At * (PB + P12);  // (B^T P11 + P12^T) A, as a column
-      Huu(k) = huu;
-      hxs[k] = hx;
-      MatrixXd Pn = (k == 0 ? MatrixXd::Zero(n, n) : Q2) + At * P * A;
-      Pn.noalias() -= hx * hx.transpose() / huu;
-      P11[k] = std::move(Pn);
-      P12 = hx * (Wsl(k) / huu);
-      P22 = Wsl(k) * (rest / huu);
-    }
-  };
-  // Solves M dU = -q with the factors (the LQ problem with input-linear term q and no state-
-  // linear terms: q already holds them, mapped through the adjoint).
-  std::vector<double> kff(N);
-  auto solve = [&](const VectorXd& q, VectorXd& dU) {
-    p1.setZero();
-    double p2 = 0.0;
-    for (int k = N - 1; k >= 0; --k) {
-      const double hu = q(k) + B.dot(p1) + p2;
-      kff[k] = -hu / Huu(k);
-      p1 = At * p1 - hxs[k] * hu / Huu(k);
-      p2 = Wsl(k) * hu / Huu(k);
-    }
-    dU.resize(N);
-    dx.setZero();
-    double du_prev = 0.0;
-    for (int k = 0; k < N; ++k) {
-      dU(k) = kff[k] - (hxs[k].dot(dx) - Wsl(k) * du_prev) / Huu(k);
-      dx = A * dx + B * dU(k);
-      du_prev = dU(k);
-    }
-  };
-  // Best iterate by the larger of the two stopping ratios: near the rounding level the dual
-  // residual stops shrinking while mu still falls (W = lambda / s reaches ~1e14 and the Newton
-  // solve loses the digits the dual update needs), and the last iterates can be worse than an
-  // earlier one; a stall or a collapsed step then returns the best one seen.
-  struct Best {
-    double merit = std::numeric_limits<double>::infinity();
-    VectorXd u;
-    double kkt = 0.0, complementarity = 0.0;
-  } best;
-  int stalled = 0;  // iterations since the merit last improved, with complementarity on target
-  VectorXd g, dU_aff, dU;
-  int it = 0;
-  for (; it < max_iterations; ++it) {
-    gradient(u, x, g);
-    const VectorXd rd = g + ApplyGt(lam);
-    const Rows rp = Map(Map(ApplyG(u, slew), s, [](double a, double b) { return a + b; }), h,
-                        [](double a, double b) { return a - b; });
-    const double gscale = std::max(1.0, g.lpNorm<Eigen::Infinity>());
-    res.kkt = rd.lpNorm<Eigen::Infinity>() / gscale;
-    res.complementarity = Map(s, lam, [](double a, double b) { return a * b; }).Max();
-    // Complementarity relative to the cost scale, as SolveClqr checks it (tighter targets only
-    // drive s_i, lambda_i into the rounding level where W = lambda / s overflows).
-    const double compl_target = compl_tol * std::max(1.0, std::abs(objective(u, x)));
-    const double merit = std::max(res.kkt / kkt_tol, res.complementarity / compl_target);
-    if (merit <= 1.0) break;
-    if (res.complementarity <= compl_target) {
-      // The primal iterate is accurate long before the dual one: once mu is small the dual update
-      // dl = W G dU - ... multiplies the rounding of G dU by W = lambda / s (~1e15 on chains of
-      // active slews). Least-squares multipliers on the active set certify u directly.
-      double kkt_p = 0.0, compl_p = 0.0;
-      if (PolishedMultipliers(u, g, h, s, lam, slew, gscale, kkt_p, compl_p) &&
-          std::max(kkt_p / kkt_tol, compl_p / compl_target) <= 1.0) {
-        res.kkt = kkt_p;
-        res.complementarity = compl_p;
-        res.polished = true;
-        break;
-      }
-    }
-    if (merit < best.merit) {
-      best = {merit, u, res.kkt, res.complementarity};
-      stalled = 0;
-    } else if (res.complementarity <= compl_target && ++stalled >= kMaxStalled) {
-      res.status = 3;
-      break;
-    }
-    const double mu = s.Dot(lam) / m;
-    const Rows W = Map(lam, s, [](double l, double ss) { return l / ss; });
-    factor(W);
-    // Newton step for a complementarity target rc: with ds = -r_p - G dU and
-    // dl = -(rc + lambda ds) / s, the dual row H dU + G^T dl = -r_d becomes
-    // M dU = -(g + G^T (lambda - (rc - lambda r_p) / s)).
-    auto direction = [&](const Rows& rc, VectorXd& dUo, Rows& ds, Rows& dl) {
-      const Rows rc_p = Map(rc, Map(lam, rp, [](double a, double b) { return a * b; }),
-                            [](double a, double b) { return a - b; });
-      const VectorXd q = g + ApplyGt(Map(lam, Map(rc_p, s, [](double a, double b) { return a / b; }),
-                                         [](double a, double b) { return a - b; }));
-      solve(q, dUo);
-      ds = Map(rp, ApplyG(dUo, slew), [](double a, double b) { return -a - b; });
-      // dl = -(rc + lam ds) / s
-      dl = Map(Map(rc, Map(lam, ds, [](double a, double b) { return a * b; }), [](double a, double b) { return a + b; }),
-               s, [](double a, double b) { return -a / b; });
-    };
-    Rows ds_a, dl_a, ds, dl;
-    direction(Map(s, lam, [](double a, double b) { return a * b; }), dU_aff, ds_a, dl_a);
-    const double a_aff = std::min(MaxStep(s, ds_a), MaxStep(lam, dl_a));
-    const Rows s_a = Map(s, ds_a, [&](double a, double b) { return a + a_aff * b; });
-    const Rows l_a = Map(lam, dl_a, [&](double a, double b) { return a + a_aff * b; });
-    const double mu_aff = s_a.Dot(l_a) / m;
-    const double sigma = std::pow(mu_aff / mu, 3);
-    const Rows rc = Map(Map(s, lam, [](double a, double b) { return a * b; }),
-                        Map(ds_a, dl_a, [](double a, double b) { return a * b; }),
-                        [&](double a, double b) { return a + b - sigma * mu; });
-    direction(rc, dU, ds, dl);
-    // One step length for primal and dual (the dual residual then shrinks by 1 - alpha).
-    const double alpha = std::min(1.0, kFractionToBoundary * std::min(MaxStep(s, ds), MaxStep(lam, dl)));
-    if (!(alpha > kMinStep) || !dU.allFinite() || !std::isfinite(sigma)) {
-      res.status = 2;
-      break;
-    }
-    u += alpha * dU;
-    lam = Map(lam, dl, [&](double a, double b) { return a + alpha * b; });
-    s = Map(s, ds, [&](double a, double b) { return a + alpha * b; });
-    simulate(u, x);
-  }
-  if (it == max_iterations && res.status == 0) res.status = 1;
-  if (res.status != 0 && best.u.size() == N) {
-    u = best.u;
-    simulate(u, x);
-    res.kkt = best.kkt;
-    res.complementarity = best.complementarity;
-  }
-  res.iterations = it;
-  res.u = u;
-  res.x = x;
-  res.objective = objective(u, x);
-  res.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  return res;
+RiccatiIpmResult SolveClqrRiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSettings& settings) {
+  return RiccatiIpm(problem, settings).Solve();
 }
 
 }  // namespace spm::design::detail

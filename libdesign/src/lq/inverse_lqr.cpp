@@ -283,8 +283,10 @@ MatrixXd SolveStein(const MatrixXd& F, const MatrixXd& G) {
   return X;
 }
 
-InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, const InverseLqrOptions& opt) {
-  opt.Validate();
+namespace {
+
+/// Sizes, finite entries, K_lqr != 0 and (A, B) stabilizable (throws InputError).
+void ValidateInverseLqrInput(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr) {
   const auto n = A.rows();
   if (A.cols() != n || B.rows() != n || B.cols() != 1 || K_lqr.rows() != 1 || K_lqr.cols() != n || n == 0) {
     throw InputError("inconsistent sizes", "InverseLqr(A, B, K_lqr)",
@@ -293,86 +295,108 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
   if (!A.allFinite() || !B.allFinite() || !K_lqr.allFinite()) throw InputError("non-finite entry", "InverseLqr(A, B, K_lqr)", "NaN or Inf");
   Require(K_lqr.norm() > 0.0, "InverseLqr(K_lqr)", 0.0, "K_lqr != 0");
   if (!IsStabilizable(A, B, true)) throw InputError("(A, B) not stabilizable (PBH test)", "InverseLqr(A, B)", "");
-  InverseLqrResult res;
-  const double r = opt.r;
-  const MatrixXd Acl = A - B * K_lqr;
-  res.requested_poles = SortedEig(Acl);
-  double rho = 0.0;
-  for (const auto& z : res.requested_poles) rho = std::max(rho, std::abs(z));
-  const Vech v(static_cast<int>(n));
-  const MatrixXd KRK = K_lqr.transpose() * r * K_lqr;
-  const double s0 = std::sqrt(std::max(1e-300, KRK.trace() / n));
-  // --- Ipopt on (37)-(38) (only for a stabilizing K_lqr: otherwise (37) has no P >= 0) ---
-  if (rho < 1.0) {
-    InverseLqrPath& p = res.ipopt;
-    p.ran = true;
-    VectorXd x0(2 * v.size());
-    const MatrixXd L0 = s0 * MatrixXd::Identity(n, n);
-    const MatrixXd P0 = SolveStein(Acl.transpose(), L0 * L0.transpose() + KRK);
-    for (int i = 0; i < v.size(); ++i) {
-      x0(i) = L0(v.lower[i].first, v.lower[i].second);
-      x0(v.size() + i) = P0(v.upper[i].first, v.upper[i].second);
-    }
-    const double w = opt.trace_weight / std::max(1e-300, KRK.trace());
-    Ipopt::SmartPtr<InverseLqrTnlp> nlp = new InverseLqrTnlp(A, B, K_lqr, r, w, x0);
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    app->Options()->SetIntegerValue("print_level", opt.print_level);
-    app->Options()->SetStringValue("sb", "yes");
-    app->Options()->SetNumericValue("tol", opt.ipopt_tol);
-    app->Options()->SetIntegerValue("max_iter", opt.ipopt_max_iterations);
-    app->Initialize();
-    const auto st = app->OptimizeTNLP(nlp);
-    p.solver = detail::IpoptReport(static_cast<int>(st), detail::IpoptIterations(*app));
-    if (nlp->x.size() == 2 * v.size()) {
-      const MatrixXd L = v.LowerFrom(nlp->x.data());
-      p.Q = L * L.transpose();
-      p.riccati_residual = nlp->constraint_violation / std::max(1e-300, KRK.norm());
-      p.solver.primal_residual = p.riccati_residual;
-      EvaluatePath(p, A, B, K_lqr, r);
-    } else {
-      p.k_residual_rel = std::numeric_limits<double>::infinity();
-    }
+}
+
+/// What both formulations share.
+struct InverseLqrSetup {
+  MatrixXd Acl;    ///< A - B K_lqr
+  Vech v;          ///< vech index maps of n
+  MatrixXd KRK;    ///< K_lqr^T r K_lqr
+  double s0;       ///< scale of L: sqrt(tr(K^T R K) / n)
+};
+
+/// Ipopt on (37)-(38) from L = s0 I and the P of the Lyapunov form (37) at that L.
+InverseLqrPath RunIpoptPath(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, const InverseLqrOptions& opt,
+                            const InverseLqrSetup& su) {
+  const auto n = A.rows();
+  const Vech& v = su.v;
+  InverseLqrPath p;
+  p.ran = true;
+  VectorXd x0(2 * v.size());
+  const MatrixXd L0 = su.s0 * MatrixXd::Identity(n, n);
+  const MatrixXd P0 = SolveStein(su.Acl.transpose(), L0 * L0.transpose() + su.KRK);
+  for (int i = 0; i < v.size(); ++i) {
+    x0(i) = L0(v.lower[i].first, v.lower[i].second);
+    x0(v.size() + i) = P0(v.upper[i].first, v.upper[i].second);
   }
-  // --- NLopt: min ||K(L L^T, r) - K_lqr||^2 / ||K_lqr||^2 ---
-  {
-    InverseLqrPath& p = res.nlopt;
-    p.ran = true;
-    NloptData d;
-    d.A = &A;
-    d.B = &B;
-    d.K = &K_lqr;
-    d.r = r;
-    d.knorm2 = K_lqr.squaredNorm();
-    d.v = &v;
-    std::vector<double> x(v.size(), 0.0);
-    const bool from_ipopt = opt.nlopt_start == "ipopt" && res.ipopt.ran && std::isfinite(res.ipopt.k_residual_rel);
-    if (from_ipopt) {
-      Eigen::LLT<MatrixXd> llt(res.ipopt.Q + 1e-12 * s0 * s0 * MatrixXd::Identity(n, n));
-      const MatrixXd L = llt.matrixL();
-      for (int i = 0; i < v.size(); ++i) x[i] = L(v.lower[i].first, v.lower[i].second);
-    } else {
-      for (int i = 0; i < v.size(); ++i) x[i] = v.lower[i].first == v.lower[i].second ? s0 : 0.0;
-    }
-    nlopt::opt o(nlopt::LD_SLSQP, static_cast<unsigned>(v.size()));
-    const double bound = 1e3 * s0;  // |L_ij| <= 1e3 s0: Q up to 1e6 tr(K^T R K) / n
-    o.set_lower_bounds(std::vector<double>(v.size(), -bound));
-    o.set_upper_bounds(std::vector<double>(v.size(), bound));
-    o.set_min_objective(NloptObjective, &d);
-    o.set_maxeval(opt.nlopt_max_evaluations);
-    o.set_ftol_rel(opt.nlopt_ftol_rel);
-    o.set_xtol_rel(opt.nlopt_xtol_rel);
-    o.set_stopval(0.01 * opt.reach_tol * opt.reach_tol);
-    double fmin = 0.0;
-    p.solver = sim::RunNlopt(o, x, fmin);
-    p.solver.iterations = d.evaluations;
-    if (!d.best_x.empty()) {
-      const MatrixXd L = v.LowerFrom(d.best_x.data());
-      p.Q = L * L.transpose();
-      EvaluatePath(p, A, B, K_lqr, r);
-    } else {
-      p.k_residual_rel = std::numeric_limits<double>::infinity();
-    }
+  const double w = opt.trace_weight / std::max(1e-300, su.KRK.trace());
+  Ipopt::SmartPtr<InverseLqrTnlp> nlp = new InverseLqrTnlp(A, B, K_lqr, opt.r, w, x0);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  app->Options()->SetIntegerValue("print_level", opt.print_level);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetNumericValue("tol", opt.ipopt_tol);
+  app->Options()->SetIntegerValue("max_iter", opt.ipopt_max_iterations);
+  app->Initialize();
+  const auto st = app->OptimizeTNLP(nlp);
+  p.solver = detail::IpoptReport(static_cast<int>(st), detail::IpoptIterations(*app));
+  if (nlp->x.size() == 2 * v.size()) {
+    const MatrixXd L = v.LowerFrom(nlp->x.data());
+    p.Q = L * L.transpose();
+    p.riccati_residual = nlp->constraint_violation / std::max(1e-300, su.KRK.norm());
+    p.solver.primal_residual = p.riccati_residual;
+    EvaluatePath(p, A, B, K_lqr, opt.r);
+  } else {
+    p.k_residual_rel = std::numeric_limits<double>::infinity();
   }
+  return p;
+}
+
+/// NLopt start: L = s0 I ("identity"), or the Cholesky factor of the Ipopt path's Q ("ipopt",
+/// when that path ran and found a gain), as vech(L).
+std::vector<double> NloptStart(const InverseLqrOptions& opt, const InverseLqrSetup& su, const InverseLqrPath& ipopt) {
+  const Vech& v = su.v;
+  const auto n = su.Acl.rows();
+  std::vector<double> x(v.size(), 0.0);
+  const bool from_ipopt = opt.nlopt_start == "ipopt" && ipopt.ran && std::isfinite(ipopt.k_residual_rel);
+  if (from_ipopt) {
+    Eigen::LLT<MatrixXd> llt(ipopt.Q + 1e-12 * su.s0 * su.s0 * MatrixXd::Identity(n, n));
+    const MatrixXd L = llt.matrixL();
+    for (int i = 0; i < v.size(); ++i) x[i] = L(v.lower[i].first, v.lower[i].second);
+  } else {
+    for (int i = 0; i < v.size(); ++i) x[i] = v.lower[i].first == v.lower[i].second ? su.s0 : 0.0;
+  }
+  return x;
+}
+
+/// NLopt (LD_SLSQP, |L_ij| <= 1e3 s0: Q up to 1e6 tr(K^T R K) / n) on
+/// min ||K(L L^T, r) - K_lqr||^2 / ||K_lqr||^2; the best point seen is the answer.
+InverseLqrPath RunNloptPath(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, const InverseLqrOptions& opt,
+                            const InverseLqrSetup& su, const InverseLqrPath& ipopt) {
+  const Vech& v = su.v;
+  InverseLqrPath p;
+  p.ran = true;
+  NloptData d;
+  d.A = &A;
+  d.B = &B;
+  d.K = &K_lqr;
+  d.r = opt.r;
+  d.knorm2 = K_lqr.squaredNorm();
+  d.v = &v;
+  std::vector<double> x = NloptStart(opt, su, ipopt);
+  nlopt::opt o(nlopt::LD_SLSQP, static_cast<unsigned>(v.size()));
+  const double bound = 1e3 * su.s0;
+  o.set_lower_bounds(std::vector<double>(v.size(), -bound));
+  o.set_upper_bounds(std::vector<double>(v.size(), bound));
+  o.set_min_objective(NloptObjective, &d);
+  o.set_maxeval(opt.nlopt_max_evaluations);
+  o.set_ftol_rel(opt.nlopt_ftol_rel);
+  o.set_xtol_rel(opt.nlopt_xtol_rel);
+  o.set_stopval(0.01 * opt.reach_tol * opt.reach_tol);
+  double fmin = 0.0;
+  p.solver = sim::RunNlopt(o, x, fmin);
+  p.solver.iterations = d.evaluations;
+  if (!d.best_x.empty()) {
+    const MatrixXd L = v.LowerFrom(d.best_x.data());
+    p.Q = L * L.transpose();
+    EvaluatePath(p, A, B, K_lqr, opt.r);
+  } else {
+    p.k_residual_rel = std::numeric_limits<double>::infinity();
+  }
+  return p;
+}
+
+/// The answer of the path with the smaller k_residual_rel (Ipopt on a tie).
+void TakeBestPath(InverseLqrResult& res) {
   const bool ipopt_better = res.ipopt.ran && res.ipopt.k_residual_rel <= res.nlopt.k_residual_rel;
   const InverseLqrPath& best = ipopt_better ? res.ipopt : res.nlopt;
   res.best_path = ipopt_better ? "ipopt" : "nlopt";
@@ -381,6 +405,11 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
   res.K = best.K;
   res.k_residual_rel = best.k_residual_rel;
   res.poles = best.poles;
+}
+
+/// kNotReachable with its reason when A - B K_lqr is not Schur stable (rho >= 1) or the best
+/// residual exceeds reach_tol.
+void SetReachability(InverseLqrResult& res, double rho, const InverseLqrOptions& opt) {
   if (rho >= 1.0) {
     res.status = InverseLqrStatus::kNotReachable;
     res.message = fmt::format("K_lqr not reachable by LQR: A - B K_lqr is not Schur stable (spectral radius {}); "
@@ -391,12 +420,34 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
                               "{:.3e} > reach_tol {:.1e} (Ipopt: {}, NLopt: {})", res.best_path, res.k_residual_rel,
                               opt.reach_tol, res.ipopt.solver.native_name, res.nlopt.solver.native_name);
   }
-  // (39): certified for Schur-stable A; otherwise by detectability of (Q, A).
-  {
-    double rho_a = 0.0;
-    for (const auto& z : SortedEig(A)) rho_a = std::max(rho_a, std::abs(z));
-    res.lmi39_certified = rho_a < 1.0 || (res.Q.size() && IsDetectable(A, res.Q, true));
-  }
+}
+
+/// (39): certified for Schur-stable A; otherwise by detectability of (Q, A).
+bool Lmi39Certified(const MatrixXd& A, const MatrixXd& Q) {
+  double rho_a = 0.0;
+  for (const auto& z : SortedEig(A)) rho_a = std::max(rho_a, std::abs(z));
+  return rho_a < 1.0 || (Q.size() && IsDetectable(A, Q, true));
+}
+
+}  // namespace
+
+InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K_lqr, const InverseLqrOptions& opt) {
+  opt.Validate();
+  ValidateInverseLqrInput(A, B, K_lqr);
+  const auto n = A.rows();
+  InverseLqrResult res;
+  const MatrixXd Acl = A - B * K_lqr;
+  res.requested_poles = SortedEig(Acl);
+  double rho = 0.0;
+  for (const auto& z : res.requested_poles) rho = std::max(rho, std::abs(z));
+  const MatrixXd KRK = K_lqr.transpose() * opt.r * K_lqr;
+  const InverseLqrSetup setup{Acl, Vech(static_cast<int>(n)), KRK, std::sqrt(std::max(1e-300, KRK.trace() / n))};
+  // Ipopt only for a stabilizing K_lqr: otherwise (37) has no P >= 0.
+  if (rho < 1.0) res.ipopt = RunIpoptPath(A, B, K_lqr, opt, setup);
+  res.nlopt = RunNloptPath(A, B, K_lqr, opt, setup, res.ipopt);
+  TakeBestPath(res);
+  SetReachability(res, rho, opt);
+  res.lmi39_certified = Lmi39Certified(A, res.Q);
   return res;
 }
 
