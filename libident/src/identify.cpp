@@ -23,8 +23,8 @@ IdentificationResult IdentifyModel(const FrfData& frf, double ts_s, const Identi
   if (options.refine) {
     r.refined = Refine(frf, r.era.g1, r.delay.delay_samples, options.refinement, rel_std);
     if (r.refined->status == RefineStatus::kFailed) {
-      throw NumericalError("refinement failed (" + r.refined->optimizer_message + ")", "IdentifyModel: Refine",
-                           "optimizer code " + std::to_string(r.refined->optimizer_code));
+      throw NumericalError("refinement failed (" + r.refined->solver.native_name + ")", "IdentifyModel: Refine",
+                           "optimizer code " + std::to_string(r.refined->solver.native_code));
     }
     r.g1 = r.refined->g1;
     r.g2 = r.refined->g2;

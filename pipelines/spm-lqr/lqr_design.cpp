@@ -53,6 +53,7 @@ design::ObserverDesign DesignObserverSection(const sim::StateSpace& g1, const si
                          {"dare_residual", obs.dare.residual},
                          {"dare_status", design::ToString(obs.dare.status)},
                          {"dare_method", obs.dare.method_used},
+                         {"dare_solver", pipeline::SolverReportToJson(obs.dare.Report())},
                          {"estimator_poles", pipeline::ComplexListToJson(obs.estimator_poles)},
                          {"structured_vs_full_max_rel_diff", mismatch},
                          {"check_samples", c.estimator_check.samples},
@@ -65,8 +66,9 @@ namespace {
 
 Json InverseLqrPathJson(const design::InverseLqrPath& p) {
   return Json{{"ran", p.ran}, {"k_residual_rel", p.k_residual_rel}, {"riccati_residual", p.riccati_residual},
-              {"solver_return_code", p.solver_return_code}, {"solver_status", p.solver_status},
-              {"iterations", p.iterations}, {"poles", pipeline::ComplexListToJson(p.poles)}};
+              {"solver_return_code", p.solver.native_code}, {"solver_status", p.solver.native_name},
+              {"iterations", p.solver.iterations}, {"poles", pipeline::ComplexListToJson(p.poles)},
+              {"solver", pipeline::SolverReportToJson(p.solver)}};
 }
 
 }  // namespace

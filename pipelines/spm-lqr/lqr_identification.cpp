@@ -44,7 +44,7 @@ Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) 
   id.frf = estimate.frf;
   id.era_order = r.era.order;
   id.g1 = r.g1;
-  if (r.refined) id.refine_status = r.refined->optimizer_message;
+  if (r.refined) id.refine_status = r.refined->solver.native_name;
   id.g1.D.setZero();  // G_1 = {A, B, C, 0} (eq. (21))
   id.g1.input_delay_samples = r.delay.delay_samples;
   id.g2 = sim::AppendDelayStates(id.g1);

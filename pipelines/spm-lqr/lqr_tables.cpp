@@ -108,12 +108,13 @@ void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedbac
                 {"rel_diff", std::abs(written - calibrated) / std::max(std::abs(calibrated), std::numeric_limits<double>::min())}};
   results["written_parameters"] = Json::array({pipeline::SetKind(check, pipeline::ValueKind::kCheck)});
   results["surrogate"] = {{"params", FieldsToJson(cal.params)},
-                          {"calibration", {{"nlopt_status", cal.nlopt_status}, {"nlopt_code", cal.nlopt_code},
-                                           {"evaluations", cal.evaluations}, {"objective", cal.objective},
+                          {"calibration", {{"nlopt_status", cal.solver.native_name}, {"nlopt_code", cal.solver.native_code},
+                                           {"evaluations", cal.solver.iterations}, {"objective", cal.objective},
                                            {"free", c.calibration.free}, {"free_values", cal.free_values},
                                            {"slew_max_v_per_sample_on_truth_design", cal.slew_max_v_per_sample},
                                            {"slew_max_v_per_sample", calibrated},
-                                           {"slew_max_v_per_sample_used", written}}},
+                                           {"slew_max_v_per_sample_used", written},
+                                           {"solver", pipeline::SolverReportToJson(cal.solver)}}},
                           {"hinf_loop", {{"max_abs_pole", cal.hinf.max_abs_pole}, {"stable", cal.hinf.max_abs_pole < 1.0},
                                          {"rise_time_s", OptionalToJson(cal.hinf.rise_time_s)},
                                          {"overshoot_pct", cal.hinf.overshoot_pct}}},

@@ -40,15 +40,16 @@ pipeline::CsvTable ResponseCsv(const design::ClosedLoopRun& sim_run, const desig
 /// clqr.moves[] entry of one solved move.
 Json MoveJson(const design::ClqrMove& move) {
   const design::ClqrSolution& sol = move.solution;
-  return {{"from_um", move.y_from}, {"to_um", sol.y_ref}, {"iterations", sol.iterations},
+  return {{"from_um", move.y_from}, {"to_um", sol.y_ref}, {"iterations", sol.solver.iterations},
           {"solve_time_ms", sol.solve_time_ms}, {"kkt_residual", sol.kkt_residual},
           {"max_abs_u_v", sol.u.cwiseAbs().maxCoeff()}, {"max_abs_du_v", move.max_abs_du_v},
           {"first_step_v", move.first_step_v},
-          {"status", design::ToString(sol.status)}, {"solver_return_code", sol.solver_return_code},
+          {"status", design::ToString(sol.status)}, {"solver_return_code", sol.solver.native_code},
           {"u_ss_v", sol.u_ss}, {"cost", sol.cost}, {"complementarity", sol.complementarity},
           {"max_box_violation_v", sol.max_box_violation}, {"max_slew_violation_v", sol.max_slew_violation},
           {"dynamics_residual", sol.dynamics_residual}, {"num_box_active", sol.num_box_active},
-          {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished}};
+          {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished},
+          {"solver", pipeline::SolverReportToJson(sol.solver)}};
 }
 
 /// The move solved again by the other path (riccati <-> sparse Ipopt) and the difference.
@@ -58,10 +59,11 @@ Json CrossCheckJson(const design::ClqrMove& move, const design::ClqrOptions& opt
   const design::ClqrSolution alt = design::SolveClqr(move.problem, other);
   const design::ClqrSolution& sol = move.solution;
   return {{"formulation", other.formulation}, {"status", design::ToString(alt.status)},
-          {"iterations", alt.iterations}, {"solve_time_ms", alt.solve_time_ms},
+          {"iterations", alt.solver.iterations}, {"solve_time_ms", alt.solve_time_ms},
           {"kkt_residual", alt.kkt_residual}, {"multipliers_polished", alt.multipliers_polished},
           {"max_abs_u_diff_v", alt.u_bar.size() == sol.u_bar.size() ? (alt.u_bar - sol.u_bar).lpNorm<Eigen::Infinity>() : kNan},
-          {"cost_rel_diff", std::abs(alt.cost - sol.cost) / std::max(1.0, std::abs(sol.cost))}};
+          {"cost_rel_diff", std::abs(alt.cost - sol.cost) / std::max(1.0, std::abs(sol.cost))},
+          {"solver", pipeline::SolverReportToJson(alt.solver)}};
 }
 
 /// Throws the stage's error for the failed last move of `sequence` (index i of the setpoints).
@@ -77,7 +79,7 @@ Json CrossCheckJson(const design::ClqrMove& move, const design::ClqrOptions& opt
   }
   throw NumericalError("constrained LQR failed (" + std::string(design::ToString(sol.status)) + ": " + sol.message + ")",
                        config.Where("clqr.setpoints_um") + "[" + std::to_string(i) + "]",
-                       sol.formulation + " solver code " + std::to_string(sol.solver_return_code));
+                       sol.formulation + " solver code " + std::to_string(sol.solver.native_code));
 }
 
 }  // namespace
