@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <complex>
+#include <filesystem>
 #include <vector>
 
 #include "spm/sim/errors.h"
@@ -46,6 +47,20 @@ void Validate(const FrfData& data, const std::string& where_in) {
 void FrfReadOptions::Validate() const {
   Require(duplicates == "error" || duplicates == "average" || duplicates == "first",
           "FrfReadOptions::duplicates", duplicates, "duplicates is \"error\", \"average\" or \"first\"");
+  Require(max_points >= 1, "FrfReadOptions::max_points", max_points, "max_points >= 1");
+  Require(max_file_mib > 0.0 && std::isfinite(max_file_mib), "FrfReadOptions::max_file_mib", max_file_mib,
+          "max_file_mib > 0");
+}
+
+void RequireFrfFileSize(const std::string& path, const FrfReadOptions& options) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (ec) return;  // unreadable: the reader names it
+  const double mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
+  if (mib > options.max_file_mib) {
+    throw InputError("FRF file larger than the limit (raise frf.max_file_mib, or decimate the measurement)", path,
+                     fmt::format("{:.1f} MiB > {} MiB", mib, options.max_file_mib));
+  }
 }
 
 FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy) {

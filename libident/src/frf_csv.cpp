@@ -68,6 +68,7 @@ FrfData ReadFrfCsv(const std::string& path, const FrfReadOptions& options) {
   options.Validate();
   std::ifstream in(path);
   if (!in) throw InputError("cannot open FRF file", path, "(unreadable)");
+  RequireFrfFileSize(path, options);
 
   std::vector<double> freq, re, im, coh;
   std::vector<int> line_of_row;
@@ -108,6 +109,10 @@ FrfData ReadFrfCsv(const std::string& path, const FrfReadOptions& options) {
     if (fields.size() != num_cols) {
       throw InputError(fmt::format("expected {} fields", num_cols), at,
                        fmt::format("{} fields: \"{}\"", fields.size(), line));
+    }
+    if (freq.size() >= static_cast<size_t>(options.max_points)) {
+      throw InputError("more FRF points than the limit (raise frf.max_points, or decimate the measurement)", at,
+                       fmt::format("limit {} rows", options.max_points));
     }
     const double f = ParseNumber(fields[*col_f], at + " column freq_hz");
     const double r = ParseNumber(fields[*col_re], at + " column re");

@@ -140,6 +140,7 @@ matvar_t* Field(matvar_t* s, const std::string& name, const std::string& path, c
 FrfData ReadFrfMat(const std::string& path, const MatFields& fields, const FrfReadOptions& options) {
   fields.Validate();
   options.Validate();
+  RequireFrfFileSize(path, options);
   (void)CheckMatFile(path);  // matio trusts the file's headers (see mat_file_check.h)
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw InputError("cannot open .mat file", path, "(unreadable or not a MAT file)");
@@ -175,6 +176,10 @@ FrfData ReadFrfMat(const std::string& path, const MatFields& fields, const FrfRe
       throw InputError("coherence length differs from frequency length", where,
                        fmt::format("{} vs {}", c_re.size(), f_re.size()));
     }
+  }
+  if (f_re.size() > static_cast<size_t>(options.max_points)) {
+    throw InputError("more FRF points than the limit (raise frf.max_points, or decimate the measurement)",
+                     fmt::format("{} field {}", path, fields.freq_field), fmt::format("{} > {} points", f_re.size(), options.max_points));
   }
   FrfData out;
   out.source = path;

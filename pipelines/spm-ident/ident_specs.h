@@ -20,6 +20,8 @@ struct FrfSourceSpec {
   std::string frf_field = "G_frf";               ///< .mat: field with the complex FRF
   std::string coherence_field = "S_coherence";   ///< .mat: field with the coherence ("" = none)
   std::string duplicates = "error";              ///< repeated frequencies: "error", "average", "first"
+  int max_points = ident::FrfReadOptions{}.max_points;        ///< rows the reader accepts
+  double max_file_mib = ident::FrfReadOptions{}.max_file_mib;  ///< file size the reader accepts, MiB
 
   template <class V>
   void VisitFields(V&& v) {
@@ -30,15 +32,24 @@ struct FrfSourceSpec {
     v("frf_field", frf_field, "", ".mat field of the complex FRF");
     v("coherence_field", coherence_field, "", ".mat field of the coherence, empty = none");
     v("duplicates", duplicates, "", "repeated frequencies: error, average or first");
+    v("max_points", max_points, "", "FRF rows accepted (more are refused while reading); >= 1");
+    v("max_file_mib", max_file_mib, "MiB", "FRF file size accepted before reading; > 0");
+  }
+  /// The reader's options of this section.
+  ident::FrfReadOptions ReadOptions() const {
+    ident::FrfReadOptions read;
+    read.duplicates = duplicates;
+    read.max_points = max_points;
+    read.max_file_mib = max_file_mib;
+    return read;
   }
   void Validate() const {
     Require(ts_s > 0.0 && std::isfinite(ts_s), "FrfSourceSpec::ts_s", ts_s, "ts_s > 0");
-    ident::FrfReadOptions read;  // the reader's own check of the policy, named by this key
-    read.duplicates = duplicates;
     try {
-      read.Validate();
+      ReadOptions().Validate();  // the reader's own rules, named by this section's keys
     } catch (const InputError& e) {
-      throw e.WithWhere("FrfSourceSpec::duplicates");
+      const auto colons = e.Where().find("::");
+      throw e.WithWhere("FrfSourceSpec::" + (colons == std::string::npos ? e.Where() : e.Where().substr(colons + 2)));
     }
   }
 };

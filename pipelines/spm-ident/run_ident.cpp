@@ -28,8 +28,7 @@ ident::FrfData ReadFrfFile(const pipeline::Config& config, const FrfSourceSpec& 
     throw InputError("no FRF file given and [experiment] not enabled", config.Where("frf.file"), "\"\"");
   }
   const std::string path = config.ResolvePath(spec.file).string();
-  ident::FrfReadOptions read;
-  read.duplicates = spec.duplicates;
+  const ident::FrfReadOptions read = spec.ReadOptions();
   read.Validate();
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext == ".csv") return ident::ReadFrfCsv(path, read);

@@ -153,6 +153,25 @@ TEST(FrfReaders, MatReaderRejectsAFileThatIsNotMat) {
   ExpectInputError([&] { spm::ident::ReadFrfMat("/nonexistent/x.mat"); }, "/nonexistent/x.mat", "");
 }
 
+TEST(FrfReaders, CsvBeyondMaxPointsIsRefusedAtTheFirstRowTooMany) {
+  std::string text = kHeader;
+  for (int k = 1; k <= 6; ++k) text += std::to_string(k) + ",1,0,0.9\n";
+  spm::ident::FrfReadOptions o;
+  o.max_points = 6;
+  EXPECT_EQ(spm::ident::ReadFrfCsv(WriteTemp("six.csv", text), o).freq_hz.size(), 6);
+  o.max_points = 5;
+  // Row 6 is line 7 (the header is line 1): refused there, before the rest is read.
+  ExpectInputError([&] { spm::ident::ReadFrfCsv(WriteTemp("six.csv", text), o); }, "line 7", "limit 5 rows");
+}
+
+TEST(FrfReaders, FilesLargerThanMaxFileMibAreRefusedBeforeReading) {
+  spm::ident::FrfReadOptions o;
+  o.duplicates = "average";
+  o.max_file_mib = 1e-3;  // 1048 bytes: both real files are larger
+  ExpectInputError([&] { spm::ident::ReadFrfCsv(kCsv, o); }, "afm_z_axis_frf_long.csv", "MiB >");
+  ExpectInputError([&] { spm::ident::ReadFrfMat(kMat, {}, o); }, "afm_z_axis_frf_long.mat", "MiB >");
+}
+
 TEST(FrfReaders, CsvAcceptsCommentsAnyColumnOrderAndNoCoherence) {
   const auto p = WriteTemp("ok.csv", "# comment\n\nim, freq_hz ,re  # trailing comment\n0.5,1,2\n-1e-3,2.5,+3\n");
   const FrfData d = spm::ident::ReadFrfCsv(p);

@@ -25,6 +25,11 @@ void Validate(const FrfData& data, const std::string& where = "");
 struct FrfReadOptions {
   std::string duplicates = "error";  ///< "error" (InputError), "average" (complex mean of the repeated
                                      ///< points, coherence mean) or "first" (keep the first)
+  /// Data rows a reader accepts; more are refused while reading (bounded memory: the ERA grid
+  /// does not grow with them, but the refinement's Jacobian does, ~8 bytes x rows x 2 x order).
+  int max_points = 100000;
+  /// File size a reader accepts before reading anything (MiB); > 0.
+  double max_file_mib = 64.0;
 
   /// Throws InputError("Violated constraint: ...").
   void Validate() const;
@@ -32,8 +37,14 @@ struct FrfReadOptions {
   template <class V>
   void VisitFields(V&& v) {
     v("duplicates", duplicates, "", "repeated frequencies: \"error\", \"average\" or \"first\"");
+    v("max_points", max_points, "", "FRF rows a reader accepts (more are refused while reading); >= 1");
+    v("max_file_mib", max_file_mib, "MiB", "FRF file size a reader accepts before reading it; > 0");
   }
 };
+
+/// Throws InputError naming the file when it is larger than options.max_file_mib (checked by the
+/// readers before they read anything).
+void RequireFrfFileSize(const std::string& path, const FrfReadOptions& options);
 
 /// Merges runs of equal adjacent frequencies per `policy` ("average" or "first"; "error" returns
 /// the data unchanged). Does not sort: decreasing frequencies stay for Validate to report.
