@@ -42,5 +42,10 @@ foreach(suite sim ident design plants pipelines)
   endforeach()
 endforeach()
 
+# The options contract covers the stages' own config structs too (their headers, spm-report's
+# spec.cpp for the Validate() of its specs).
+target_sources(test_pipelines_options_contract PRIVATE ${CMAKE_SOURCE_DIR}/pipelines/spm-report/spec.cpp)
+target_include_directories(test_pipelines_options_contract PRIVATE ${CMAKE_SOURCE_DIR}/pipelines)
+
 add_subdirectory(bench)
 add_subdirectory(fuzz)

@@ -36,8 +36,6 @@ FrfData AddDelay(const FrfData& data, double ts_s, int delay_samples) {
 }
 
 void DelayOptions::Validate() const {
-  Require(mode == "known" || mode == "estimate", "DelayOptions::mode", mode,
-          "mode is \"known\" or \"estimate\"");
   Require(delay_samples >= 0, "DelayOptions::delay_samples", delay_samples, "delay_samples >= 0");
   Require(std::isfinite(estimate_min_freq_hz) && estimate_min_freq_hz >= 0.0, "DelayOptions::estimate_min_freq_hz",
           estimate_min_freq_hz, "estimate_min_freq_hz >= 0");
@@ -90,7 +88,7 @@ PhaseSlopeFit FitPhaseSlope(const FrfData& data, double ts_s, double min_freq_hz
 DelayResult HandleDelay(const FrfData& data, double ts_s, const DelayOptions& options) {
   options.Validate();
   DelayResult out;
-  if (options.mode == "known") {
+  if (options.mode == DelayMode::kKnown) {
     out.delay_samples = options.delay_samples;
   } else {
     out.fit = FitPhaseSlope(data, ts_s, options.estimate_min_freq_hz, options.estimate_max_freq_hz);

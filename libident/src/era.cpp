@@ -19,8 +19,6 @@ void EraOptions::Validate() const {
   Require(hankel_rows >= 1, "EraOptions::hankel_rows", hankel_rows, "hankel_rows >= 1");
   Require(hankel_cols >= 1, "EraOptions::hankel_cols", hankel_cols, "hankel_cols >= 1");
   Require(order >= 0, "EraOptions::order", order, "order >= 0");
-  Require(order_criterion == "gap" || order_criterion == "energy", "EraOptions::order_criterion",
-          order_criterion, "order_criterion is \"gap\" or \"energy\"");
   Require(energy_fraction > 0.0 && energy_fraction <= 1.0, "EraOptions::energy_fraction", energy_fraction,
           "0 < energy_fraction <= 1");
   Require(max_order >= 1, "EraOptions::max_order", max_order, "max_order >= 1");
@@ -28,10 +26,6 @@ void EraOptions::Validate() const {
   Require(fft_length == 0 || (fft_length >= 2 * (hankel_rows + hankel_cols + 1) && fft_length % 2 == 0),
           "EraOptions::fft_length", fft_length,
           "fft_length = 0 or even and >= 2 (hankel_rows + hankel_cols + 1)");
-  Require(interpolation == "mag_phase" || interpolation == "re_im", "EraOptions::interpolation",
-          interpolation, "interpolation is \"mag_phase\" or \"re_im\"");
-  Require(beyond_data == "zero" || beyond_data == "hold_rolloff", "EraOptions::beyond_data", beyond_data,
-          "beyond_data is \"zero\" or \"hold_rolloff\"");
 }
 
 namespace {
@@ -62,7 +56,7 @@ Eigen::VectorXd MarkovFromFrf(const FrfData& data, double ts_s, const EraOptions
                      fmt::format("{} Hz > {} Hz", data.freq_hz(m - 1), nyquist));
   }
   const int N = FftLength(options);
-  const bool mag_phase = options.interpolation == "mag_phase";
+  const bool mag_phase = options.interpolation == FrfInterpolation::kMagPhase;
   // Interpolation nodes.
   Eigen::VectorXd a(m), b(m);  // (log|G|, phase) or (re, im)
   if (mag_phase) {
@@ -103,7 +97,7 @@ Eigen::VectorXd MarkovFromFrf(const FrfData& data, double ts_s, const EraOptions
     if (f <= data.freq_hz(0)) {
       g = data.response(0);
     } else if (f > data.freq_hz(m - 1)) {
-      if (options.beyond_data == "zero") {
+      if (options.beyond_data == FrfBeyondData::kZero) {
         g = 0.0;
       } else {
         const double mag = std::abs(data.response(m - 1)) * std::pow(f / data.freq_hz(m - 1), slope);
@@ -175,7 +169,7 @@ EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_sa
                        "EraOptions::order", ErrorValue(n));
     }
     res.order_reason = "given";
-  } else if (options.order_criterion == "gap") {
+  } else if (options.order_criterion == EraOrderCriterion::kGap) {
     // Ratios sigma_k / sigma_{k+1} for k = 1 .. min(max_order, size - 1), including the gap at the
     // numerical rank (to a singular value below rank_tol, possibly 0: ratio infinite); never above
     // the rank.

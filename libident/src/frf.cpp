@@ -44,13 +44,12 @@ void Validate(const FrfData& data, const std::string& where_in) {
 }
 
 void FrfReadOptions::Validate() const {
-  Require(duplicates == "error" || duplicates == "average" || duplicates == "first",
-          "FrfReadOptions::duplicates", duplicates, "duplicates is \"error\", \"average\" or \"first\"");
+  // Nothing to check: duplicates is an enum (its name table rejects unknown words on binding).
 }
 
-FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy) {
-  if (policy == "error") return data;
-  const bool average = policy == "average";
+FrfData CollapseDuplicateFrequencies(const FrfData& data, DuplicatePolicy policy) {
+  if (policy == DuplicatePolicy::kError) return data;
+  const bool average = policy == DuplicatePolicy::kAverage;
   const bool with_coh = data.coherence.size() == data.freq_hz.size() && data.coherence.size() != 0;
   std::vector<double> f, c;
   std::vector<std::complex<double>> g;

@@ -113,7 +113,7 @@ FrfData ReadFrfCsv(const std::string& path, const FrfReadOptions& options) {
     const double r = ParseNumber(fields[*col_re], at + " column re");
     const double i = ParseNumber(fields[*col_im], at + " column im");
     if (f < 0.0) throw InputError("negative frequency", at + " column freq_hz", ErrorValue(f));
-    if (!freq.empty() && f == freq.back() && options.duplicates == "error") {
+    if (!freq.empty() && f == freq.back() && options.duplicates == DuplicatePolicy::kError) {
       throw InputError("duplicate frequency", at + " column freq_hz", ErrorValue(f));
     }
     if (!freq.empty() && f < freq.back()) {

@@ -18,11 +18,7 @@ void RefineOptions::Validate() const {
           "min_freq_hz >= 0");
   Require(std::isfinite(max_freq_hz) && (max_freq_hz == 0.0 || max_freq_hz > min_freq_hz),
           "RefineOptions::max_freq_hz", max_freq_hz, "max_freq_hz = 0 or > min_freq_hz");
-  Require(weighting == "coherence" || weighting == "noise" || weighting == "none", "RefineOptions::weighting",
-          weighting, "weighting is \"coherence\", \"noise\" or \"none\"");
   Require(noise_floor > 0.0, "RefineOptions::noise_floor", noise_floor, "noise_floor > 0");
-  Require(error == "relative" || error == "absolute", "RefineOptions::error", error,
-          "error is \"relative\" or \"absolute\"");
   Require(max_evaluations >= 1, "RefineOptions::max_evaluations", max_evaluations, "max_evaluations >= 1");
   Require(tolerance > 0.0 && tolerance < 1.0, "RefineOptions::tolerance", tolerance, "0 < tolerance < 1");
 }
@@ -205,7 +201,7 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
     throw InputError("Refine needs a SISO start model", "start", fmt::format("{}x{}", start.NumOutputs(), start.NumInputs()));
   }
   Require(delay_samples >= 0, "delay_samples", delay_samples, "delay_samples >= 0");
-  if (options.weighting == "noise" && rel_std.size() != data.freq_hz.size()) {
+  if (options.weighting == RefineWeighting::kNoise && rel_std.size() != data.freq_hz.size()) {
     throw InputError("noise weighting needs rel_std with one value per FRF point", "RefineOptions::weighting",
                      fmt::format("{} values for {} points", rel_std.size(), data.freq_hz.size()));
   }
@@ -246,9 +242,9 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
   for (Eigen::Index k = 0; k < data.freq_hz.size(); ++k) {
     if (data.freq_hz(k) >= options.min_freq_hz && data.freq_hz(k) <= hi) idx.push_back(k);
   }
-  std::string weighting = options.weighting;
-  if (weighting == "coherence" && data.coherence.size() == 0) weighting = "none (no coherence in data)";
-  res.weighting_used = weighting;
+  const bool no_coherence = options.weighting == RefineWeighting::kCoherence && data.coherence.size() == 0;
+  const RefineWeighting weighting = no_coherence ? RefineWeighting::kNone : options.weighting;
+  res.weighting_used = no_coherence ? "none (no coherence in data)" : std::string(NameOf(weighting));
   ModalFunctor f;
   f.np = static_cast<int>(modal0.pairs.size());
   f.nr = static_cast<int>(modal0.reals.size());
@@ -271,9 +267,9 @@ RefineResult Refine(const FrfData& data, const spm::sim::StateSpace& start, int 
     const auto k = idx[j];
     const double wt = 2.0 * std::numbers::pi * data.freq_hz(k) * ts;
     double w = 1.0;
-    if (weighting == "coherence") w = std::sqrt(data.coherence(k));
-    if (weighting == "noise") w = 1.0 / std::max(rel_std(k), options.noise_floor);
-    const double s = options.error == "relative" ? std::max(std::abs(data.response(k)), 1e-300) : 1.0;
+    if (weighting == RefineWeighting::kCoherence) w = std::sqrt(data.coherence(k));
+    if (weighting == RefineWeighting::kNoise) w = 1.0 / std::max(rel_std(k), options.noise_floor);
+    const double s = options.error == RefineError::kRelative ? std::max(std::abs(data.response(k)), 1e-300) : 1.0;
     f.z(j) = std::polar(1.0, wt);
     f.c(j) = std::polar(w / s, -wt * delay_samples);
     f.t(j) = data.response(k) * (w / s);

@@ -90,8 +90,6 @@ void AfmScanOptions::Validate() const {
   Require(std::isfinite(scan_hz) && scan_hz > 0.0, "AfmScanOptions::scan_hz", scan_hz, "scan_hz > 0");
   Require(lines >= kSsimWindow && lines <= 4096, "AfmScanOptions::lines", lines, "11 <= lines <= 4096");
   Require(pixels >= kSsimWindow && pixels <= 4096, "AfmScanOptions::pixels", pixels, "11 <= pixels <= 4096");
-  Require(passes == "trace_retrace" || passes == "frames", "AfmScanOptions::passes", passes,
-          "passes is trace_retrace or frames");
 }
 
 ScanLayout MakeScanLayout(const Eigen::VectorXd& x_ref, double sample_time_s, const AfmScanOptions& o) {
@@ -106,7 +104,7 @@ ScanLayout MakeScanLayout(const Eigen::VectorXd& x_ref, double sample_time_s, co
           fmt::format("1 / (scan_hz sample_time_s) a whole number >= 8 of samples (sample_time_s {} s: period {} samples)",
                       ErrorValue(sample_time_s), ErrorValue(period)));
   const int N = static_cast<int>(n_period);
-  const bool frames = o.passes == "frames";
+  const bool frames = o.passes == AfmScanPasses::kFrames;
   const long needed = static_cast<long>(frames ? 2 : 1) * o.lines * N;
   if (x_ref.size() < needed) {
     throw InputError(fmt::format("too few rows for the requested lines: need {} x {} = {} samples ({} periods of {})",

@@ -43,7 +43,7 @@ struct Lattice {
     basis << d * std::cos(t), d * std::cos(t2), d * std::sin(t), d * std::sin(t2);
     inverse = basis.inverse();
     offset << s.offset_angstrom[0], s.offset_angstrom[1];
-    gaussian = s.model == "gaussian";
+    gaussian = s.model == HopgCurrentModel::kGaussian;
     const double log_cut = -std::log(kTermCutoff);
     double cutoff = 0.0;
     if (gaussian) {
@@ -91,8 +91,6 @@ void HopgSurfaceOptions::Validate() const {
           "HopgSurfaceOptions::offset_angstrom",
           std::isfinite(offset_angstrom[0]) ? offset_angstrom[1] : offset_angstrom[0],
           "offset_angstrom finite");
-  Require(model == "gaussian" || model == "tunneling", "HopgSurfaceOptions::model", model,
-          "model is gaussian or tunneling");
   Require(bump_width_angstrom > 0.0 && bump_width_angstrom <= lattice_spacing_angstrom,
           "HopgSurfaceOptions::bump_width_angstrom", bump_width_angstrom,
           "0 < bump_width_angstrom <= lattice_spacing_angstrom");

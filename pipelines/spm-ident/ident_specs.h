@@ -19,7 +19,7 @@ struct FrfSourceSpec {
   std::string freq_field = "freq_s";             ///< .mat: field with the frequencies in Hz
   std::string frf_field = "G_frf";               ///< .mat: field with the complex FRF
   std::string coherence_field = "S_coherence";   ///< .mat: field with the coherence ("" = none)
-  std::string duplicates = "error";              ///< repeated frequencies: "error", "average", "first"
+  ident::DuplicatePolicy duplicates = ident::DuplicatePolicy::kError;  ///< repeated frequencies
 
   template <class V>
   void VisitFields(V&& v) {
@@ -33,13 +33,6 @@ struct FrfSourceSpec {
   }
   void Validate() const {
     Require(ts_s > 0.0 && std::isfinite(ts_s), "FrfSourceSpec::ts_s", ts_s, "ts_s > 0");
-    ident::FrfReadOptions read;  // the reader's own check of the policy, named by this key
-    read.duplicates = duplicates;
-    try {
-      read.Validate();
-    } catch (const InputError& e) {
-      throw e.WithWhere("FrfSourceSpec::duplicates");
-    }
   }
 };
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/design/lq/clqr.h"
 #include "spm/sim/errors.h"
 
 namespace spm::lqr_stage {
@@ -89,7 +90,7 @@ struct ClqrSpec {
   /// previous steady state (Sec. IV-B: x^2(0) = x^1_ss), which a cut trajectory has not quite
   /// reached; clqr.moves[] peaks are over all N planned inputs, settling.table's over the applied.
   int samples_per_setpoint = 800;
-  std::string formulation = "sparse";            ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
+  design::ClqrFormulation formulation = design::ClqrFormulation::kSparse;  ///< QP path: sparse or dense (Ipopt), riccati (structured interior point)
   bool cross_check = true;                       ///< also solve each move by the other path (riccati <-> sparse Ipopt) and report the difference
   /// Bound each move's first step |u(0) - u(-1)| by the slew limit too, u(-1) the input applied
   /// before the move (the previous setpoint's u_ss, 0 from rest); false = the paper's (28e),
@@ -112,8 +113,6 @@ struct ClqrSpec {
     for (double s : setpoints_um) Require(std::isfinite(s), "ClqrSpec::setpoints_um", s, "finite setpoints");
     Require(samples_per_setpoint >= 2, "ClqrSpec::samples_per_setpoint", samples_per_setpoint,
             "samples_per_setpoint >= 2");
-    Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrSpec::formulation",
-            formulation, "sparse, dense or riccati");
   }
 };
 

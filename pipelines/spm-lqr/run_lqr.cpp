@@ -83,7 +83,7 @@ Identified Identify(const sim::StateSpace& truth, const IdentSpec& spec) {
   const auto estimate =
       ident::EstimateFrf(sim::SweptSine(truth, sim::LogSpace(spec.freq_min_hz, spec.freq_max_hz, spec.points), sine), est);
   ident::DelayOptions delay;
-  delay.mode = "known";
+  delay.mode = ident::DelayMode::kKnown;
   delay.delay_samples = truth.input_delay_samples;
   const ident::DelayResult d = ident::HandleDelay(estimate.frf, ts, delay);
   ident::EraOptions era_options;
@@ -179,6 +179,12 @@ void RunLqr(const pipeline::CommonOptions& options) {
   IdentSpec ident_spec;
   design::PoleRecipeOptions recipe;
   design::ObserverOptions observer_options;
+  // The observer DARE is not preceded by the library's PBH pre-check (for the stable G_1 of an
+  // identification it tests no mode and changes no number): a given model's unobservable mode on
+  // or outside the unit circle reaches the DARE, which reports "no stabilizing solution" (exit 1);
+  // those strictly inside are rejected on entry by ReadGivenG1 (exit 2). See given_model.h. The
+  // stage's default, set before binding: results.json's config shows it (observer.riccati).
+  observer_options.riccati.check_pbh = false;
   EstimatorCheckSpec estimator_check;
   SweepSpec sweep_spec;
   design::InverseLqrOptions inverse_options;
@@ -212,11 +218,6 @@ void RunLqr(const pipeline::CommonOptions& options) {
   }
   Require(std::abs(recipe.sample_time_s - surrogate.sample_time_s) <= 1e-12 * surrogate.sample_time_s,
           config.Where("place.sample_time_s"), recipe.sample_time_s, "equal to surrogate.sample_time_s");
-  // The observer DARE is not preceded by the library's PBH pre-check (for the stable G_1 of an
-  // identification it tests no mode and changes no number): a given model's unobservable mode on
-  // or outside the unit circle reaches the DARE, which reports "no stabilizing solution" (exit 1);
-  // those strictly inside are rejected on entry by ReadGivenG1 (exit 2). See given_model.h.
-  observer_options.riccati.check_pbh = false;
   // A given G_1 (ident.model_file) is read and checked on entry, before the calibration runs.
   const bool given = !ident_spec.model_file.empty();
   const std::string model_where = given ? config.Where("ident.model_file") : "";
@@ -468,10 +469,11 @@ void RunLqr(const pipeline::CommonOptions& options) {
                      {"num_slew_active", sol.num_slew_active}, {"multipliers_polished", sol.multipliers_polished}});
     if (clqr_spec.cross_check) {
       design::ClqrOptions other = clqr_options;
-      other.formulation = clqr_spec.formulation == "riccati" ? "sparse" : "riccati";
+      other.formulation = clqr_spec.formulation == design::ClqrFormulation::kRiccati ? design::ClqrFormulation::kSparse
+                                                                                     : design::ClqrFormulation::kRiccati;
       const design::ClqrSolution alt = design::SolveClqr(pb, other);
       moves.back()["cross_check"] = {
-          {"formulation", other.formulation}, {"status", design::ToString(alt.status)},
+          {"formulation", std::string(NameOf(other.formulation))}, {"status", design::ToString(alt.status)},
           {"iterations", alt.iterations}, {"solve_time_ms", alt.solve_time_ms},
           {"kkt_residual", alt.kkt_residual}, {"multipliers_polished", alt.multipliers_polished},
           {"max_abs_u_diff_v", alt.u_bar.size() == sol.u_bar.size() ? (alt.u_bar - sol.u_bar).lpNorm<Eigen::Infinity>() : kNan},
@@ -481,7 +483,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
     u_before = sol.u_ss;
     from = setpoints[i];
   }
-  results["clqr"] = {{"horizon", clqr_spec.horizon}, {"formulation", clqr_spec.formulation}, {"moves", moves}};
+  results["clqr"] = {{"horizon", clqr_spec.horizon}, {"formulation", std::string(NameOf(clqr_spec.formulation))}, {"moves", moves}};
   const auto clqr_sim = design::SimulateSetpoints(g1, nullptr, controller, clqr_segments, tracking_sim);
   const auto clqr_exp = design::SimulateSetpoints(truth, actuator.get(), controller, clqr_segments, tracking_sim);
   out.AddCsv("step_response_clqr.csv", ResponseCsv(clqr_sim, clqr_exp, setpoints, tracking_sim.band, &y_star));

@@ -39,11 +39,14 @@ std::string HzLabel(double f) {
   return buf;
 }
 
-/// Re-throws a library InputError of an RcOptions check (where "rc.<field>" or a bare name)
-/// naming the config key of `section`.
+/// Re-throws a library InputError of an RcOptions check (where "RcOptions::<field>", "rc.<field>"
+/// or a bare name) naming the config key of `section`.
 [[noreturn]] void RethrowRc(const InputError& e, const pipeline::Config& cfg, const std::string& section,
                             const std::string& fallback_key) {
   const std::string& w = e.Where();
+  if (const auto pos = w.find("::"); pos != std::string::npos) {
+    throw e.WithWhere(cfg.Where(section + "." + w.substr(pos + 2)));
+  }
   if (w.rfind("rc.", 0) == 0) throw e.WithWhere(cfg.Where(section + "." + w.substr(3)));
   throw e.WithWhere(cfg.Where(fallback_key));
 }

@@ -103,7 +103,7 @@ bool IsNumberFormat(const std::string& format) {
 }
 
 void ColumnSpec::Validate() const {
-  Check(!field.empty(), where, field, "column field not empty");
+  Check(!field.empty(), where + ".field", field, "column field not empty");
   Check(IsNumberFormat(format), where + ".format", format, "format is one printf conversion like %.6g");
   Check(IsNumberFormat(deviation_format), where + ".deviation_format", deviation_format,
         "deviation_format is one printf conversion like %.3g");

@@ -24,7 +24,7 @@ struct ColumnSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("field", field, "", "path of the value in a row");
+    v("field", field, "", "path of the value in a row; required");
     v("header", header, "", "column header, with the unit");
     v("format", format, "", "printf conversion, e.g. %.6g or %.4f");
     v("deviation_format", deviation_format, "", "printf conversion of the deviation columns");
@@ -50,7 +50,7 @@ struct TrendSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("field", field, "", "row field of the rule");
+    v("field", field, "", "row field of the rule; required");
     v("relation", relation, "", "increasing | decreasing | within | less | greater");
     v("order", order, "", "row keys in order (increasing/decreasing)");
     v("row", row, "", "row key (within/less/greater), empty = every row");
@@ -84,7 +84,7 @@ struct TableSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("title", title, "", "table heading (unique in the study)");
+    v("title", title, "", "table heading (unique in the study); required");
     v("results", results, "", "results file relative to results/<study>/");
     v("rows", rows, "", "JSON pointer to the rows");
     v("key", key, "", "field labelling an object row");
@@ -112,8 +112,8 @@ struct SeriesSpec {
   template <class V>
   void VisitFields(V&& v) {
     v("csv", csv, "", "CSV file relative to results/<study>/");
-    v("x", x, "", "x column");
-    v("y", y, "", "y column");
+    v("x", x, "", "x column; required");
+    v("y", y, "", "y column; required");
     v("title", title, "", "legend entry");
     v("style", style, "", "lines | points | linespoints");
     v("x_scale", x_scale, "", "factor on x");
@@ -156,7 +156,7 @@ struct FigureSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("name", name, "", "PNG name without extension");
+    v("name", name, "", "PNG name without extension ([a-z0-9_-]+); required");
     v("title", title, "", "figure title");
     v("csv", csv, "", "default CSV of the series");
     v("xlabel", xlabel, "", "x axis label with unit");

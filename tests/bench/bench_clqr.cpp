@@ -68,27 +68,27 @@ void RunClqr(benchmark::State& state, const spm::design::ClqrProblem& pb, const 
   state.counters["ok"] = ok ? 1 : 0;
 }
 
-void RunSynthetic(benchmark::State& state, const char* formulation) {
+void RunSynthetic(benchmark::State& state, spm::design::ClqrFormulation formulation) {
   spm::design::ClqrOptions opt;
   opt.horizon = 400;
   opt.slew_max_v_per_sample = 0.05;
   opt.formulation = formulation;
   RunClqr(state, BenchProblem(), opt);
 }
-void BM_ClqrSparseN400(benchmark::State& state) { RunSynthetic(state, "sparse"); }
-void BM_ClqrDenseN400(benchmark::State& state) { RunSynthetic(state, "dense"); }
-void BM_ClqrRiccatiN400(benchmark::State& state) { RunSynthetic(state, "riccati"); }
+void BM_ClqrSparseN400(benchmark::State& state) { RunSynthetic(state, spm::design::ClqrFormulation::kSparse); }
+void BM_ClqrDenseN400(benchmark::State& state) { RunSynthetic(state, spm::design::ClqrFormulation::kDense); }
+void BM_ClqrRiccatiN400(benchmark::State& state) { RunSynthetic(state, spm::design::ClqrFormulation::kRiccati); }
 
 // An afm_clqr study problem: move 1 of the real-zero scan at 118 Hz (identified model, the
 // inverse-LQR weights, slew limit 0.00683 V/sample; tests/design/data/clqr_afm_move1_zero118hz.txt;
 // 12 states, N = 400, 71 active slews).
-void RunStudyMove(benchmark::State& state, const char* formulation) {
+void RunStudyMove(benchmark::State& state, spm::design::ClqrFormulation formulation) {
   auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
   opt.formulation = formulation;
   RunClqr(state, pb, opt);
 }
-void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "riccati"); }
-void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, "sparse"); }
+void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) { RunStudyMove(state, spm::design::ClqrFormulation::kRiccati); }
+void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, spm::design::ClqrFormulation::kSparse); }
 
 BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);

@@ -4,7 +4,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = spm::fuzz::WriteScratch(data, size, ".csv");
-  for (const char* policy : {"error", "average", "first"}) {
+  for (const auto& [policy, name] : spm::ident::EnumNames(spm::ident::DuplicatePolicy{})) {
     spm::fuzz::ExpectCleanOutcome([&] {
       spm::ident::FrfReadOptions options;
       options.duplicates = policy;

@@ -37,7 +37,7 @@ TEST(Delay, EstimatedDelayOfAFirstOrderLagWithNineSamplesIsNine) {
   // b/(z - a) contributes about one sample of phase slope near Nyquist (model_delay_samples = 1).
   const Eigen::VectorXd f = Eigen::VectorXd::LinSpaced(300, 10.0, 12400.0);
   spm::ident::DelayOptions o;
-  o.mode = "estimate";
+  o.mode = spm::ident::DelayMode::kEstimate;
   const auto r = spm::ident::HandleDelay(Delayed(9, f), kTs, o);
   EXPECT_TRUE(r.estimated);
   EXPECT_EQ(r.delay_samples, 9) << "slope " << r.fit.slope_samples;
@@ -68,9 +68,6 @@ TEST(Delay, NegativeDelayAndBadOptionsAreInputErrors) {
   }
   spm::ident::DelayOptions o;
   o.delay_samples = -1;
-  EXPECT_THROW(spm::ident::HandleDelay(Delayed(0, f), kTs, o), spm::InputError);
-  o = {};
-  o.mode = "guess";
   EXPECT_THROW(spm::ident::HandleDelay(Delayed(0, f), kTs, o), spm::InputError);
   EXPECT_THROW(spm::ident::RemoveDelay(Delayed(0, f), -kTs, 1), spm::InputError);
   // One point only in the slope band.

@@ -91,7 +91,7 @@ TEST(Era, DenseEvenNoiseFreeGridRecoversPolesAndFrequencyResponse) {
   spm::ident::EraOptions o;
   o.hankel_rows = o.hankel_cols = 150;
   o.fft_length = N;
-  o.interpolation = "re_im";
+  o.interpolation = spm::ident::FrfInterpolation::kReIm;
   const auto r = spm::ident::EraFromFrf(free, kTs, kDelaySamples, o);
   EXPECT_EQ(r.order, 12) << r.order_reason;
   EXPECT_TRUE(spm::test::CompareComplexSets(PolesOf(r.g1), spm::test::TruthPolesZ(), kPoleTol));
@@ -106,7 +106,7 @@ TEST(Era, DenseEvenNoiseFreeGridRecoversPolesAndFrequencyResponse) {
 TEST(Era, EnergyCriterionTakesTheSmallestOrderReachingTheFraction) {
   spm::ident::EraOptions o;
   o.hankel_rows = o.hankel_cols = 80;
-  o.order_criterion = "energy";
+  o.order_criterion = spm::ident::EraOrderCriterion::kEnergy;
   o.energy_fraction = 0.9;
   const auto r = spm::ident::EraFromMarkov(Markov(TruthDelayFree(), 161), kTs, 0, o);
   const Eigen::VectorXd& s = r.hankel_singular_values;
@@ -126,7 +126,7 @@ TEST(Era, MarkovFromFrfOfAFirstOrderModelOnTheFftGridIsTheAliasedImpulseResponse
   spm::ident::EraOptions o;
   o.hankel_rows = o.hankel_cols = 10;
   o.fft_length = N;
-  o.interpolation = "re_im";
+  o.interpolation = spm::ident::FrfInterpolation::kReIm;
   const Eigen::VectorXd h = spm::ident::MarkovFromFrf(d, kTs, o);
   ASSERT_EQ(h.size(), N);
   Eigen::VectorXd expect(N);
@@ -177,10 +177,7 @@ TEST(Era, NegativeDelayAndBadOptionsAreInputErrors) {
   EXPECT_THROW(spm::ident::EraFromMarkov(Eigen::VectorXd::Ones(20), kTs, -1, o), spm::InputError);
   EXPECT_THROW(spm::ident::EraFromMarkov(Eigen::VectorXd::Ones(20), 0.0, 0, o), spm::InputError);
   spm::ident::EraOptions bad = o;
-  bad.order_criterion = "best";
-  EXPECT_THROW(bad.Validate(), spm::InputError);
-  bad = o;
-  bad.beyond_data = "mirror";
+  bad.energy_fraction = 0.0;
   EXPECT_THROW(bad.Validate(), spm::InputError);
   Eigen::VectorXd h = Eigen::VectorXd::Ones(20);
   h(3) = std::nan("");

@@ -56,7 +56,7 @@ void ExpectInputError(F&& f, const std::string& where_part, const std::string& v
 
 const std::string kHeader = "freq_hz,re,im,coherence\n";
 
-spm::ident::FrfReadOptions Policy(const std::string& p) {
+spm::ident::FrfReadOptions Policy(spm::ident::DuplicatePolicy p) {
   spm::ident::FrfReadOptions o;
   o.duplicates = p;
   return o;
@@ -69,7 +69,7 @@ TEST(FrfReaders, RealDataRepeats230HzSoTheStrictDefaultNamesTheLine) {
 }
 
 TEST(FrfReaders, CsvOfRealDataHas273DistinctFrequenciesFrom10HzTo10kHz) {
-  const FrfData d = spm::ident::ReadFrfCsv(kCsv, Policy("average"));
+  const FrfData d = spm::ident::ReadFrfCsv(kCsv, Policy(spm::ident::DuplicatePolicy::kAverage));
   ASSERT_EQ(d.freq_hz.size(), 273);  // data/real/PROVENANCE.md: 274 rows, 10 Hz .. 10 kHz, one repeat
   EXPECT_EQ(d.freq_hz(0), 10.0);
   EXPECT_EQ(d.freq_hz(272), 10000.0);
@@ -84,8 +84,8 @@ TEST(FrfReaders, CsvOfRealDataHas273DistinctFrequenciesFrom10HzTo10kHz) {
 }
 
 TEST(FrfReaders, MatAndCsvOfRealDataAgreeToTheCsvPrintedPrecision) {
-  const FrfData c = spm::ident::ReadFrfCsv(kCsv, Policy("first"));
-  const FrfData m = spm::ident::ReadFrfMat(kMat, {}, Policy("first"));
+  const FrfData c = spm::ident::ReadFrfCsv(kCsv, Policy(spm::ident::DuplicatePolicy::kFirst));
+  const FrfData m = spm::ident::ReadFrfMat(kMat, {}, Policy(spm::ident::DuplicatePolicy::kFirst));
   ASSERT_EQ(m.freq_hz.size(), c.freq_hz.size());
   ASSERT_EQ(m.coherence.size(), c.coherence.size());
   // Independent parse of the CSV text: the tolerance of each number is half a unit of its last digit.
@@ -143,7 +143,7 @@ TEST(FrfReaders, MatReaderNamesAMissingField) {
 TEST(FrfReaders, MatReaderWithoutCoherenceFieldReturnsEmptyCoherence) {
   spm::ident::MatFields f;
   f.coherence_field.clear();
-  const FrfData m = spm::ident::ReadFrfMat(kMat, f, Policy("first"));
+  const FrfData m = spm::ident::ReadFrfMat(kMat, f, Policy(spm::ident::DuplicatePolicy::kFirst));
   EXPECT_EQ(m.coherence.size(), 0);
   EXPECT_EQ(m.freq_hz.size(), 273);
 }

@@ -122,7 +122,7 @@ TEST(RoundTrip, RefinementOnExactDataFromAPerturbedStartReturnsTheTruth) {
   for (auto& r : start.reals) r.residue *= 1.1;
   start.delay_samples = 0;
   spm::ident::RefineOptions ro;
-  ro.weighting = "none";
+  ro.weighting = spm::ident::RefineWeighting::kNone;
   const auto ref = spm::ident::Refine(d, spm::ident::FromModal(start), kDelaySamples, ro);
   EXPECT_EQ(ref.status, spm::ident::RefineStatus::kConverged) << ref.optimizer_message;
   std::vector<std::complex<double>> poles;
@@ -170,7 +170,7 @@ TEST(RoundTrip, RefineRejectsBadOptionsAndTooFewPoints) {
   ro.max_freq_hz = 12.0;  // 2 points for 24 parameters
   EXPECT_THROW(spm::ident::Refine(data, g, kDelaySamples, ro), spm::InputError);
   ro = {};
-  ro.weighting = "noise";  // needs rel_std
+  ro.weighting = spm::ident::RefineWeighting::kNoise;  // needs rel_std
   EXPECT_THROW(spm::ident::Refine(data, g, kDelaySamples, ro), spm::InputError);
   ro = {};
   EXPECT_THROW(spm::ident::Refine(data, g, -1, ro), spm::InputError);

@@ -183,7 +183,9 @@ const std::vector<BadInput>& Catalogue() {
        "ident.delay_samples"},
       {"ANegativeSampleTime", "gave a negative sample time", IDENT " --set frf.ts_s=-4e-5", {}, 2, "frf.ts_s"},
       {"AnUnknownDelayMode", "set ident.mode to a word it does not know", IDENT " --set ident.mode=guess", {}, 2,
-       "\"known\" or \"estimate\""},
+       "unknown value, expected known or estimate"},
+      {"AnEnumOptionGivenAsANumber", "gave the ERA interpolation as a number instead of its name",
+       IDENT " --set ident.interpolation=3", {}, 2, "wrong type, expected a string (mag_phase or re_im), --set ident.interpolation"},
       {"AnInvertedFitBand", "gave the fit band high edge first", IDENT " --set 'fit.band_hz=[5000.0,10.0]'", {}, 2,
        "band_hz"},
       // ---- spm-image ----
@@ -242,6 +244,17 @@ const std::vector<BadInput>& Catalogue() {
        LQR " --set 'clqr.setpoints_um=[7.0,150.0]'", {}, 1, "150"},
       {"ASaturationBelowTheSteadyStateInput", "limited the amplifier to 0.5 V, below u_ss of the 7 um setpoint",
        LQR " --set actuator.u_max_v=0.5", {}, 1, "clqr.setpoints_um[0]"},
+      // ---- option enums and nested options (spm-lqr; bound before anything runs) ----
+      {"AnUnknownClqrFormulation", "asked for a constrained-LQR formulation that does not exist",
+       LQR " --set clqr.formulation=qp", {}, 2, "unknown value, expected sparse, dense or riccati, --set clqr.formulation, qp"},
+      {"AnUnknownObserverStateWeight", "mistyped the observer's state weight",
+       LQR " --set observer.state_weight=ctc", {}, 2, "unknown value, expected c_t_c or b_b_t, --set observer.state_weight"},
+      {"AnUnknownNloptStart", "asked the inverse LQR to start NLopt from a point it does not know",
+       LQR " --set inverse_lqr.nlopt_start=random", {}, 2, "unknown value, expected identity or ipopt"},
+      {"AMistypedKeyInANestedTable", "mistyped a key of [observer.riccati]",
+       LQR " --set observer.riccati.sda_toll=1e-13", {}, 2, "unknown key, --set observer.riccati.sda_toll"},
+      {"ANestedOptionOutOfRange", "gave the observer's DARE a doubling tolerance of 0.5",
+       LQR " --set observer.riccati.sda_tol=0.5", {}, 2, "--set observer.riccati.sda_tol, 0.5"},
       // ---- spm-lqr with a given G_1 (ident.model_file) ----
       {"AMissingModelFile", "named an ident.model_file that does not exist", LQR " --set ident.model_file={dir}/nope.json",
        {}, 2, "cannot read model file, --set ident.model_file"},

@@ -228,7 +228,7 @@ TEST(AfmImage, FramesTakeTheSecondPassFromTheNextLinesPeriods) {
   // A transient that decays before period 100: frame 1 is distorted, frame 2 ideal.
   const Grating g = MakeGrating();
   AfmScanOptions o = OnRasterCentres();
-  o.passes = "frames";
+  o.passes = AfmScanPasses::kFrames;
   const Eigen::VectorXd x_ref = Triangle(200, 0);
   Eigen::VectorXd x = x_ref;
   x.head(50 * kN).array() += 0.5;

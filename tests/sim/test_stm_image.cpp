@@ -74,8 +74,8 @@ TEST(SampleCurrent, IsPeriodicOverTheLatticeVectorsAndSixFoldSymmetricAboutAnAto
   const Eigen::Vector2d a2 = kD * Eigen::Vector2d(std::cos(t + std::numbers::pi / 3), std::sin(t + std::numbers::pi / 3));
   const Eigen::Vector2d o(0.3, -0.7);
   const Eigen::Rotation2Dd r60(std::numbers::pi / 3);
-  for (const std::string model : {"gaussian", "tunneling"}) {
-    s.model = model;
+  for (const auto& [value, model] : EnumNames(HopgCurrentModel{})) {
+    s.model = value;
     for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.4, 0.9), Eigen::Vector2d(-3.1, 2.2)}) {
       const double i0 = SampleCurrent(s, p(0), p(1));
       const Eigen::Vector2d q1 = p + 3.0 * a1 - 2.0 * a2, q2 = o + r60 * (p - o);
@@ -87,8 +87,8 @@ TEST(SampleCurrent, IsPeriodicOverTheLatticeVectorsAndSixFoldSymmetricAboutAnAto
 
 TEST(SampleCurrent, OnTopOfAnAtomEqualsTheDirectSumOverAWideLatticePatch) {
   HopgSurfaceOptions s;
-  for (const std::string model : {"gaussian", "tunneling"}) {
-    s.model = model;
+  for (const auto& [value, model] : EnumNames(HopgCurrentModel{})) {
+    s.model = value;
     double sum = 0.0;  // sum over |i|, |j| <= 20 (terms beyond ~10 A are < 1e-9)
     for (int i = -20; i <= 20; ++i) {
       for (int j = -20; j <= 20; ++j) {
@@ -168,7 +168,7 @@ TEST(FormImage, BadInputThrowsInputError) {
   o.pixels_x = 2;
   EXPECT_THROW(FormImage(r.x, r.y, Eigen::VectorXd::Ones(r.x.size()), o), InputError);
   HopgSurfaceOptions s;
-  s.model = "bumpy";
+  s.bump_width_angstrom = 0.0;
   EXPECT_THROW(SampleCurrent(s, 0.0, 0.0), InputError);
 }
 
@@ -249,7 +249,7 @@ TEST(StmImage, ARotatedLatticeHasTheSameMeanSpacing) {
 TEST(StmImage, TheTunnelingCurrentModelGivesTheSameSpacingAsTheGaussianOne) {
   const Raster r = StandardRaster();
   HopgSurfaceOptions surface;
-  surface.model = "tunneling";
+  surface.model = HopgCurrentModel::kTunneling;
   surface.rotation_deg = 23.0;
   const StmImage img = SimulateStmImage(r.x, r.y, r.x, r.y, surface, RasterImageOptions());
   const auto s = AtomSpacingStatistics(DetectAtoms(img));

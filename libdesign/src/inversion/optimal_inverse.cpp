@@ -116,18 +116,18 @@ void RequireNoAxisPoles(const sim::StateSpace& sys, double axis_tol, const std::
 }  // namespace
 
 void WeightOptions::Validate() const {
-  Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
-  Require(std::isfinite(r_zero_rad_per_ms) && r_zero_rad_per_ms > 0.0, "weights.r_zero_rad_per_ms",
+  Require(std::isfinite(rho) && rho > 0.0, "WeightOptions::rho", rho, "rho > 0");
+  Require(std::isfinite(r_zero_rad_per_ms) && r_zero_rad_per_ms > 0.0, "WeightOptions::r_zero_rad_per_ms",
           r_zero_rad_per_ms, "r_zero_rad_per_ms > 0");
-  Require(std::isfinite(r_pole_rad_per_ms) && r_pole_rad_per_ms > 0.0, "weights.r_pole_rad_per_ms",
+  Require(std::isfinite(r_pole_rad_per_ms) && r_pole_rad_per_ms > 0.0, "WeightOptions::r_pole_rad_per_ms",
           r_pole_rad_per_ms, "r_pole_rad_per_ms > 0");
-  Require(r_zero_rad_per_ms != r_pole_rad_per_ms, "weights.r_pole_rad_per_ms", r_pole_rad_per_ms,
+  Require(r_zero_rad_per_ms != r_pole_rad_per_ms, "WeightOptions::r_pole_rad_per_ms", r_pole_rad_per_ms,
           "r_pole_rad_per_ms != r_zero_rad_per_ms");
 }
 
 void OptimalInverseOptions::Validate() const {
-  Require(axis_tol > 0.0 && axis_tol <= 1e-2, "numerics.axis_tol", axis_tol, "0 < axis_tol <= 1e-2");
-  Require(minreal_tol > 0.0 && minreal_tol <= 1e-3, "numerics.minreal_tol", minreal_tol,
+  Require(axis_tol > 0.0 && axis_tol <= 1e-2, "OptimalInverseOptions::axis_tol", axis_tol, "0 < axis_tol <= 1e-2");
+  Require(minreal_tol > 0.0 && minreal_tol <= 1e-3, "OptimalInverseOptions::minreal_tol", minreal_tol,
           "0 < minreal_tol <= 1e-3");
 }
 

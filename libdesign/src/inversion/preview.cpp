@@ -67,18 +67,18 @@ std::vector<double> DefaultPreviewTimesMs() {
 
 void PreviewOptions::Validate() const {
   for (size_t i = 0; i < tp_ms.size(); ++i) {
-    Require(std::isfinite(tp_ms[i]) && tp_ms[i] >= 0.0, fmt::format("preview.tp_ms[{}]", i), tp_ms[i],
+    Require(std::isfinite(tp_ms[i]) && tp_ms[i] >= 0.0, fmt::format("PreviewOptions::tp_ms[{}]", i), tp_ms[i],
             "tp_ms >= 0");
   }
-  Require(std::isfinite(epsilon) && epsilon > 0.0, "preview.epsilon", epsilon, "epsilon > 0");
-  Require(std::isfinite(rule_factor) && rule_factor > 0.0, "preview.rule_factor", rule_factor, "rule_factor > 0");
-  Require(alpha_fraction > 0.0 && alpha_fraction < 1.0, "preview.alpha_fraction", alpha_fraction,
+  Require(std::isfinite(epsilon) && epsilon > 0.0, "PreviewOptions::epsilon", epsilon, "epsilon > 0");
+  Require(std::isfinite(rule_factor) && rule_factor > 0.0, "PreviewOptions::rule_factor", rule_factor, "rule_factor > 0");
+  Require(alpha_fraction > 0.0 && alpha_fraction < 1.0, "PreviewOptions::alpha_fraction", alpha_fraction,
           "0 < alpha_fraction < 1");
-  Require(beta_fraction > 0.0 && beta_fraction < 1.0, "preview.beta_fraction", beta_fraction,
+  Require(beta_fraction > 0.0 && beta_fraction < 1.0, "PreviewOptions::beta_fraction", beta_fraction,
           "0 < beta_fraction < 1");
-  Require(std::isfinite(bound_horizon) && bound_horizon > 0.0, "preview.bound_horizon", bound_horizon,
+  Require(std::isfinite(bound_horizon) && bound_horizon > 0.0, "PreviewOptions::bound_horizon", bound_horizon,
           "bound_horizon > 0");
-  Require(bound_step > 0.0 && bound_step <= 1.0, "preview.bound_step", bound_step, "0 < bound_step <= 1");
+  Require(bound_step > 0.0 && bound_step <= 1.0, "PreviewOptions::bound_step", bound_step, "0 < bound_step <= 1");
 }
 
 double ExponentialBoundConstant(const Eigen::MatrixXd& M, double rate, double horizon, double step) {

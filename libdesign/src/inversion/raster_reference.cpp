@@ -9,17 +9,17 @@
 namespace spm::design {
 
 void TrajectoryOptions::Validate() const {
-  Require(std::isfinite(scan_rate_hz) && scan_rate_hz > 0.0, "trajectory.scan_rate_hz", scan_rate_hz,
+  Require(std::isfinite(scan_rate_hz) && scan_rate_hz > 0.0, "TrajectoryOptions::scan_rate_hz", scan_rate_hz,
           "scan_rate_hz > 0");
-  Require(std::isfinite(scan_size_angstrom) && scan_size_angstrom > 0.0, "trajectory.scan_size_angstrom",
+  Require(std::isfinite(scan_size_angstrom) && scan_size_angstrom > 0.0, "TrajectoryOptions::scan_size_angstrom",
           scan_size_angstrom, "scan_size_angstrom > 0");
-  Require(lines >= 2, "trajectory.lines", lines, "lines >= 2");
-  Require(samples_per_period >= 8, "trajectory.samples_per_period", samples_per_period,
+  Require(lines >= 2, "TrajectoryOptions::lines", lines, "lines >= 2");
+  Require(samples_per_period >= 8, "TrajectoryOptions::samples_per_period", samples_per_period,
           "samples_per_period >= 8");
-  Require(forward_fraction > 0.0 && forward_fraction < 1.0, "trajectory.forward_fraction", forward_fraction,
+  Require(forward_fraction > 0.0 && forward_fraction < 1.0, "TrajectoryOptions::forward_fraction", forward_fraction,
           "0 < forward_fraction < 1");
   const int nf = static_cast<int>(std::lround(forward_fraction * samples_per_period));
-  Require(nf >= 1 && nf <= samples_per_period - 1, "trajectory.forward_fraction", forward_fraction,
+  Require(nf >= 1 && nf <= samples_per_period - 1, "TrajectoryOptions::forward_fraction", forward_fraction,
           "forward and return strokes at least one sample each");
 }
 

@@ -67,17 +67,17 @@ std::vector<int> MatchNearest(const sim::ComplexVector& a, const sim::ComplexVec
 }
 
 void RootLocusOptions::Validate() const {
-  Require(std::isfinite(rho_min) && rho_min > 0.0, "root_locus.rho_min", rho_min, "rho_min > 0");
-  Require(std::isfinite(rho_max) && rho_max > rho_min, "root_locus.rho_max", rho_max, "rho_max > rho_min");
-  Require(num_rho >= 2, "root_locus.num_rho", num_rho, "num_rho >= 2");
-  Require(max_step_rel > 0.0 && max_step_rel <= 1.0, "root_locus.max_step_rel", max_step_rel,
+  Require(std::isfinite(rho_min) && rho_min > 0.0, "RootLocusOptions::rho_min", rho_min, "rho_min > 0");
+  Require(std::isfinite(rho_max) && rho_max > rho_min, "RootLocusOptions::rho_max", rho_max, "rho_max > rho_min");
+  Require(num_rho >= 2, "RootLocusOptions::num_rho", num_rho, "num_rho >= 2");
+  Require(max_step_rel > 0.0 && max_step_rel <= 1.0, "RootLocusOptions::max_step_rel", max_step_rel,
           "0 < max_step_rel <= 1");
-  Require(max_refine_depth >= 0 && max_refine_depth <= 30, "root_locus.max_refine_depth",
+  Require(max_refine_depth >= 0 && max_refine_depth <= 30, "RootLocusOptions::max_refine_depth",
           max_refine_depth, "0 <= max_refine_depth <= 30");
-  Require(max_points >= num_rho, "root_locus.max_points", max_points, "max_points >= num_rho");
-  Require(lemma4_rho_small > 0.0 && lemma4_rho_small <= rho_min, "root_locus.lemma4_rho_small", lemma4_rho_small,
+  Require(max_points >= num_rho, "RootLocusOptions::max_points", max_points, "max_points >= num_rho");
+  Require(lemma4_rho_small > 0.0 && lemma4_rho_small <= rho_min, "RootLocusOptions::lemma4_rho_small", lemma4_rho_small,
           "0 < lemma4_rho_small <= rho_min");
-  Require(std::isfinite(lemma4_rho_large) && lemma4_rho_large >= rho_max, "root_locus.lemma4_rho_large",
+  Require(std::isfinite(lemma4_rho_large) && lemma4_rho_large >= rho_max, "RootLocusOptions::lemma4_rho_large",
           lemma4_rho_large, "lemma4_rho_large >= rho_max");
 }
 

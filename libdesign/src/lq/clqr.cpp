@@ -203,8 +203,6 @@ void ClqrOptions::Validate() const {
   Require(u_max_v > 0.0 && std::isfinite(u_max_v), "ClqrOptions::u_max_v", u_max_v, "u_max_v > 0");
   Require(slew_max_v_per_sample > 0.0 && std::isfinite(slew_max_v_per_sample), "ClqrOptions::slew_max_v_per_sample",
           slew_max_v_per_sample, "slew_max_v_per_sample > 0");
-  Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrOptions::formulation",
-          formulation, "formulation in {sparse, dense, riccati}");
   Require(tol > 0.0 && tol <= 1e-4, "ClqrOptions::tol", tol, "0 < tol <= 1e-4");
   Require(max_iterations >= 1, "ClqrOptions::max_iterations", max_iterations, "max_iterations >= 1");
   Require(kkt_tol > 0.0, "ClqrOptions::kkt_tol", kkt_tol, "kkt_tol > 0");
@@ -348,7 +346,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   Require(std::isfinite(pb.u_prev_v), "ClqrProblem::u_prev_v", pb.u_prev_v, "finite previous input");
   const int N = opt.horizon;
   ClqrSolution s;
-  s.formulation = opt.formulation;
+  s.formulation = NameOf(opt.formulation);
   s.y_ref = pb.y_ref;
   // Steady state: x_ss = (I - A)^-1 B u_ss, y_ref = C x_ss.
   Eigen::PartialPivLU<MatrixXd> lu(MatrixXd::Identity(n, n) - pb.A);
@@ -389,7 +387,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   const double lo = -opt.u_max_v - s.u_ss, hi = opt.u_max_v - s.u_ss, du = opt.slew_max_v_per_sample;
   // The pairs of (28e); u_bar(-1) = u_prev - u_ss in the error coordinates.
   const SlewPairs slew{opt.slew_from_previous_input ? 0 : 1, pb.u_prev_v - s.u_ss};
-  if (opt.formulation == "riccati") {
+  if (opt.formulation == ClqrFormulation::kRiccati) {
     const detail::RiccatiIpmResult ipm =
         detail::SolveClqrRiccatiIpm(pb.A, pb.B.col(0), pb.Q, pb.R(0, 0), s.Q_p, xe0, N, lo, hi, du, slew,
                                     0.1 * opt.kkt_tol, 0.01 * opt.feasibility_tol, opt.max_iterations);
@@ -413,7 +411,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   }
   QpData d;
   double kkt = 0.0, compl_ = 0.0;
-  if (opt.formulation == "sparse") {
+  if (opt.formulation == ClqrFormulation::kSparse) {
     // z = [u(0..N-1); x(1..N)] (x(k) at N + (k-1) n). Equalities x(k+1) - A x(k) - B u(k) = [A x0; 0...].
     d.n = N + N * static_cast<int>(n);
     d.m = N * static_cast<int>(n) + slew.Count(N);
@@ -487,7 +485,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   s.x_e.resize(N + 1, n);
   s.x_e.row(0) = xe0.transpose();
   for (int k = 0; k < N; ++k) {
-    if (opt.formulation == "sparse") {
+    if (opt.formulation == ClqrFormulation::kSparse) {
       s.x_e.row(k + 1) = r.z.segment(N + k * n, n).transpose();
     } else {
       s.x_e.row(k + 1) = (pb.A * s.x_e.row(k).transpose() + pb.B * s.u_bar(k)).transpose();

@@ -283,8 +283,6 @@ void InverseLqrOptions::Validate() const {
   Require(nlopt_max_evaluations >= 1, "InverseLqrOptions::nlopt_max_evaluations", nlopt_max_evaluations, "nlopt_max_evaluations >= 1");
   Require(nlopt_ftol_rel >= 0.0, "InverseLqrOptions::nlopt_ftol_rel", nlopt_ftol_rel, "nlopt_ftol_rel >= 0");
   Require(nlopt_xtol_rel >= 0.0, "InverseLqrOptions::nlopt_xtol_rel", nlopt_xtol_rel, "nlopt_xtol_rel >= 0");
-  Require(nlopt_start == "identity" || nlopt_start == "ipopt", "InverseLqrOptions::nlopt_start", nlopt_start,
-          "nlopt_start in {identity, ipopt}");
   Require(print_level >= 0 && print_level <= 12, "InverseLqrOptions::print_level", print_level, "0 <= print_level <= 12");
 }
 
@@ -365,7 +363,7 @@ InverseLqrResult InverseLqr(const MatrixXd& A, const MatrixXd& B, const MatrixXd
     d.knorm2 = K_lqr.squaredNorm();
     d.v = &v;
     std::vector<double> x(v.size(), 0.0);
-    const bool from_ipopt = opt.nlopt_start == "ipopt" && res.ipopt.ran && std::isfinite(res.ipopt.k_residual_rel);
+    const bool from_ipopt = opt.nlopt_start == NloptStart::kIpopt && res.ipopt.ran && std::isfinite(res.ipopt.k_residual_rel);
     if (from_ipopt) {
       Eigen::LLT<MatrixXd> llt(res.ipopt.Q + 1e-12 * s0 * s0 * MatrixXd::Identity(n, n));
       const MatrixXd L = llt.matrixL();

@@ -10,8 +10,6 @@ namespace spm::design {
 void ObserverOptions::Validate() const {
   Require(q_scale > 0.0 && std::isfinite(q_scale), "ObserverOptions::q_scale", q_scale, "q_scale > 0");
   Require(r > 0.0 && std::isfinite(r), "ObserverOptions::r", r, "r > 0");
-  Require(state_weight == "c_t_c" || state_weight == "b_b_t", "ObserverOptions::state_weight", state_weight,
-          "state_weight in {c_t_c, b_b_t}");
   riccati.Validate();
 }
 
@@ -20,7 +18,7 @@ ObserverDesign DesignObserver(const sim::StateSpace& g1, const ObserverOptions& 
   sim::Validate(g1, "DesignObserver(G_1)");
   Require(g1.IsDiscrete(), "DesignObserver(G_1)", g1.ts_s, "discrete model (ts_s > 0)");
   Require(g1.NumInputs() == 1 && g1.NumOutputs() == 1, "DesignObserver(G_1)", g1.NumInputs(), "SISO model");
-  const Eigen::MatrixXd W = options.state_weight == "c_t_c" ? Eigen::MatrixXd(g1.C.transpose() * g1.C)
+  const Eigen::MatrixXd W = options.state_weight == ObserverStateWeight::kCtC ? Eigen::MatrixXd(g1.C.transpose() * g1.C)
                                                             : Eigen::MatrixXd(g1.B * g1.B.transpose());
   ObserverDesign d;
   d.dare = SolveDare(g1.A.transpose(), g1.C.transpose(), options.q_scale * W,

@@ -7,10 +7,10 @@
 namespace spm::design {
 
 void PidOptions::Validate() const {
-  Require(std::isfinite(kp), "pid.kp", kp, "kp finite");
-  Require(std::isfinite(ki_per_s) && ki_per_s >= 0.0, "pid.ki_per_s", ki_per_s, "ki_per_s >= 0");
-  Require(std::isfinite(kd_s) && kd_s >= 0.0, "pid.kd_s", kd_s, "kd_s >= 0");
-  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "pid.sample_time_s", sample_time_s,
+  Require(std::isfinite(kp), "PidOptions::kp", kp, "kp finite");
+  Require(std::isfinite(ki_per_s) && ki_per_s >= 0.0, "PidOptions::ki_per_s", ki_per_s, "ki_per_s >= 0");
+  Require(std::isfinite(kd_s) && kd_s >= 0.0, "PidOptions::kd_s", kd_s, "kd_s >= 0");
+  Require(std::isfinite(sample_time_s) && sample_time_s > 0.0, "PidOptions::sample_time_s", sample_time_s,
           "sample_time_s > 0");
 }
 

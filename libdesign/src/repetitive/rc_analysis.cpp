@@ -331,13 +331,13 @@ SmallGainMargin SmallGainMarginOver(const sim::StateSpace& T_in, const RcParamet
 }
 
 void RcStabilityOptions::Validate() const {
-  Require(samples_per_turn >= 4 && samples_per_turn <= 64, "stability.samples_per_turn", samples_per_turn,
+  Require(samples_per_turn >= 4 && samples_per_turn <= 64, "RcStabilityOptions::samples_per_turn", samples_per_turn,
           "4 <= samples_per_turn <= 64");
-  Require(max_refine_depth >= 10 && max_refine_depth <= 60, "stability.max_refine_depth", max_refine_depth,
+  Require(max_refine_depth >= 10 && max_refine_depth <= 60, "RcStabilityOptions::max_refine_depth", max_refine_depth,
           "10 <= max_refine_depth <= 60");
   Require(std::isfinite(radius_rel_tol) && radius_rel_tol >= 1e-15 && radius_rel_tol <= 1e-3,
-          "stability.radius_rel_tol", radius_rel_tol, "1e-15 <= radius_rel_tol <= 1e-3");
-  Require(max_newton_iterations >= 1 && max_newton_iterations <= 100, "stability.max_newton_iterations",
+          "RcStabilityOptions::radius_rel_tol", radius_rel_tol, "1e-15 <= radius_rel_tol <= 1e-3");
+  Require(max_newton_iterations >= 1 && max_newton_iterations <= 100, "RcStabilityOptions::max_newton_iterations",
           max_newton_iterations, "1 <= max_newton_iterations <= 100");
 }
 

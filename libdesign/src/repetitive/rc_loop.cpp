@@ -89,10 +89,10 @@ int SamplesPerPeriod(double scan_rate_hz, double sample_time_s) {
 }
 
 void RcOptions::Validate() const {
-  Require(std::isfinite(krc) && krc > 0.0, "rc.krc", krc, "krc > 0");
-  Require(m1 >= 0, "rc.m1", m1, "m1 >= 0");
-  Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
-  Require(std::isfinite(q_cutoff_hz) && q_cutoff_hz > 0.0, "rc.q_cutoff_hz", q_cutoff_hz, "q_cutoff_hz > 0");
+  Require(std::isfinite(krc) && krc > 0.0, "RcOptions::krc", krc, "krc > 0");
+  Require(m1 >= 0, "RcOptions::m1", m1, "m1 >= 0");
+  Require(m2 >= 0, "RcOptions::m2", m2, "m2 >= 0");
+  Require(std::isfinite(q_cutoff_hz) && q_cutoff_hz > 0.0, "RcOptions::q_cutoff_hz", q_cutoff_hz, "q_cutoff_hz > 0");
 }
 
 void RcOptions::ValidateFor(int samples_per_period, double sample_time_s) const {

@@ -52,9 +52,9 @@ struct RcMarginTables {
 };
 
 void RcSweepOptions::Validate() const {
-  Require(error_periods >= 1, "sweep.error_periods", error_periods, "error_periods >= 1");
-  Require(threads >= 0, "sweep.threads", threads, "threads >= 0");
-  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "sweep.divergence_factor", divergence_factor,
+  Require(error_periods >= 1, "RcSweepOptions::error_periods", error_periods, "error_periods >= 1");
+  Require(threads >= 0, "RcSweepOptions::threads", threads, "threads >= 0");
+  Require(std::isfinite(divergence_factor) && divergence_factor > 1.0, "RcSweepOptions::divergence_factor", divergence_factor,
           "divergence_factor > 1");
 }
 

@@ -170,6 +170,11 @@ void Config::BindFields(const std::string& section, std::vector<FieldRef>& field
   }
   for (auto& f : fields) {
     const std::string key = Join(section, f.name);
+    if (f.kind == FieldKind::kOptions) {  // the sub-table [section.name], its keys consumed one by one
+      BindFields(key, f.children);
+      (*target)[f.name] = FieldToJson(f);
+      continue;
+    }
     if (table) {
       if (const toml::node* node = table->get(f.name)) {
         ReadTomlField(*node, f, Where(key));
@@ -179,6 +184,20 @@ void Config::BindFields(const std::string& section, std::vector<FieldRef>& field
     (*target)[f.name] = FieldToJson(f);
   }
   impl_->consumed.insert(section);
+}
+
+void Config::ValidateNested(const std::string& section, const std::vector<FieldRef>& fields) const {
+  for (const auto& f : fields) {
+    if (f.kind != FieldKind::kOptions) continue;
+    const std::string key = Join(section, f.name);
+    ValidateNested(key, f.children);
+    if (!f.validate) continue;
+    try {
+      f.validate(f.ptr);
+    } catch (const InputError& e) {
+      throw RenameWhere(key, e);
+    }
+  }
 }
 
 InputError Config::RenameWhere(const std::string& section, const InputError& e) const {

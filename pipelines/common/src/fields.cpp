@@ -24,6 +24,12 @@ nlohmann::ordered_json FieldToJson(const FieldRef& f) {
       const auto& p = *static_cast<const std::array<double, 2>*>(f.ptr);
       return nlohmann::ordered_json::array({p[0], p[1]});
     }
+    case FieldKind::kEnum: return std::string(f.enum_access->get(f.ptr));
+    case FieldKind::kOptions: {
+      nlohmann::ordered_json out = nlohmann::ordered_json::object();
+      for (const auto& child : f.children) out[child.name] = FieldToJson(child);
+      return out;
+    }
   }
   return nullptr;
 }
@@ -34,7 +40,25 @@ std::string FieldToTomlValue(const FieldRef& f) {
     if (std::isnan(x)) return "nan";
     if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
   }
+  if (f.kind == FieldKind::kOptions) {
+    std::string out = "{ ";
+    for (size_t i = 0; i < f.children.size(); ++i) {
+      out += (i > 0 ? ", " : "") + f.children[i].name + " = " + FieldToTomlValue(f.children[i]);
+    }
+    return out + " }";
+  }
   return FieldToJson(f).dump();
+}
+
+std::string FieldsToToml(const std::string& section, const std::vector<FieldRef>& fields) {
+  std::string out = "[" + section + "]\n";
+  for (const auto& f : fields) {
+    if (f.kind != FieldKind::kOptions) out += f.name + " = " + FieldToTomlValue(f) + "\n";
+  }
+  for (const auto& f : fields) {
+    if (f.kind == FieldKind::kOptions) out += FieldsToToml(section + "." + f.name, f.children);
+  }
+  return out;
 }
 
 }  // namespace spm::pipeline

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -136,6 +137,28 @@ void ReadTomlField(const toml::node& node, const FieldRef& f, const std::string&
       }
       auto& out = *static_cast<std::array<double, 2>*>(f.ptr);
       out = {AsDouble(*a.get(0), where, "a number"), AsDouble(*a.get(1), where, "a number")};
+      break;
+    }
+    case FieldKind::kEnum: {
+      const auto v = node.value_exact<std::string>();
+      if (!v) {
+        throw InputError("wrong type, expected a string (" + f.enum_access->valid_names() + ")", where,
+                         TomlNodeText(node));
+      }
+      if (!f.enum_access->set(f.ptr, *v)) {
+        throw InputError("unknown value, expected " + f.enum_access->valid_names(), where, *v);
+      }
+      break;
+    }
+    case FieldKind::kOptions: {
+      const auto* table = node.as_table();
+      if (!table) throw InputError("wrong type, expected a table", where, TomlNodeText(node));
+      for (auto&& [k, v] : *table) {
+        const std::string key(k.str());
+        auto it = std::find_if(f.children.begin(), f.children.end(), [&](const FieldRef& c) { return c.name == key; });
+        if (it == f.children.end()) throw InputError("unknown key", where + "." + key, TomlNodeText(v));
+        ReadTomlField(v, *it, where + "." + key);
+      }
       break;
     }
   }

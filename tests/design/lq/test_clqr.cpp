@@ -107,7 +107,7 @@ SlewLimitedMove MakeSlewLimitedMove() {
 TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
   auto [pb, opt] = MakeSlewLimitedMove();
   const auto sparse = SolveClqr(pb, opt);
-  opt.formulation = "dense";
+  opt.formulation = ClqrFormulation::kDense;
   const auto dense = SolveClqr(pb, opt);
   ASSERT_TRUE(sparse.Ok()) << sparse.message;
   ASSERT_TRUE(dense.Ok()) << dense.message;
@@ -120,7 +120,7 @@ TEST(Clqr, SparseAndDenseFormulationsAgreeTo1e6) {
 TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithActiveBoxAndSlewLimits) {
   auto [pb, opt] = MakeSlewLimitedMove();
   const auto sparse = SolveClqr(pb, opt);
-  opt.formulation = "riccati";
+  opt.formulation = ClqrFormulation::kRiccati;
   const auto ipm = SolveClqr(pb, opt);
   ASSERT_TRUE(sparse.Ok()) << sparse.message;
   ASSERT_TRUE(ipm.Ok()) << ipm.message;
@@ -141,7 +141,7 @@ TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
   for (const char* file : {"clqr_afm_move1_zero118hz.txt", "clqr_afm_move2_zero130hz.txt"}) {
     auto [pb, opt] = spm::test::LoadStoredClqrMove(file);
     const auto sparse = SolveClqr(pb, opt);
-    opt.formulation = "riccati";
+    opt.formulation = ClqrFormulation::kRiccati;
     const auto ipm = SolveClqr(pb, opt);
     ASSERT_TRUE(sparse.Ok()) << file << ": " << sparse.message;
     ASSERT_TRUE(ipm.Ok()) << file << ": " << ipm.message;
@@ -168,7 +168,7 @@ TEST(Clqr, RiccatiInteriorPointConvergesOnTheStudyMovesWhereItOnceCollapsed) {
 // principle with the exact cost-to-go). The study's move 1 settles well within 400 samples.
 TEST(Clqr, ALongerHorizonLeavesTheInputsUnchangedOnceTheTailIsUnconstrained) {
   auto [pb, opt] = spm::test::LoadStoredClqrMove("clqr_afm_move1_zero118hz.txt");
-  opt.formulation = "riccati";
+  opt.formulation = ClqrFormulation::kRiccati;
   const auto short_horizon = SolveClqr(pb, opt);
   opt.horizon = 700;
   const auto long_horizon = SolveClqr(pb, opt);
@@ -186,7 +186,7 @@ TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {
   opt.horizon = 150;
   opt.u_max_v = 1e4;
   opt.slew_max_v_per_sample = 1e4;
-  opt.formulation = "riccati";
+  opt.formulation = ClqrFormulation::kRiccati;
   const auto sol = SolveClqr(pb, opt);
   ASSERT_TRUE(sol.Ok()) << sol.message;
   VectorXd u_ref;
@@ -198,7 +198,7 @@ TEST(Clqr, RiccatiInteriorPointEqualsTheBackwardRecursionWhenNothingIsActive) {
 
 // --- slew_from_previous_input: (28e) at k = 0 too, |u(0) - u_prev| <= du_max ---
 
-constexpr const char* kFormulations[] = {"sparse", "dense", "riccati"};
+constexpr auto kFormulations = EnumNames(ClqrFormulation{});  // every formulation with its name
 
 /// |u(k) - u(k-1)| of the applied inputs (V), k = 0..N-1, with u(-1) = u_prev: computed here
 /// from the returned inputs, not by the solver's checks.
@@ -232,8 +232,8 @@ TEST(Clqr, WithSlewFromPreviousInputEveryFormulationBoundsTheFirstStepAndTheyAgr
   const double du = opt.slew_max_v_per_sample;
   opt.slew_from_previous_input = true;
   std::vector<ClqrSolution> sols;
-  for (const char* f : kFormulations) {
-    opt.formulation = f;
+  for (const auto& [formulation, f] : kFormulations) {
+    opt.formulation = formulation;
     sols.push_back(SolveClqr(pb, opt));
     const ClqrSolution& sol = sols.back();
     ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
@@ -248,8 +248,8 @@ TEST(Clqr, WithSlewFromPreviousInputEveryFormulationBoundsTheFirstStepAndTheyAgr
     EXPECT_EQ(sol.num_slew_active, (steps.array() > du - 1e-6).count()) << f;
   }
   for (size_t i = 1; i < sols.size(); ++i) {
-    EXPECT_TRUE(spm::test::CompareMatrices(sols[i].u, sols[0].u, kAgreementTol)) << kFormulations[i];
-    EXPECT_NEAR(sols[i].cost, sols[0].cost, kAgreementTol * std::abs(sols[0].cost)) << kFormulations[i];
+    EXPECT_TRUE(spm::test::CompareMatrices(sols[i].u, sols[0].u, kAgreementTol)) << kFormulations[i].name;
+    EXPECT_NEAR(sols[i].cost, sols[0].cost, kAgreementTol * std::abs(sols[0].cost)) << kFormulations[i].name;
   }
 }
 
@@ -259,8 +259,8 @@ TEST(Clqr, WithoutSlewFromPreviousInputThePreviousInputIsIgnoredBitForBit) {
   explicit_off.slew_from_previous_input = false;
   ClqrProblem with_prev = pb;
   with_prev.u_prev_v = kSlewLimitedMoveUPrev;
-  for (const char* f : kFormulations) {
-    opt.formulation = explicit_off.formulation = f;
+  for (const auto& [formulation, f] : kFormulations) {
+    opt.formulation = explicit_off.formulation = formulation;
     const auto reference = SolveClqr(pb, opt);  // neither u_prev_v nor the option set
     const auto sol = SolveClqr(with_prev, explicit_off);
     ASSERT_TRUE(reference.Ok()) << f << ": " << reference.message;
@@ -281,8 +281,8 @@ TEST(Clqr, WithoutSlewFromPreviousInputThePreviousInputIsIgnoredBitForBit) {
 TEST(Clqr, SlewFromPreviousInputChangesNothingWhenTheFreeFirstStepIsWithinTheLimit) {
   auto [pb, opt] = MakeSlewLimitedMove();
   opt.tol = opt.feasibility_tol = 1e-11;
-  for (const char* f : kFormulations) {
-    opt.formulation = f;
+  for (const auto& [formulation, f] : kFormulations) {
+    opt.formulation = formulation;
     opt.slew_from_previous_input = false;
     const auto free_first = SolveClqr(pb, opt);
     ASSERT_TRUE(free_first.Ok()) << f << ": " << free_first.message;
@@ -303,7 +303,7 @@ TEST(Clqr, OnTheStudyMovesTheBoundedFirstStepIsActiveAndCostsAtLeastTheFreeOne) 
     ClqrOptions opt;
     ASSERT_NO_FATAL_FAILURE(LoadStudyMoveWithPreviousInput(file, pb, opt));
     const double du = opt.slew_max_v_per_sample;
-    opt.formulation = "riccati";
+    opt.formulation = ClqrFormulation::kRiccati;
     const auto free_first = SolveClqr(pb, opt);
     opt.slew_from_previous_input = true;
     const auto bounded = SolveClqr(pb, opt);
@@ -334,8 +334,8 @@ TEST(Clqr, APreviousInputOneSlewBeyondTheInputRangeIsAnInfeasibleFirstStep) {
   // Half a slew closer: u(0) in [u_prev - du, u_max], an interval du / 2 wide and far from
   // u = u_ss = -6 V (where the interior point starts without the option).
   pb.u_prev_v = opt.u_max_v + 0.5 * du;
-  for (const char* f : kFormulations) {
-    opt.formulation = f;
+  for (const auto& [formulation, f] : kFormulations) {
+    opt.formulation = formulation;
     const auto sol = SolveClqr(pb, opt);
     ASSERT_TRUE(sol.Ok()) << f << ": " << sol.message;
     EXPECT_GE(sol.u(0), pb.u_prev_v - du - kKktTol) << f;

@@ -95,7 +95,7 @@ TEST(Observer, InvalidOptionsAreInputErrors) {
   opt.q_scale = -1.0;
   EXPECT_THROW(DesignObserver(G1(), opt), spm::InputError);
   opt = {};
-  opt.state_weight = "foo";
+  opt.riccati.sda_tol = 0.0;  // the nested DARE options are validated too
   EXPECT_THROW(DesignObserver(G1(), opt), spm::InputError);
 }
 

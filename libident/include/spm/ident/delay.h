@@ -1,7 +1,9 @@
 #pragma once
 // Input delay of a sampled system: removal from an FRF, or estimation from the phase slope.
+#include <array>
 #include <string>
 
+#include "spm/sim/enum_names.h"
 #include "spm/ident/frf.h"
 
 namespace spm::ident {
@@ -14,9 +16,16 @@ FrfData RemoveDelay(const FrfData& data, double ts_s, int delay_samples);
 /// The inverse: multiplies by e^{-j w ts n_d}. Same preconditions.
 FrfData AddDelay(const FrfData& data, double ts_s, int delay_samples);
 
+/// Where the delay comes from (DelayOptions::mode).
+enum class DelayMode { kKnown, kEstimate };
+/// The TOML spelling of each DelayMode (results.json and messages use the same).
+constexpr std::array<EnumName<DelayMode>, 2> EnumNames(DelayMode) {
+  return {{{DelayMode::kKnown, "known"}, {DelayMode::kEstimate, "estimate"}}};
+}
+
 /// How the delay is obtained.
 struct DelayOptions {
-  std::string mode = "known";       ///< "known": remove delay_samples; "estimate": from phase slope
+  DelayMode mode = DelayMode::kKnown;  ///< "known": remove delay_samples; "estimate": from phase slope
   int delay_samples = 9;            ///< known delay in samples (>= 0); Braker & Pao: n_d = 9 at 25 kHz
   double estimate_min_freq_hz = 0.0;  ///< estimate: phase-slope band lower edge, Hz; 0 = half the band's upper edge
   double estimate_max_freq_hz = 0.0;  ///< estimate: band upper edge, Hz; 0 = the highest frequency of the data

@@ -1,20 +1,43 @@
 #pragma once
 // Eigensystem realization algorithm (Juang & Pappa 1985) from FRF data or Markov parameters,
 // with the delay states of Braker & Pao eqs. (2)-(7) appended.
+#include <array>
 #include <Eigen/Dense>
 #include <string>
 
+#include "spm/sim/enum_names.h"
 #include "spm/ident/frf.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::ident {
+
+/// Automatic ERA order choice (EraOptions::order_criterion).
+enum class EraOrderCriterion { kGap, kEnergy };
+/// The TOML spelling of each EraOrderCriterion (results.json and messages use the same).
+constexpr std::array<EnumName<EraOrderCriterion>, 2> EnumNames(EraOrderCriterion) {
+  return {{{EraOrderCriterion::kGap, "gap"}, {EraOrderCriterion::kEnergy, "energy"}}};
+}
+
+/// Interpolation of the FRF onto the FFT grid (EraOptions::interpolation).
+enum class FrfInterpolation { kMagPhase, kReIm };
+/// The TOML spelling of each FrfInterpolation (results.json and messages use the same).
+constexpr std::array<EnumName<FrfInterpolation>, 2> EnumNames(FrfInterpolation) {
+  return {{{FrfInterpolation::kMagPhase, "mag_phase"}, {FrfInterpolation::kReIm, "re_im"}}};
+}
+
+/// The FRF above the highest measured frequency (EraOptions::beyond_data).
+enum class FrfBeyondData { kZero, kHoldRolloff };
+/// The TOML spelling of each FrfBeyondData (results.json and messages use the same).
+constexpr std::array<EnumName<FrfBeyondData>, 2> EnumNames(FrfBeyondData) {
+  return {{{FrfBeyondData::kZero, "zero"}, {FrfBeyondData::kHoldRolloff, "hold_rolloff"}}};
+}
 
 /// Options of MarkovFromFrf, EraFromMarkov and EraFromFrf.
 struct EraOptions {
   int hankel_rows = 100;            ///< block rows r of the Hankel matrix, >= 1
   int hankel_cols = 100;            ///< block columns c, >= 1; needs r + c + 1 Markov parameters
   int order = 0;                    ///< model order n_s (states of G_1); 0 = chosen by order_criterion
-  std::string order_criterion = "gap";  ///< "gap": largest sigma_i / sigma_{i+1} for i <= min(max_order, rank)
+  EraOrderCriterion order_criterion = EraOrderCriterion::kGap;  ///< "gap": largest sigma_i / sigma_{i+1} for i <= min(max_order, rank)
                                         ///< (the gap to the first singular value below rank_tol included);
                                         ///< "energy": smallest n with sum_{i<=n} sigma_i >= energy_fraction * sum sigma_i
   double energy_fraction = 0.99;    ///< for "energy", (0, 1]
@@ -23,9 +46,9 @@ struct EraOptions {
   bool estimate_feedthrough = false;  ///< D = h_0 (true) or D = 0 as in Braker & Pao's G_1 = {A, B, C, 0}
   int fft_length = 0;               ///< N of the inverse FFT (even, >= 2 (r + c + 1)); 0 = smallest power of
                                     ///< two >= max(4096, 2 (r + c + 1))
-  std::string interpolation = "mag_phase";  ///< onto k / (N ts): "mag_phase" (log |G| and unwrapped phase
+  FrfInterpolation interpolation = FrfInterpolation::kMagPhase;  ///< onto k / (N ts): "mag_phase" (log |G| and unwrapped phase
                                             ///< linear in f) or "re_im" (real and imaginary part linear in f)
-  std::string beyond_data = "hold_rolloff";  ///< above the highest measured frequency up to Nyquist: "zero", or
+  FrfBeyondData beyond_data = FrfBeyondData::kHoldRolloff;  ///< above the highest measured frequency up to Nyquist: "zero", or
                                              ///< "hold_rolloff" (log-log magnitude slope of the top octave of
                                              ///< data continued, phase held); below the lowest: value held
 

@@ -1,8 +1,11 @@
 #pragma once
 // Measured or estimated frequency-response data of a SISO system (one complex point per
 // frequency), the common input of delay removal, ERA, refinement and validation.
+#include <array>
 #include <Eigen/Dense>
 #include <string>
+
+#include "spm/sim/enum_names.h"
 
 namespace spm::ident {
 
@@ -22,8 +25,15 @@ void Validate(const FrfData& data, const std::string& where = "");
 
 /// How readers treat repeated frequencies (the measured AFM file repeats 230 Hz on two adjacent
 /// lines with two different measurements).
+/// What readers do with repeated frequencies (FrfReadOptions::duplicates).
+enum class DuplicatePolicy { kError, kAverage, kFirst };
+/// The TOML spelling of each DuplicatePolicy (results.json and messages use the same).
+constexpr std::array<EnumName<DuplicatePolicy>, 3> EnumNames(DuplicatePolicy) {
+  return {{{DuplicatePolicy::kError, "error"}, {DuplicatePolicy::kAverage, "average"}, {DuplicatePolicy::kFirst, "first"}}};
+}
+
 struct FrfReadOptions {
-  std::string duplicates = "error";  ///< "error" (InputError), "average" (complex mean of the repeated
+  DuplicatePolicy duplicates = DuplicatePolicy::kError;  ///< "error" (InputError), "average" (complex mean of the repeated
                                      ///< points, coherence mean) or "first" (keep the first)
 
   /// Throws InputError("Violated constraint: ...").
@@ -35,9 +45,9 @@ struct FrfReadOptions {
   }
 };
 
-/// Merges runs of equal adjacent frequencies per `policy` ("average" or "first"; "error" returns
+/// Merges runs of equal adjacent frequencies per `policy` (kAverage or kFirst; kError returns
 /// the data unchanged). Does not sort: decreasing frequencies stay for Validate to report.
-FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy);
+FrfData CollapseDuplicateFrequencies(const FrfData& data, DuplicatePolicy policy);
 
 /// The points of `data` with lo_hz <= freq_hz <= hi_hz (coherence subset too).
 FrfData Band(const FrfData& data, double lo_hz, double hi_hz);

@@ -1,14 +1,30 @@
 #pragma once
 // Nonlinear least-squares refinement of a discrete model on measured FRF points, in a modal
 // parametrization, started from ERA.
+#include <array>
 #include <Eigen/Dense>
 #include <string>
 
+#include "spm/sim/enum_names.h"
 #include "spm/ident/frf.h"
 #include "spm/ident/modal.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::ident {
+
+/// Per-point weight of the refinement (RefineOptions::weighting).
+enum class RefineWeighting { kCoherence, kNoise, kNone };
+/// The TOML spelling of each RefineWeighting (results.json and messages use the same).
+constexpr std::array<EnumName<RefineWeighting>, 3> EnumNames(RefineWeighting) {
+  return {{{RefineWeighting::kCoherence, "coherence"}, {RefineWeighting::kNoise, "noise"}, {RefineWeighting::kNone, "none"}}};
+}
+
+/// Residual of the refinement (RefineOptions::error).
+enum class RefineError { kRelative, kAbsolute };
+/// The TOML spelling of each RefineError (results.json and messages use the same).
+constexpr std::array<EnumName<RefineError>, 2> EnumNames(RefineError) {
+  return {{{RefineError::kRelative, "relative"}, {RefineError::kAbsolute, "absolute"}}};
+}
 
 /// Options of Refine.
 struct RefineOptions {
@@ -16,10 +32,10 @@ struct RefineOptions {
                                         ///< A larger start model is first reduced by BalancedTruncation.
   double min_freq_hz = 0.0;             ///< fit band lower edge, Hz, >= 0
   double max_freq_hz = 0.0;             ///< fit band upper edge, Hz; 0 = all data
-  std::string weighting = "coherence";  ///< per-point weight w_k: "coherence" (sqrt of coherence; none when the
+  RefineWeighting weighting = RefineWeighting::kCoherence;  ///< per-point weight w_k: "coherence" (sqrt of coherence; none when the
                                         ///< data have no coherence), "noise" (1 / max(rel_std, noise_floor)), "none"
   double noise_floor = 1e-3;            ///< lower bound of rel_std for "noise" weighting, > 0
-  std::string error = "relative";       ///< residual (G_model - G_data) / |G_data| ("relative") or not ("absolute")
+  RefineError error = RefineError::kRelative;  ///< residual (G_model - G_data) / |G_data| ("relative") or not ("absolute")
   bool fit_feedthrough = false;         ///< fit D too (else kept at the start model's D)
   int max_evaluations = 2000;           ///< optimizer function-evaluation limit (LM maxfev), >= 1
   double tolerance = 1e-10;             ///< LM ftol and xtol (relative reduction / step), > 0

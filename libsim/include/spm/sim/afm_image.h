@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/errors.h"
 
 namespace spm::sim {
@@ -77,6 +78,13 @@ double GratingHeight(const GratingOptions& options, double x_um, double y_um);
 /// options.
 Grating MakeGrating(const GratingOptions& options = {});
 
+/// What the two images of an AFM scan are (AfmScanOptions::passes).
+enum class AfmScanPasses { kTraceRetrace, kFrames };
+/// The TOML spelling of each AfmScanPasses (results.json and messages use the same).
+constexpr std::array<EnumName<AfmScanPasses>, 2> EnumNames(AfmScanPasses) {
+  return {{{AfmScanPasses::kTraceRetrace, "trace_retrace"}, {AfmScanPasses::kFrames, "frames"}}};
+}
+
 /// Options of the simulated scan (MakeScanLayout).
 struct AfmScanOptions {
   /// Fast-axis triangle scan rate f, Hz; > 0. The period 1/(f T_s) must be a whole number of
@@ -90,7 +98,7 @@ struct AfmScanOptions {
   /// pass 2 the retrace (x_ref falling) stroke of the same periods 0..lines-1; "frames" = the
   /// trace strokes of periods 0..lines-1 (pass 1) and lines..2 lines-1 (pass 2, the next frame,
   /// the reading of "second pass" in the paper's text).
-  std::string passes = "trace_retrace";
+  AfmScanPasses passes = AfmScanPasses::kTraceRetrace;
 
   void Validate() const;
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/errors.h"
 
 namespace spm::sim {
@@ -25,6 +26,13 @@ namespace spm::sim {
 ///    kappa = decay_per_angstrom, h = tip_height_angstrom (the tip-to-atom-plane distance);
 /// relative units (1 = tip on top of an isolated atom). Atoms whose term is below 1e-9 of the
 /// on-top value are left out (the cut-off radius follows from the model's parameters).
+/// Current model of the HOPG surface (HopgSurfaceOptions::model).
+enum class HopgCurrentModel { kGaussian, kTunneling };
+/// The TOML spelling of each HopgCurrentModel (results.json and messages use the same).
+constexpr std::array<EnumName<HopgCurrentModel>, 2> EnumNames(HopgCurrentModel) {
+  return {{{HopgCurrentModel::kGaussian, "gaussian"}, {HopgCurrentModel::kTunneling, "tunneling"}}};
+}
+
 struct HopgSurfaceOptions {
   /// Atom spacing d of the imaged triangular lattice, Å; > 0 (HOPG: 2.46, paper Sec. IV-C).
   double lattice_spacing_angstrom = 2.46;
@@ -33,7 +41,7 @@ struct HopgSurfaceOptions {
   /// Position of the lattice atom r_00 (x, y), Å; finite.
   std::array<double, 2> offset_angstrom = {0.0, 0.0};
   /// Current model: "gaussian" or "tunneling" (see above).
-  std::string model = "gaussian";
+  HopgCurrentModel model = HopgCurrentModel::kGaussian;
   /// Gaussian bump standard deviation w, Å; in (0, lattice spacing].
   double bump_width_angstrom = 0.5;
   /// Tunneling decay constant kappa, 1/Å; > 0 (about 1.1 for a 4.5 eV barrier).

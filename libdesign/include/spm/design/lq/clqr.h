@@ -18,13 +18,22 @@
 // (libdesign/src/lq/clqr_riccati_ipm.h); the same KKT and constraint checks apply.
 // The optimal inputs are then applied open loop to G_2 (delay included) to give the setpoint
 // trajectory (Xi, Y, U) of (31)-(33) and the feedforward U_ff = U + K Xi of (36).
+#include <array>
 #include <Eigen/Dense>
 #include <string>
 #include <vector>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
+
+/// How (28) is solved (ClqrOptions::formulation).
+enum class ClqrFormulation { kSparse, kDense, kRiccati };
+/// The TOML spelling of each ClqrFormulation (results.json and messages use the same).
+constexpr std::array<EnumName<ClqrFormulation>, 3> EnumNames(ClqrFormulation) {
+  return {{{ClqrFormulation::kSparse, "sparse"}, {ClqrFormulation::kDense, "dense"}, {ClqrFormulation::kRiccati, "riccati"}}};
+}
 
 /// Options of the constrained LQR (section "clqr" of a study).
 struct ClqrOptions {
@@ -35,7 +44,7 @@ struct ClqrOptions {
   double slew_max_v_per_sample = 0.5;
   /// "sparse" (Ipopt, states as variables), "dense" (Ipopt on (29)-(30)) or "riccati" (structured
   /// Mehrotra interior-point method, each Newton step an LQ problem solved by a Riccati recursion)
-  std::string formulation = "sparse";
+  ClqrFormulation formulation = ClqrFormulation::kSparse;
   /// Bound the first step too: |u_bar(0) - u_bar(-1)| <= (du)_max, u_bar(-1) = u_prev - u_ss with
   /// u_prev = ClqrProblem::u_prev_v (the input applied just before the move), i.e. (28e) for
   /// k = 0..N-1. false = the paper's (28e), k = 1..N-1: the first step of each move is free.

@@ -16,12 +16,21 @@
 //  - NLopt: minimise ||K(Q, R) - K_lqr||^2 / ||K_lqr||^2 over vech(L), with K(Q, R) from the DARE
 //    (SolveDare) and the exact gradient (adjoint Stein equation); its minimiser gives the
 //    closest achievable gain when K_lqr is not reachable.
+#include <array>
 #include <Eigen/Dense>
 #include <string>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
+
+/// Starting point of the NLopt path (InverseLqrOptions::nlopt_start).
+enum class NloptStart { kIdentity, kIpopt };
+/// The TOML spelling of each NloptStart (results.json and messages use the same).
+constexpr std::array<EnumName<NloptStart>, 2> EnumNames(NloptStart) {
+  return {{{NloptStart::kIdentity, "identity"}, {NloptStart::kIpopt, "ipopt"}}};
+}
 
 /// Options of the inverse LQR (section "inverse_lqr" of a study).
 struct InverseLqrOptions {
@@ -34,7 +43,7 @@ struct InverseLqrOptions {
   double nlopt_ftol_rel = 1e-15;  ///< NLopt relative objective tolerance; >= 0
   double nlopt_xtol_rel = 1e-12;  ///< NLopt relative parameter tolerance; >= 0
   /// NLopt start: "identity" (L = s I) or "ipopt" (the Ipopt result when it converged).
-  std::string nlopt_start = "identity";
+  NloptStart nlopt_start = NloptStart::kIdentity;
   int print_level = 0;            ///< Ipopt print_level; [0, 12]
 
   void Validate() const;

@@ -3,14 +3,23 @@
 // the observer gain L_1 from a steady-state LQR on the dual of G_1, the full estimator (13) on
 // G_2 with L = [L_1; 0], and the delay-structured estimator (19)-(20) that propagates the delay
 // states as a shift register (same estimates, far fewer multiplications).
+#include <array>
 #include <Eigen/Dense>
 #include <string>
 #include <vector>
 
+#include "spm/sim/enum_names.h"
 #include "spm/design/lq/riccati.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
+
+/// W of the observer's dual LQR (ObserverOptions::state_weight).
+enum class ObserverStateWeight { kCtC, kBBt };
+/// The TOML spelling of each ObserverStateWeight (results.json and messages use the same).
+constexpr std::array<EnumName<ObserverStateWeight>, 2> EnumNames(ObserverStateWeight) {
+  return {{{ObserverStateWeight::kCtC, "c_t_c"}, {ObserverStateWeight::kBBt, "b_b_t"}}};
+}
 
 /// Options of the observer design (section "observer" of a study).
 struct ObserverOptions {
@@ -18,7 +27,7 @@ struct ObserverOptions {
   double r = 1.0;         ///< R of the dual LQR (Sec. III-B: 1); > 0
   /// W of the dual LQR: "c_t_c" (W = C^T C, as the paper writes it) or "b_b_t" (W = B B^T, the
   /// process-noise reading of the dual problem).
-  std::string state_weight = "c_t_c";
+  ObserverStateWeight state_weight = ObserverStateWeight::kCtC;
   RiccatiOptions riccati;  ///< DARE numerics
 
   void Validate() const;
@@ -28,6 +37,7 @@ struct ObserverOptions {
     v("q_scale", q_scale, "", "gamma of Q = gamma W in the LQR on the dual of G_1 (paper: 55.5)");
     v("r", r, "", "R of the LQR on the dual of G_1 (paper: 1)");
     v("state_weight", state_weight, "", "W of the dual LQR: c_t_c (paper) or b_b_t");
+    v("riccati", riccati, "", "DARE numerics of the dual LQR");
   }
 };
 

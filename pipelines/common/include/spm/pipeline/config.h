@@ -29,12 +29,15 @@ class Config {
   ~Config();
 
   /// Loads the fields of `options` from table `section` (dotted, "" = root), keeping defaults for
-  /// absent keys, then calls options.Validate() if it exists. A Validate() error whose `where`
-  /// is "<Type>::<field>" is re-thrown naming the config key and its file line.
+  /// absent keys (a nested options field from the sub-table `section.field`), then calls the
+  /// nested options' Validate() (innermost first) and options.Validate() if they exist. A
+  /// Validate() error whose `where` is "<Type>::<field>" is re-thrown naming the config key
+  /// ("section.field", "section.nested.field") and its file line.
   template <class Options>
   void Bind(const std::string& section, Options& options) {
     auto fields = CollectFields(options);
     BindFields(section, fields);
+    ValidateNested(section, fields);
     if constexpr (requires { options.Validate(); }) {
       try {
         options.Validate();
@@ -72,6 +75,7 @@ class Config {
  private:
   Config();
   void BindFields(const std::string& section, std::vector<FieldRef>& fields);
+  void ValidateNested(const std::string& section, const std::vector<FieldRef>& fields) const;
   InputError RenameWhere(const std::string& section, const InputError& e) const;
 
   struct Impl;
