@@ -45,8 +45,6 @@ void Validate(const FrfData& data, const std::string& where_in) {
 }
 
 void FrfReadOptions::Validate() const {
-  Require(duplicates == "error" || duplicates == "average" || duplicates == "first",
-          "FrfReadOptions::duplicates", duplicates, "duplicates is \"error\", \"average\" or \"first\"");
   Require(max_points >= 1, "FrfReadOptions::max_points", max_points, "max_points >= 1");
   Require(max_file_mib > 0.0 && std::isfinite(max_file_mib), "FrfReadOptions::max_file_mib", max_file_mib,
           "max_file_mib > 0");
@@ -63,9 +61,9 @@ void RequireFrfFileSize(const std::string& path, const FrfReadOptions& options) 
   }
 }
 
-FrfData CollapseDuplicateFrequencies(const FrfData& data, const std::string& policy) {
-  if (policy == "error") return data;
-  const bool average = policy == "average";
+FrfData CollapseDuplicateFrequencies(const FrfData& data, DuplicatePolicy policy) {
+  if (policy == DuplicatePolicy::kError) return data;
+  const bool average = policy == DuplicatePolicy::kAverage;
   const bool with_coh = data.coherence.size() == data.freq_hz.size() && data.coherence.size() != 0;
   std::vector<double> f, c;
   std::vector<std::complex<double>> g;

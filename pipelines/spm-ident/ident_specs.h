@@ -19,7 +19,7 @@ struct FrfSourceSpec {
   std::string freq_field = "freq_s";             ///< .mat: field with the frequencies in Hz
   std::string frf_field = "G_frf";               ///< .mat: field with the complex FRF
   std::string coherence_field = "S_coherence";   ///< .mat: field with the coherence ("" = none)
-  std::string duplicates = "error";              ///< repeated frequencies: "error", "average", "first"
+  ident::DuplicatePolicy duplicates = ident::DuplicatePolicy::kError;  ///< repeated frequencies
   int max_points = ident::FrfReadOptions{}.max_points;        ///< rows the reader accepts
   double max_file_mib = ident::FrfReadOptions{}.max_file_mib;  ///< file size the reader accepts, MiB
 

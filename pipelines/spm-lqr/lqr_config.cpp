@@ -29,7 +29,6 @@ LqrConfig BindLqrConfig(pipeline::Config& config) {
   config.Bind("ident.frf_error", c.frf_error);
   config.Bind("place", c.recipe);
   config.Bind("observer", c.observer);
-  config.Bind("observer.riccati", c.observer.riccati);
   config.Bind("estimator_check", c.estimator_check);
   config.Bind("sweep", c.sweep);
   config.Bind("inverse_lqr", c.inverse_lqr);

@@ -55,10 +55,11 @@ Json MoveJson(const design::ClqrMove& move) {
 /// The move solved again by the other path (riccati <-> sparse Ipopt) and the difference.
 Json CrossCheckJson(const design::ClqrMove& move, const design::ClqrOptions& options) {
   design::ClqrOptions other = options;
-  other.formulation = options.formulation == "riccati" ? "sparse" : "riccati";
+  other.formulation = options.formulation == design::ClqrFormulation::kRiccati ? design::ClqrFormulation::kSparse
+                                                                          : design::ClqrFormulation::kRiccati;
   const design::ClqrSolution alt = design::SolveClqr(move.problem, other);
   const design::ClqrSolution& sol = move.solution;
-  return {{"formulation", other.formulation}, {"status", design::ToString(alt.status)},
+  return {{"formulation", std::string(NameOf(other.formulation))}, {"status", design::ToString(alt.status)},
           {"iterations", alt.solver.iterations}, {"solve_time_ms", alt.solve_time_ms},
           {"kkt_residual", alt.kkt_residual}, {"multipliers_polished", alt.multipliers_polished},
           {"max_abs_u_diff_v", alt.u_bar.size() == sol.u_bar.size() ? (alt.u_bar - sol.u_bar).lpNorm<Eigen::Infinity>() : kNan},
@@ -142,7 +143,7 @@ ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& 
     moves.push_back(MoveJson(sequence.moves[i]));
     if (c.clqr.cross_check) moves.back()["cross_check"] = CrossCheckJson(sequence.moves[i], options);
   }
-  results["clqr"] = {{"horizon", c.clqr.horizon}, {"formulation", c.clqr.formulation}, {"moves", moves}};
+  results["clqr"] = {{"horizon", c.clqr.horizon}, {"formulation", std::string(NameOf(c.clqr.formulation))}, {"moves", moves}};
   ClqrTracking t;
   t.sim = design::SimulateSetpoints(controller.g1, nullptr, controller, segments, c.tracking_sim);
   t.experiment = design::SimulateSetpoints(truth, &actuator, controller, segments, c.tracking_sim);

@@ -204,8 +204,6 @@ void ClqrOptions::Validate() const {
   Require(u_max_v > 0.0 && std::isfinite(u_max_v), "ClqrOptions::u_max_v", u_max_v, "u_max_v > 0");
   Require(slew_max_v_per_sample > 0.0 && std::isfinite(slew_max_v_per_sample), "ClqrOptions::slew_max_v_per_sample",
           slew_max_v_per_sample, "slew_max_v_per_sample > 0");
-  Require(formulation == "sparse" || formulation == "dense" || formulation == "riccati", "ClqrOptions::formulation",
-          formulation, "formulation in {sparse, dense, riccati}");
   Require(tol > 0.0 && tol <= 1e-4, "ClqrOptions::tol", tol, "0 < tol <= 1e-4");
   Require(max_iterations >= 1, "ClqrOptions::max_iterations", max_iterations, "max_iterations >= 1");
   Require(kkt_tol > 0.0, "ClqrOptions::kkt_tol", kkt_tol, "kkt_tol > 0");
@@ -513,7 +511,7 @@ void SolveByIpopt(const ClqrProblem& pb, const ClqrOptions& opt, const VectorXd&
                   ClqrSolution& s) {
   const int N = opt.horizon;
   const auto n = pb.A.rows();
-  const bool sparse = opt.formulation == "sparse";
+  const bool sparse = opt.formulation == ClqrFormulation::kSparse;
   const QpData d = sparse ? BuildSparseQp(pb, s.Q_p, xe0, b, N) : BuildDenseQp(pb, s.Q_p, xe0, b, N);
   double kkt = 0.0, compl_ = 0.0;
   const QpResult r = SolveQp(d, opt, &kkt, &compl_);
@@ -546,7 +544,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   opt.Validate();
   ValidateClqrProblem(pb);
   ClqrSolution s;
-  s.formulation = opt.formulation;
+  s.formulation = std::string(NameOf(opt.formulation));
   s.y_ref = pb.y_ref;
   SetSteadyState(pb, s);
   if (MarkInfeasible(pb, opt, s)) return s;
@@ -555,7 +553,7 @@ ClqrSolution SolveClqr(const ClqrProblem& pb, const ClqrOptions& opt) {
   // u_bar(-1) = u_prev - u_ss in the error coordinates.
   const ClqrBounds bounds{-opt.u_max_v - s.u_ss, opt.u_max_v - s.u_ss, opt.slew_max_v_per_sample,
                           SlewPairs{opt.slew_from_previous_input ? 0 : 1, pb.u_prev_v - s.u_ss}};
-  if (opt.formulation == "riccati") {
+  if (opt.formulation == ClqrFormulation::kRiccati) {
     SolveByRiccatiIpm(pb, opt, xe0, bounds, s);
   } else {
     SolveByIpopt(pb, opt, xe0, bounds, s);

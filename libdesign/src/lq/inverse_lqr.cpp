@@ -264,8 +264,6 @@ void InverseLqrOptions::Validate() const {
   Require(nlopt_max_evaluations >= 1, "InverseLqrOptions::nlopt_max_evaluations", nlopt_max_evaluations, "nlopt_max_evaluations >= 1");
   Require(nlopt_ftol_rel >= 0.0, "InverseLqrOptions::nlopt_ftol_rel", nlopt_ftol_rel, "nlopt_ftol_rel >= 0");
   Require(nlopt_xtol_rel >= 0.0, "InverseLqrOptions::nlopt_xtol_rel", nlopt_xtol_rel, "nlopt_xtol_rel >= 0");
-  Require(nlopt_start == "identity" || nlopt_start == "ipopt", "InverseLqrOptions::nlopt_start", nlopt_start,
-          "nlopt_start in {identity, ipopt}");
   Require(print_level >= 0 && print_level <= 12, "InverseLqrOptions::print_level", print_level, "0 <= print_level <= 12");
 }
 
@@ -347,7 +345,7 @@ std::vector<double> NloptStart(const InverseLqrOptions& opt, const InverseLqrSet
   const Vech& v = su.v;
   const auto n = su.Acl.rows();
   std::vector<double> x(v.size(), 0.0);
-  const bool from_ipopt = opt.nlopt_start == "ipopt" && ipopt.ran && std::isfinite(ipopt.k_residual_rel);
+  const bool from_ipopt = opt.nlopt_start == NloptStart::kIpopt && ipopt.ran && std::isfinite(ipopt.k_residual_rel);
   if (from_ipopt) {
     Eigen::LLT<MatrixXd> llt(ipopt.Q + 1e-12 * su.s0 * su.s0 * MatrixXd::Identity(n, n));
     const MatrixXd L = llt.matrixL();
