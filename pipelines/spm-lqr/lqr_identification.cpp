@@ -33,7 +33,7 @@ Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) 
   const auto estimate =
       ident::EstimateFrf(sim::SweptSine(truth, sim::LogSpace(spec.freq_min_hz, spec.freq_max_hz, spec.points), sine), est);
   ident::IdentificationOptions steps;
-  steps.delay.mode = "known";
+  steps.delay.mode = ident::DelayMode::kKnown;
   steps.delay.delay_samples = truth.input_delay_samples;
   steps.era.order = spec.order;
   steps.era.hankel_rows = spec.hankel_size;

@@ -166,7 +166,7 @@ TEST(FrfReaders, CsvBeyondMaxPointsIsRefusedAtTheFirstRowTooMany) {
 
 TEST(FrfReaders, FilesLargerThanMaxFileMibAreRefusedBeforeReading) {
   spm::ident::FrfReadOptions o;
-  o.duplicates = "average";
+  o.duplicates = spm::ident::DuplicatePolicy::kAverage;
   o.max_file_mib = 1e-3;  // 1048 bytes: both real files are larger
   ExpectInputError([&] { spm::ident::ReadFrfCsv(kCsv, o); }, "afm_z_axis_frf_long.csv", "MiB >");
   ExpectInputError([&] { spm::ident::ReadFrfMat(kMat, {}, o); }, "afm_z_axis_frf_long.mat", "MiB >");

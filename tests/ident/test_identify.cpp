@@ -28,7 +28,7 @@ spm::ident::FrfData ExactData() {
 
 spm::ident::IdentificationOptions Steps(bool refine) {
   spm::ident::IdentificationOptions o;
-  o.delay.mode = "known";
+  o.delay.mode = spm::ident::DelayMode::kKnown;
   o.delay.delay_samples = kDelaySamples;
   o.era.order = 12;
   o.era.hankel_rows = o.era.hankel_cols = 200;

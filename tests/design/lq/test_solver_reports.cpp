@@ -38,7 +38,7 @@ ClqrOptions SmallOptions(const char* formulation) {
   o.horizon = 60;
   o.u_max_v = 10.0;
   o.slew_max_v_per_sample = 0.2;
-  o.formulation = formulation;
+  o.formulation = *spm::ParseEnum<ClqrFormulation>(formulation);  // a name of the table, spelled as in TOML
   return o;
 }
 
