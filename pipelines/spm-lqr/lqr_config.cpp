@@ -14,9 +14,6 @@ LqrConfig BindLqrConfig(pipeline::Config& config) {
   config.AllowFreeform("paper");
   config.AllowFreeform("study");
   LqrConfig c;
-  // The model-versus-truth FRF error (ident.max_rel_frf_error) up to 5 kHz, as the stage always
-  // computed it (the band of the identification's acceptance figures in test_round_trip.cpp).
-  c.frf_error.max_freq_hz = 5000.0;
   // The observer DARE is not preceded by the library's PBH pre-check (for the stable G_1 of an
   // identification it tests no mode and changes no number): a given model's unobservable mode on
   // or outside the unit circle reaches the DARE, which reports "no stabilizing solution" (exit 1);

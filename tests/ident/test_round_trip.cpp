@@ -57,13 +57,18 @@ constexpr double kFreqTolRel = 0.01;   // modal frequencies within 1 %
 constexpr double kZetaTolRel = 0.15;   // damping within 15 %
 constexpr double kRmsDbMax = 0.5;      // RMS magnitude error below 5 kHz
 
-TEST(RoundTrip, ARefinementCappedAtOneEvaluationIsReportedAsMaxIterations) {
-  const auto data = NoisyData(20261213);
+// ERA (12 states, 100 x 100 Hankel) on the delay-free data: the refinement's start.
+spm::ident::EraResult EraStart(const spm::ident::FrfData& data) {
   const auto free = spm::ident::RemoveDelay(data, kTs, kDelaySamples);
   spm::ident::EraOptions eo;
   eo.hankel_rows = eo.hankel_cols = 100;
   eo.order = 12;
-  const auto era = spm::ident::EraFromFrf(free, kTs, kDelaySamples, eo);
+  return spm::ident::EraFromFrf(free, kTs, kDelaySamples, eo);
+}
+
+TEST(RoundTrip, ARefinementCappedAtOneEvaluationIsReportedAsMaxIterations) {
+  const auto data = NoisyData(20261213);
+  const auto era = EraStart(data);
   spm::ident::RefineOptions ro;
   ro.order = 12;
   ro.max_evaluations = 1;
@@ -76,11 +81,7 @@ TEST(RoundTrip, ARefinementCappedAtOneEvaluationIsReportedAsMaxIterations) {
 
 TEST(RoundTrip, NoisyLogGridRefinedModelMatchesTheTrueModesAndFrequencyResponse) {
   const auto data = NoisyData(20261213);
-  const auto free = spm::ident::RemoveDelay(data, kTs, kDelaySamples);
-  spm::ident::EraOptions eo;
-  eo.hankel_rows = eo.hankel_cols = 100;
-  eo.order = 12;
-  const auto era = spm::ident::EraFromFrf(free, kTs, kDelaySamples, eo);
+  const auto era = EraStart(data);
   spm::ident::RefineOptions ro;
   ro.order = 12;
   const auto ref = spm::ident::Refine(data, era.g1, kDelaySamples, ro);
