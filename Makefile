@@ -54,12 +54,14 @@ test-asan: setup
 # libFuzzer (clang) on the input readers: FUZZ_SECONDS per target (default 60); crashers are
 # copied into tests/fuzz/corpus/<target>/ and replayed by ctest from then on. tests/fuzz/README.md.
 FUZZ_SECONDS ?= 60
+# FUZZ_RUNS=N: stop each target after N executions instead (the recorded deep run: 1000000).
+FUZZ_RUNS ?=
 FUZZ_TARGETS := frf_csv frf_mat config model_json
 fuzz: setup
 	@bash scripts/setup.sh clang libclang-rt-14-dev
 	cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSPM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build build-fuzz -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_TARGETS))
-	bash scripts/fuzz.sh build-fuzz/bin $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+	FUZZ_RUNS=$(FUZZ_RUNS) bash scripts/fuzz.sh build-fuzz/bin $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
 clean:
 	rm -rf $(BUILD_DIR) build-asan build-fuzz

@@ -4,7 +4,7 @@ add_library(spm_pipeline STATIC ${SPM_PIPELINE_SOURCES})
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/common/src/output.cpp
   PROPERTIES COMPILE_DEFINITIONS "${SPM_VERSION_DEFINITIONS}")
 target_include_directories(spm_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
-target_link_libraries(spm_pipeline PUBLIC spm_sim tomlplusplus::tomlplusplus
+target_link_libraries(spm_pipeline PUBLIC spm_plants spm_sim tomlplusplus::tomlplusplus
   nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt Threads::Threads PRIVATE OpenSSL::Crypto)
 
 # One executable per folder pipelines/spm-<stage>/ (all its .cpp files).

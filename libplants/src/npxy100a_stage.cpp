@@ -265,11 +265,12 @@ SurrogateCalibration CalibrateSurrogate(const StageSurrogateParams& initial, con
   const double scale = options.hinf_output_scale > 0.0 ? options.hinf_output_scale : cal.params.dc_gain_um_per_v;
   cal.hinf = HinfLoopOn(truth, scale, options.samples);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  cal.rows.push_back({"linear feedback 0 -> y_ref^1 settling (1 %), simulation", "Table I, Sec. III-B",
-                      options.target_settling_s, cal.linear.settling_s.value_or(nan), "s", true,
-                      "target_settling_s"});
-  cal.rows.push_back({"D(z) of eq. (1) closed loop stable: spectral radius < 1", "Fig. 3, eq. (1)", 1.0,
-                      cal.hinf.max_abs_pole, "", false, ""});
+  // Ids are given by the stage that writes the table (its rows follow these).
+  cal.rows.push_back({"", "linear feedback 0 -> y_ref^1 settling (1 %), simulation", "Table I, Sec. III-B",
+                      options.target_settling_s, cal.linear.settling_s.value_or(nan), "s",
+                      options.enabled ? "target_settling_s" : ""});
+  cal.rows.push_back({"", "D(z) of eq. (1) closed loop stable: spectral radius < 1", "Fig. 3, eq. (1)", 1.0,
+                      cal.hinf.max_abs_pole, "", ""});
   return cal;
 }
 

@@ -188,6 +188,35 @@ bool IsFittedRcFact(const RcPlantCalibrationOptions& options, const std::string&
   throw InputError("not a fact of the calibration", "IsFittedRcFact", target_key);
 }
 
+CalibrationTable RcCalibrationTable(const RcPlantFacts& facts, const RcPlantTargets& targets,
+                                    const RcPlantCalibrationOptions& options) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  CalibrationTable table;
+  // target_key: the calibration.targets key whose weight decides whether the row is fitted.
+  auto row = [&](const std::string& id, const std::string& fact, const std::string& source, double target,
+                 double achieved, const std::string& unit, const std::string& target_key) {
+    table.push_back({id, fact, source, target, achieved, unit,
+                     IsFittedRcFact(options, target_key) ? "targets." + target_key : ""});
+  };
+  const auto& c = facts.crossover_hz;
+  row("crossover_m2_0_hz", "theta_T crosses -90 deg at m2 = 0", "Sec. 4.4, Fig. 8", targets.crossover_m2_0_hz,
+      c.empty() ? nan : c[0], "Hz", "crossover_m2_0_hz");
+  row("crossover_m2_7_hz", "theta_T crosses -90 deg at m2 = 7", "Sec. 4.4, Fig. 8 inset", targets.crossover_m2_7_hz,
+      c.size() > 7 ? c[7] : nan, "Hz", "crossover_m2_7_hz");
+  row("crossover_peak_m2", "the crossover stops growing at this m2", "Fig. 8 caption",
+      targets.crossover_peak_m2, facts.crossover_peak_m2, "samples", "crossover_peak_m2");
+  row("pid_emax_1hz_pct", "PID triangle e_max at 1 Hz", "Sec. 4.3, Fig. 7(c)", targets.pid_emax_1hz_pct,
+      facts.pid_emax_1hz_pct, "%", "pid_emax_1hz_pct");
+  row("pid_emax_25hz_pct", "PID triangle e_max at 25 Hz", "Sec. 4.3, Fig. 7(c)", targets.pid_emax_25hz_pct,
+      facts.pid_emax_25hz_pct, "%", "pid_emax_25hz_pct");
+  const double cells = static_cast<double>(targets.table1_stable.size());
+  row("table1_small_gain_matches", "Table 1 cells whose small-gain verdict is the paper's", "Table 1 (25 cells)",
+      cells, facts.table1_small_gain_matches, "cells", "table1_stable");
+  row("table1_exact_matches", "Table 1 cells whose exact stability is the paper's", "Table 1 (25 cells)", cells,
+      facts.table1_exact_matches, "cells", "table1_stable");
+  return table;
+}
+
 double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets,
                           const RcPlantCalibrationOptions& options) {
   if (!facts.pid_loop_stable) return 1e6;

@@ -8,6 +8,7 @@
 
 #include "lqr_json.h"
 #include "lqr_sections.h"
+#include "spm/pipeline/calibration_table_json.h"
 #include "spm/pipeline/value_kind.h"
 
 namespace spm::lqr_stage {
@@ -63,21 +64,14 @@ Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const 
 
 void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedback& linear, const ClqrTracking& clqr,
                     const LqrConfig& c, const pipeline::Config& config, Json& results) {
-  Json rows = Json::array(), targets = Json::object();
-  // fitted_key: the config key the value was tuned to ("" = not fitted: derived).
+  // Rows carry whole config keys (the surrogate's own under surrogate.calibration); ids fact_1, ...
+  plants::CalibrationTable table;
   auto add_row = [&](const std::string& fact, const std::string& source, double target, double achieved,
                      const std::string& unit, const std::string& fitted_key) {
-    const std::string id = "fact_" + std::to_string(rows.size() + 1);
-    targets[id] = target;
-    Json row = {{"id", id}, {"fact", fact}, {"source", source}, {"target", target},
-                {"achieved", std::isnan(achieved) ? Json(nullptr) : Json(achieved)}, {"unit", unit},
-                {"calibrated", !fitted_key.empty()}};
-    rows.push_back(fitted_key.empty() ? pipeline::SetKind(row, pipeline::ValueKind::kDerived)
-                                      : pipeline::SetKind(row, pipeline::ValueKind::kFitted, fitted_key));
+    table.push_back({"fact_" + std::to_string(table.size() + 1), fact, source, target, achieved, unit, fitted_key});
   };
   for (const auto& r : cal.rows) {
-    add_row(r.fact, r.source, r.target, r.achieved, r.unit,
-            r.calibrated && c.calibration.enabled ? "surrogate.calibration." + r.target_field : "");
+    add_row(r.fact, r.source, r.target, r.achieved, r.unit, r.Fitted() ? "surrogate.calibration." + r.fitted_field : "");
   }
   add_row("first-step size beyond which linear feedback breaks down (sweep, experiment)", "Fig. 5, Sec. III-C",
           c.calibration.target_threshold_um, linear.sweep.threshold.value_or(kNan), "um",
@@ -104,9 +98,9 @@ void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedbac
   // The slew limit is written by hand into [actuator] (so that --set can change it): checked here
   // against what this run's calibration returns, so a stale value shows in the report.
   const double written = c.actuator.slew_max_v_per_sample, calibrated = linear.slew_calibrated_v_per_sample;
-  Json check = {{"parameter", "actuator.slew_max_v_per_sample"}, {"written", written}, {"calibrated", calibrated},
-                {"rel_diff", std::abs(written - calibrated) / std::max(std::abs(calibrated), std::numeric_limits<double>::min())}};
-  results["written_parameters"] = Json::array({pipeline::SetKind(check, pipeline::ValueKind::kCheck)});
+  results["written_parameters"] =
+      Json::array({pipeline::WrittenParameterCheck("actuator.slew_max_v_per_sample", written, calibrated)});
+  const Json written_table = pipeline::CalibrationTableJson(table, "");
   results["surrogate"] = {{"params", FieldsToJson(cal.params)},
                           {"calibration", {{"nlopt_status", cal.solver.native_name}, {"nlopt_code", cal.solver.native_code},
                                            {"evaluations", cal.solver.iterations}, {"objective", cal.objective},
@@ -118,8 +112,8 @@ void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedbac
                           {"hinf_loop", {{"max_abs_pole", cal.hinf.max_abs_pole}, {"stable", cal.hinf.max_abs_pole < 1.0},
                                          {"rise_time_s", OptionalToJson(cal.hinf.rise_time_s)},
                                          {"overshoot_pct", cal.hinf.overshoot_pct}}},
-                          {"table", rows},
-                          {"targets", targets}};
+                          {"table", written_table["table"]},
+                          {"targets", written_table["targets"]}};
 }
 
 }  // namespace spm::lqr_stage

@@ -10,6 +10,7 @@
 #include "rc_results.h"
 #include "spm/design/repetitive/rc_sweep.h"
 #include "spm/design/repetitive/scan_reference.h"
+#include "spm/pipeline/calibration_table_json.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/value_kind.h"
 #include "spm/sim/conversions.h"
@@ -211,28 +212,7 @@ Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, 
 
 Json CalibrationTable(const plants::RcPlantFacts& f, const plants::RcPlantTargets& t,
                       const plants::RcPlantCalibrationOptions& calibration) {
-  Json rows = Json::array(), targets = Json::object();
-  auto row = [&](const std::string& fact, const std::string& source, double target, double achieved) {
-    targets[fact] = target;
-    Json r = Json::object();
-    r["fact"] = fact;
-    r["source"] = source;
-    r["target"] = target;
-    r["achieved"] = achieved;
-    SetFactKind(r, calibration, fact.rfind("table1_", 0) == 0 ? "table1_stable" : fact);
-    rows.push_back(r);
-  };
-  row("crossover_m2_0_hz", "Sec. 4.4, Fig. 8", t.crossover_m2_0_hz, f.crossover_hz.empty() ? NAN : f.crossover_hz[0]);
-  row("crossover_m2_7_hz", "Sec. 4.4, Fig. 8 inset", t.crossover_m2_7_hz,
-      f.crossover_hz.size() > 7 ? f.crossover_hz[7] : NAN);
-  row("crossover_peak_m2", "Fig. 8 caption", t.crossover_peak_m2, f.crossover_peak_m2);
-  row("pid_emax_1hz_pct", "Sec. 4.3, Fig. 7(c)", t.pid_emax_1hz_pct, f.pid_emax_1hz_pct);
-  row("pid_emax_25hz_pct", "Sec. 4.3, Fig. 7(c)", t.pid_emax_25hz_pct, f.pid_emax_25hz_pct);
-  row("table1_small_gain_matches", "Table 1 (25 cells)", static_cast<double>(t.table1_stable.size()),
-      f.table1_small_gain_matches);
-  row("table1_exact_matches", "Table 1 (25 cells)", static_cast<double>(t.table1_stable.size()),
-      f.table1_exact_matches);
-  return {{"table", rows}, {"targets", targets}};
+  return pipeline::CalibrationTableJson(plants::RcCalibrationTable(f, t, calibration), "calibration");
 }
 
 void AddM1SweepResults(const StageInputs& in, const RcModels& m, int n_m1, int threads, Json& results,

@@ -177,9 +177,7 @@ pipeline::CsvTable ErrorPerCycleCsv(const StageInputs& in, const std::vector<Tra
     const Eigen::MatrixXd pc = design::ErrorPerCycle(c.y, c.r, c.n);
     const std::string plant = c.truth ? "truth" : "linear";
     conv.header.push_back(fmt::format("{}_{}hz_{}_max_error_pct", c.controller.label, HzLabel(c.scan_hz), plant));
-    std::vector<double> col;
-    for (Eigen::Index k = 0; k < pc.rows(); ++k) col.push_back(100.0 * pc(k, 2) * sensor / (2.0 * in.tracking.amplitude_um));
-    conv.columns.push_back(col);
+    conv.columns.push_back(design::CycleMaxErrorPctOfRange(pc, sensor, 2.0 * in.tracking.amplitude_um));
   }
   return conv;
 }

@@ -9,6 +9,7 @@
 
 #include "rc_results.h"
 #include "rc_stage.h"
+#include "spm/pipeline/calibration_table_json.h"
 #include "spm/pipeline/fields.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
@@ -117,9 +118,7 @@ Json PlantCheck(const plants::RcPlantOptions& written, const plants::RcPlantOpti
   const std::vector<double> c = plants::RcPlantParameterValues(calibrated);
   Json rows = Json::array();
   for (size_t i = 0; i < names.size() && i < w.size() && i < c.size(); ++i) {
-    Json row = {{"parameter", names[i]}, {"written", w[i]}, {"calibrated", c[i]},
-                {"rel_diff", std::abs(w[i] - c[i]) / std::max(std::abs(c[i]), 1e-300)}};
-    rows.push_back(pipeline::SetKind(row, pipeline::ValueKind::kCheck));
+    rows.push_back(pipeline::WrittenParameterCheck(names[i], w[i], c[i]));
   }
   return rows;
 }

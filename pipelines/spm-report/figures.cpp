@@ -92,7 +92,9 @@ std::string PlotCommand(const std::vector<SeriesSpec>& series, const FigureSpec&
     auto col = [](int i, double scale) {
       return scale == 1.0 ? fmt::format("{}", i) : fmt::format("(${}*{:.17g})", i, scale);
     };
-    const char* style = s.style == "points" ? "points pt 7 ps 0.6" : s.style == "linespoints" ? "linespoints lw 2 pt 7 ps 0.6" : "lines lw 2";
+    const char* style = s.style == SeriesStyle::kPoints        ? "points pt 7 ps 0.6"
+                        : s.style == SeriesStyle::kLinespoints ? "linespoints lw 2 pt 7 ps 0.6"
+                                                               : "lines lw 2";
     parts.push_back(fmt::format("{} skip 1 using {}:{} with {} title {}", Quote(std::filesystem::absolute(path).string()),
                                 col(xi, s.x_scale), col(yi, s.y_scale), style,
                                 s.title.empty() ? std::string("\"\"") : Quote(s.title)));

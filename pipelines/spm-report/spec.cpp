@@ -107,8 +107,6 @@ void ColumnSpec::Validate() const {
   Check(IsNumberFormat(format), where + ".format", format, "format is one printf conversion like %.6g");
   Check(IsNumberFormat(deviation_format), where + ".deviation_format", deviation_format,
         "deviation_format is one printf conversion like %.3g");
-  Check(deviation == "both" || deviation == "abs" || deviation == "rel" || deviation == "none",
-        where + ".deviation", deviation, "deviation is both, abs, rel or none");
 }
 
 void TrendSpec::Validate() const {
@@ -130,7 +128,6 @@ void TableSpec::Validate() const {
   Check(!title.empty(), where + ".title", title, "table title not empty");
   Check(!rows.empty() && IsPointer(rows), where + ".rows", rows, "rows is a JSON pointer starting with /");
   Check(IsPointer(paper), where + ".paper", paper, "paper is empty or a JSON pointer starting with /");
-  Check(match == "index" || match == "nearest", where + ".match", match, "match is index or nearest");
   Check(!columns.empty(), where + ".columns", "none", "a table has >= 1 column");
   Check(title.find('|') == std::string::npos, where + ".title", title, "no | in a table title");
   Check(kind.empty() || pipeline::ParseValueKind(kind).has_value(), where + ".kind", kind,
@@ -140,8 +137,6 @@ void TableSpec::Validate() const {
 void SeriesSpec::Validate() const {
   Check(!x.empty(), where + ".x", x, "series x column not empty");
   Check(!y.empty(), where + ".y", y, "series y column not empty");
-  Check(style == "lines" || style == "points" || style == "linespoints", where + ".style", style,
-        "style is lines, points or linespoints");
   Check(x_scale != 0.0 && y_scale != 0.0, where + ".x_scale", ErrorValue(x_scale * y_scale), "scales nonzero");
 }
 

@@ -3,13 +3,37 @@
 // lists its scalar fields once in VisitFields (key, field, unit, comment); nested arrays of
 // tables (columns, trends, series, panels) are read by spec.cpp. Unknown keys are InputErrors
 // naming "<file> line N, <dotted key>".
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/errors.h"
 
 namespace spm::report {
+
+/// Which deviation columns a compared column prints (ColumnSpec::deviation).
+enum class DeviationColumns { kBoth, kAbs, kRel, kNone };
+constexpr std::array<EnumName<DeviationColumns>, 4> EnumNames(DeviationColumns) {
+  return {{{DeviationColumns::kBoth, "both"},
+           {DeviationColumns::kAbs, "abs"},
+           {DeviationColumns::kRel, "rel"},
+           {DeviationColumns::kNone, "none"}}};
+}
+
+/// How value rows are paired with the paper values (TableSpec::match): by position, or each
+/// computed value with the nearest paper value.
+enum class PaperMatch { kIndex, kNearest };
+constexpr std::array<EnumName<PaperMatch>, 2> EnumNames(PaperMatch) {
+  return {{{PaperMatch::kIndex, "index"}, {PaperMatch::kNearest, "nearest"}}};
+}
+
+/// How a figure series is drawn (SeriesSpec::style).
+enum class SeriesStyle { kLines, kPoints, kLinespoints };
+constexpr std::array<EnumName<SeriesStyle>, 3> EnumNames(SeriesStyle) {
+  return {{{SeriesStyle::kLines, "lines"}, {SeriesStyle::kPoints, "points"}, {SeriesStyle::kLinespoints, "linespoints"}}};
+}
 
 /// One column of a mirrored table: a field of each row, printed with a format; when the table
 /// has paper values the paper value and the deviation follow.
@@ -19,7 +43,7 @@ struct ColumnSpec {
   std::string format = "%.6g";       ///< printf conversion for the value and the paper value
   std::string deviation_format = "%.3g";  ///< printf conversion for the deviation columns
   bool paper = true;                 ///< print the paper value and deviation when the table has paper values
-  std::string deviation = "both";    ///< deviation columns: "both" (abs and %), "abs", "rel", "none"
+  DeviationColumns deviation = DeviationColumns::kBoth;  ///< deviation columns: both (abs and %), abs, rel, none
   std::string where;                 ///< "<file> line N, table[i].columns[j]" (not a key)
 
   template <class V>
@@ -71,7 +95,7 @@ struct TableSpec {
   std::string key;                   ///< field of an object row that labels it (default: member name or prefix + index)
   std::string label_prefix = "#";    ///< label of value rows: prefix + 1-based index
   std::string paper;                 ///< JSON pointer (same results file) to the paper values, empty = none
-  std::string match = "index";       ///< value rows: pair paper values by "index" or "nearest"
+  PaperMatch match = PaperMatch::kIndex;  ///< value rows: pair paper values by index or nearest
   std::string key_header = "";       ///< header of the label column (default "row")
   std::string note;                  ///< paragraph under the table (source of the paper values, assumptions)
   /// Kind of the rows that carry no `kind` field of their own (value rows such as poles computed
@@ -104,7 +128,7 @@ struct SeriesSpec {
   std::string x;                     ///< x column name
   std::string y;                     ///< y column name
   std::string title;                 ///< legend entry
-  std::string style = "lines";       ///< lines | points | linespoints
+  SeriesStyle style = SeriesStyle::kLines;  ///< lines | points | linespoints
   double x_scale = 1.0;              ///< factor applied to x (unit change)
   double y_scale = 1.0;              ///< factor applied to y (unit change)
   std::string where;

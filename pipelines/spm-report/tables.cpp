@@ -481,7 +481,7 @@ std::vector<Row> ReadRows(const TableSpec& spec, const Json& rows_json) {
 // matches get rows of their own.
 void PairPaperArray(const TableSpec& spec, const Json& paper_json, std::vector<Row>& rows) {
   std::vector<bool> used(paper_json.size(), false);
-  if (spec.match == "nearest") {
+  if (spec.match == PaperMatch::kNearest) {
     std::vector<std::tuple<double, size_t, size_t>> pairs;
     for (size_t i = 0; i < rows.size(); ++i) {
       for (size_t k = 0; k < paper_json.size(); ++k) {
@@ -575,11 +575,11 @@ std::vector<SubColumn> LayoutColumns(const TableSpec& spec, bool has_paper, bool
     if (!(has_paper && col.paper)) continue;
     add("paper", col.header + " paper");
     subs.push_back({c, SubColumn::kPaper});
-    if (col.deviation == "both" || col.deviation == "abs") {
+    if (col.deviation == DeviationColumns::kBoth || col.deviation == DeviationColumns::kAbs) {
       add("Δ", col.header + " Δ");
       subs.push_back({c, SubColumn::kAbsDeviation});
     }
-    if (col.deviation == "both" || col.deviation == "rel") {
+    if (col.deviation == DeviationColumns::kBoth || col.deviation == DeviationColumns::kRel) {
       add("Δ %", col.header + " Δ %");
       subs.push_back({c, SubColumn::kRelDeviation});
     }

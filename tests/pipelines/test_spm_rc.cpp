@@ -172,9 +172,10 @@ TEST_F(SpmRc, AWeightedFactIsFittedAndFigureNineAndTheReductionsAgreeWithTableTw
     EXPECT_EQ(row["fitted_key"], "calibration.targets.table1_stable");
   }
   for (const auto& row : j["calibration"]["table"]) {
-    const bool held_out = row["fact"] == "pid_emax_1hz_pct";
-    EXPECT_EQ(row["kind"], held_out ? "derived" : "fitted") << row["fact"];
-    EXPECT_DOUBLE_EQ(j["calibration"]["targets"][row["fact"].get<std::string>()].get<double>(),
+    const bool held_out = row["id"] == "pid_emax_1hz_pct";
+    EXPECT_EQ(row["kind"], held_out ? "derived" : "fitted") << row["id"];
+    EXPECT_EQ(row["calibrated"], !held_out) << row["id"];
+    EXPECT_DOUBLE_EQ(j["calibration"]["targets"][row["id"].get<std::string>()].get<double>(),
                      row["target"].get<double>());
   }
   auto e_max = [&](const std::string& label) {

@@ -310,7 +310,7 @@ TEST_F(SpmReport, AnUnknownKeyOrBadValueInTheSpecExitsTwoNamingItsLine) {
   auto r = Report();
   EXPECT_EQ(r.exit_code, 2);
   ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
-  EXPECT_TRUE(std::regex_match(r.ErrLines()[0], std::regex(R"(^spm-report: error: Violated constraint: match is index or nearest, .+/report\.toml line \d+, table\[2\]\.match, closest$)")))
+  EXPECT_TRUE(std::regex_match(r.ErrLines()[0], std::regex(R"(^spm-report: error: unknown value, expected index or nearest, .+/report\.toml line \d+, table\[2\]\.match, closest$)")))
       << r.err;
 
   WriteText(root_ / "studies/fixture/report.toml", std::string(kReportToml) + "[[settings]]\nkeyz = []\n");

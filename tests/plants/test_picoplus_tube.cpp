@@ -153,6 +153,54 @@ TEST(RcPlantObjective, IsZeroAtTheTargetsAndTheWeightedSumOfResidualsOtherwise) 
   EXPECT_EQ(RcPlantObjective(f, t, o), 1e6);
 }
 
+TEST(RcCalibrationTable, MarksAFactFittedExactlyWhenItsWeightIsPositiveAndLeavesAMissingCrossoverNan) {
+  const RcPlantTargets t = PaperRcTargets();
+  RcPlantCalibrationOptions o;
+  o.weight_crossover = 1.0;
+  o.weight_peak = 0.0;
+  o.weight_pid_1hz = 0.0;
+  o.weight_pid_25hz = 2.0;
+  o.weight_table1 = 1.0;
+  RcPlantFacts f;
+  f.crossover_hz = {480.0, 700.0};  // m2 = 0 and 1 only: no m2 = 7 value
+  f.crossover_peak_m2 = 1;
+  f.pid_emax_1hz_pct = 0.5;
+  f.pid_emax_25hz_pct = 10.0;
+  f.table1_small_gain_matches = 20;
+  f.table1_exact_matches = 24;
+  const CalibrationTable table = RcCalibrationTable(f, t, o);
+  ASSERT_EQ(table.size(), 7u);
+  // id -> (fitted_field expected from the weights above, target, achieved).
+  struct Expected {
+    const char* id;
+    const char* fitted_field;
+    double target, achieved;
+  };
+  const double cells = static_cast<double>(t.table1_stable.size());
+  const Expected expected[] = {
+      {"crossover_m2_0_hz", "targets.crossover_m2_0_hz", 486.0, 480.0},
+      {"crossover_m2_7_hz", "targets.crossover_m2_7_hz", 2000.0, std::nan("")},
+      {"crossover_peak_m2", "", 9.0, 1.0},
+      {"pid_emax_1hz_pct", "", t.pid_emax_1hz_pct, 0.5},
+      {"pid_emax_25hz_pct", "targets.pid_emax_25hz_pct", t.pid_emax_25hz_pct, 10.0},
+      {"table1_small_gain_matches", "targets.table1_stable", cells, 20.0},
+      {"table1_exact_matches", "targets.table1_stable", cells, 24.0}};
+  for (size_t i = 0; i < table.size(); ++i) {
+    SCOPED_TRACE(expected[i].id);
+    EXPECT_EQ(table[i].id, expected[i].id);
+    EXPECT_EQ(table[i].fitted_field, expected[i].fitted_field);
+    EXPECT_EQ(table[i].Fitted(), std::string(expected[i].fitted_field) != "");
+    EXPECT_EQ(table[i].target, expected[i].target);
+    if (std::isnan(expected[i].achieved)) {
+      EXPECT_TRUE(std::isnan(table[i].achieved));
+    } else {
+      EXPECT_EQ(table[i].achieved, expected[i].achieved);
+    }
+    EXPECT_FALSE(table[i].fact.empty());
+    EXPECT_FALSE(table[i].source.empty());
+  }
+}
+
 // The facts the study's surrogate is fitted on (Fig. 8, Sec. 4.4): the crossovers within 10 % of
 // the printed 486 Hz and 2000 Hz (the fit's tolerance: five free parameters, the other five
 // assumed), the peak at m2 = 9, and Assumption 2. Table 1 is held out (a prediction, reported).

@@ -49,6 +49,15 @@ Eigen::MatrixXd ErrorPerCycle(const Eigen::VectorXd& y, const Eigen::VectorXd& r
   return out;
 }
 
+std::vector<double> CycleMaxErrorPctOfRange(const Eigen::MatrixXd& per_cycle, double scale, double range) {
+  Require(per_cycle.cols() >= 3, "CycleMaxErrorPctOfRange(per_cycle)", per_cycle.cols(),
+          "the columns of ErrorPerCycle (max_abs_error is column 2)");
+  std::vector<double> pct;
+  pct.reserve(static_cast<size_t>(per_cycle.rows()));
+  for (Eigen::Index k = 0; k < per_cycle.rows(); ++k) pct.push_back(100.0 * per_cycle(k, 2) * scale / range);
+  return pct;
+}
+
 double ErrorReductionPct(double before, double after) { return 100.0 * (before - after) / before; }
 
 }  // namespace spm::design

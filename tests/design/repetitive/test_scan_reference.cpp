@@ -127,5 +127,20 @@ TEST(TrackingErrors, ErrorPerCycleFollowsAGeometricDecay) {
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(c(i, 0), 50.0, 0.05);  // per-cycle range (sampled peaks: 1 - cos(pi/N))
 }
 
+TEST(TrackingErrors, CycleMaxErrorInPercentOfAFixedRangeScalesTheAbsoluteColumn) {
+  // Cycle c has a constant error 0.1 (c + 1) V; with 96 um/V over a 2 x 25 um range the largest
+  // error is 100 * 0.1 (c + 1) * 96 / 50 = 19.2 (c + 1) %, whatever the cycle's own range.
+  const int N = 10;
+  Eigen::VectorXd r(3 * N), y(3 * N);
+  for (int k = 0; k < y.size(); ++k) {
+    r(k) = std::sin(2 * kPi * k / N);
+    y(k) = r(k) + 0.1 * (k / N + 1);
+  }
+  const std::vector<double> pct = CycleMaxErrorPctOfRange(ErrorPerCycle(y, r, N), 96.0, 50.0);
+  ASSERT_EQ(pct.size(), 3u);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(pct[c], 19.2 * (c + 1), 1e-12);
+  EXPECT_THROW(CycleMaxErrorPctOfRange(Eigen::MatrixXd::Zero(2, 2), 1.0, 1.0), InputError);
+}
+
 }  // namespace
 }  // namespace spm::design

@@ -15,6 +15,7 @@
 
 #include "spm/design/lq/braker_pao_recipe.h"
 #include "spm/design/lq/setpoint_tracking.h"
+#include "spm/plants/calibration_table.h"
 #include "spm/sim/actuators.h"
 #include "spm/sim/solver_report.h"
 #include "spm/sim/state_space.h"
@@ -136,17 +137,6 @@ struct HinfLoopFacts {
 };
 HinfLoopFacts HinfLoopOn(const sim::StateSpace& g1_with_delay, double output_scale, int samples);
 
-/// One row of the target-versus-achieved table.
-struct CalibrationRow {
-  std::string fact;           ///< what the paper says
-  std::string source;         ///< where (table / figure / section)
-  double target = 0.0;
-  double achieved = 0.0;      ///< NaN when not available (e.g. never settles)
-  std::string unit;
-  bool calibrated = false;    ///< true: in the NLopt objective; false: checked only
-  std::string target_field;   ///< the SurrogateCalibrationOptions field of the target when calibrated
-};
-
 struct SurrogateCalibration {
   StageSurrogateParams params;       ///< calibrated parameters
   double slew_max_v_per_sample = 0;  ///< slew limit with which the limit is reached at target_threshold_um
@@ -156,7 +146,9 @@ struct SurrogateCalibration {
   /// calibration is disabled or has no free parameter.
   sim::SolverReport solver;
   double objective = 0.0;            ///< final squared relative settling mismatch
-  std::vector<CalibrationRow> rows;  ///< facts computed on the calibrated surrogate (settling, D(z) loop)
+  /// Facts computed on the calibrated surrogate (settling, D(z) loop); fitted_field relative to
+  /// SurrogateCalibrationOptions, set only when the calibration ran (enabled).
+  CalibrationTable rows;
   LinearDesignFacts linear;          ///< of the calibrated surrogate
   HinfLoopFacts hinf;
   /// NLopt converged, or the calibration was not asked for (disabled, no free parameter).

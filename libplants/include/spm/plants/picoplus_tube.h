@@ -17,6 +17,7 @@
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/actuators.h"
 #include "spm/sim/solver_report.h"
+#include "spm/plants/calibration_table.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::plants {
@@ -197,6 +198,14 @@ double RcPlantObjective(const RcPlantFacts& facts, const RcPlantTargets& targets
                           const RcPlantCalibrationOptions& options);
 
 /// Result of the calibration; solver holds NLopt's report (sim::RunNlopt).
+/// The calibration table of the tube (the facts of RcPlantObjective): ids are the keys of
+/// calibration.targets ("crossover_m2_0_hz", "crossover_m2_7_hz", "crossover_peak_m2",
+/// "pid_emax_1hz_pct", "pid_emax_25hz_pct", "table1_small_gain_matches", "table1_exact_matches"),
+/// fitted_field "targets.<key>" (the two Table 1 rows: "targets.table1_stable") where
+/// IsFittedRcFact says the fact is fitted. A crossover the facts lack (fewer m2 evaluated) is NaN.
+CalibrationTable RcCalibrationTable(const RcPlantFacts& facts, const RcPlantTargets& targets,
+                                    const RcPlantCalibrationOptions& options);
+
 struct RcPlantCalibration {
   RcPlantOptions plant;     ///< calibrated parameters
   RcPlantFacts facts;            ///< facts of the calibrated plant (exact stability included)

@@ -1,6 +1,8 @@
 #pragma once
 // Tracking-error measures of Aridogan, Shan & Leang (ASME JDSMC 2009): e_max (eq. (16)) and
 // e_rms (eq. (17)) over the last periods or a window, and the error per cycle (convergence).
+#include <vector>
+
 #include <Eigen/Dense>
 
 namespace spm::design {
@@ -33,6 +35,12 @@ TrackingErrors WindowErrors(const Eigen::VectorXd& y, const Eigen::VectorXd& r, 
 /// normalized by the range of y in that cycle (eq. (16)/(17) applied per cycle); use the absolute
 /// columns when the early cycles' range is not representative. Throws InputError as WindowErrors.
 Eigen::MatrixXd ErrorPerCycle(const Eigen::VectorXd& y, const Eigen::VectorXd& r, int samples_per_period);
+
+/// The largest error of each cycle (column max_abs_error of ErrorPerCycle) in % of a fixed
+/// reference range instead of the cycle's own output range: 100 max_abs_error scale / range, e.g.
+/// range = 2 A for a triangle of amplitude A and scale the sensor gain (um/V) when the errors are
+/// in sensor volts. Throws InputError when per_cycle has fewer than 3 columns.
+std::vector<double> CycleMaxErrorPctOfRange(const Eigen::MatrixXd& per_cycle, double scale, double range);
 
 /// The reduction of an error by a controller change, as section 5 states it:
 /// 100 (before - after) / before (%); negative when the error grew. before = 0 gives +-inf or NaN.
