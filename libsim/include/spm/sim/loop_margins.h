@@ -1,0 +1,50 @@
+#pragma once
+// Gain, phase and delay margins and the peak of the sensitivity of a SISO open loop, given as a
+// model or as frequency-response points (e.g. a measured plant FRF times the controller's response
+// at the measured frequencies), with the worst crossing taken where there are several.
+#include <Eigen/Dense>
+#include <optional>
+
+#include "spm/sim/state_space.h"
+
+namespace spm::sim {
+
+/// Margins of an open loop L (negative unit feedback, S = 1 / (1 + L)).
+struct LoopMargins {
+  /// min over the phase crossovers (unwrapped arg L = -180 + 360 k, any k) of -20 log10 |L| (dB);
+  /// empty without a phase crossover on the grid.
+  std::optional<double> gain_margin_db;
+  std::optional<double> phase_crossover_hz;  ///< where that minimum is (Hz)
+  /// min over the gain crossovers (|L| = 1) of 180 + arg L wrapped to (-180, 180] (deg); empty
+  /// without a gain crossover.
+  std::optional<double> phase_margin_deg;
+  std::optional<double> gain_crossover_hz;   ///< where that minimum is (Hz)
+  /// min over the gain crossovers f_i of PM_i (rad) / (2 pi f_i) (s): the smallest extra loop
+  /// delay that brings a crossing to -180 deg; 0 when some PM_i <= 0; empty without a crossover.
+  std::optional<double> delay_margin_s;
+  double peak_sensitivity_db = 0.0;  ///< max over the points of 20 log10 |1 / (1 + L)| (dB)
+  double peak_sensitivity_hz = 0.0;  ///< where it is (Hz)
+  int gain_crossovers = 0;           ///< number of |L| = 1 crossings found
+  int phase_crossovers = 0;          ///< number of -180 + 360 k crossings found
+};
+
+/// Margins from points (f_i, L_i), f strictly increasing, > 0, finite, >= 2 points, L finite.
+/// A crossing between two neighbours is located by linear interpolation in log f of log |L| (gain
+/// crossover) or of the phase unwrapped along the points (phase crossover; UnwrappedPhaseDeg); the
+/// phase at a gain crossover is interpolated the same way. The points must resolve the phase (less
+/// than 180 deg between neighbours). The peak of |S| is the largest over the points.
+/// Throws InputError (sizes, frequencies, non-finite values).
+LoopMargins LoopMarginsFromPoints(const Eigen::VectorXd& freq_hz, const Eigen::VectorXcd& loop);
+
+/// Margins of a SISO open-loop model on the grid freq_hz (as LoopMarginsFromPoints; for a discrete
+/// model at most its Nyquist), each crossing then refined by bisection on the model itself (in
+/// log f, to 1e-12 relative); the peak of |S| is the largest on the grid (not refined).
+/// Throws InputError (non-SISO, invalid model, bad grid).
+LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& freq_hz);
+
+/// Whether the margins say the loop is unsafe: a phase or gain margin <= 0 or a peak of |S| above
+/// peak_sensitivity_limit_db (e.g. 6 dB, |S| = 2). A stable loop's margins on the model and this
+/// flag on measured points disagreeing is what a stage reports.
+bool MarginsViolated(const LoopMargins& margins, double peak_sensitivity_limit_db);
+
+}  // namespace spm::sim
