@@ -126,12 +126,18 @@ RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::Pid
                                       bool exact) {
   targets.Validate();
   options.Validate();
-  const sim::StateSpace gp = RcPlantDiscrete(plant);
+  return EvaluateRcModelFacts(RcPlantDiscrete(plant), pid, targets, options, exact);
+}
+
+RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOptions& pid,
+                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options, bool exact) {
+  targets.Validate();
+  options.Validate();
   const sim::StateSpace T = design::PidLoopStateSpace(gp, pid);
   RcPlantFacts facts;
   facts.pid_loop_stable = design::CheckAssumption2(T).holds;
   if (!facts.pid_loop_stable) return facts;
-  const double ts = plant.sample_time_s;
+  const double ts = gp.ts_s;
   const double nyquist_hz = 0.5 / ts;
   const Eigen::VectorXd omega = design::NyquistGrid(ts, options.grid_points);
   const auto cross = design::CrossoverVsM2(T, targets.crossover_m2_max, omega);

@@ -82,19 +82,6 @@ std::string HzLabel(double f) {
   return buf;
 }
 
-RcModels MakeRcModels(const StageInputs& in) {
-  RcModels m;
-  m.gc = plants::RcPlantContinuous(in.plant);
-  m.gp = plants::RcPlantDiscrete(in.plant);
-  m.T = design::PidLoopStateSpace(m.gp, in.pid);
-  try {
-    m.assumption2 = design::RequireAssumption2(m.T, "pid");
-  } catch (const InputError& e) {
-    throw e.WithWhere(in.config.Where("pid"));
-  }
-  return m;
-}
-
 std::vector<design::RcOptions> Fig9Points(const StageInputs& in) {
   std::vector<design::RcOptions> points;
   for (size_t i = 0; i < in.fig9.cases.size(); ++i) {
@@ -109,12 +96,14 @@ std::vector<design::RcOptions> Fig9Points(const StageInputs& in) {
 }
 
 Json PlantResults(const StageInputs& in, const RcModels& m) {
+  if (m.given) return GivenPlantResults(in, m);
   Json pl = Json::object();
   pl["order"] = in.plant.Order();
   pl["dc_gain_v_per_v"] = sim::DcGain(m.gp)(0, 0);
   pl["sensor_um_per_v"] = in.plant.sensor_um_per_v;
   pl["continuous_poles_rad_per_s"] = pipeline::ComplexListToJson(sim::Poles(m.gc));
   pl["continuous_model"] = pipeline::ModelToJson(m.gc);
+  if (!in.truth_model.model_file.empty()) pl["truth_model_file"] = in.truth_model.model_file;
   return pl;
 }
 
@@ -179,7 +168,7 @@ Json KrcBoundResults(const StageInputs& in, const RcModels& m, const Eigen::Vect
   return kb;
 }
 
-Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, int n_analysis) {
+Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, int n_analysis, bool surrogate) {
   Json rows = Json::array();
   size_t cell = 0;
   for (int m2 : in.targets.table1_m2) {
@@ -195,7 +184,11 @@ Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, 
       r["exact_stable_flag"] = facts.table1_exact_stable[cell];
       r["small_gain_stable_flag"] = facts.table1_margin[cell] > 0.0 ? 1 : 0;
       r["paper_stable_flag"] = in.targets.table1_stable[cell];
-      SetFactKind(r, in.calibration, "table1_stable");
+      if (surrogate) {
+        SetFactKind(r, in.calibration, "table1_stable");
+      } else {
+        pipeline::SetKind(r, pipeline::ValueKind::kDerived);  // a given model is not fitted on Table 1
+      }
       rows.push_back(r);
       ++cell;
     }

@@ -9,6 +9,7 @@
 #include "rc_stage.h"
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/pipeline/output.h"
+#include "spm/sim/resample.h"
 
 namespace spm::rc_stage {
 
@@ -17,12 +18,23 @@ std::string HzLabel(double f);
 
 /// The models every section uses: G_p(s), G_p(z), T of the PID loop and its Assumption 2 check.
 struct RcModels {
-  sim::StateSpace gc;  ///< continuous surrogate G_p(s) (RcPlantContinuous)
-  sim::StateSpace gp;  ///< discrete G_p(z) at T_s (RcPlantDiscrete)
+  /// continuous truth plant for CVODE: the surrogate G_p(s) (RcPlantContinuous) or
+  /// truth.model_file; empty (0 states, has_truth false) with plant.model_file and no truth file
+  sim::StateSpace gc;
+  /// discrete design model G_p(z) at T_s, delay-free (RcPlantDiscrete, or plant.model_file
+  /// converted by sim::ResampleZoh with its delay appended as states)
+  sim::StateSpace gp;
   sim::StateSpace T;   ///< PidLoopStateSpace(G_p, [pid])
   design::Assumption2Check assumption2;  ///< of T
+  bool given = false;      ///< G_p from plant.model_file
+  bool has_truth = true;   ///< gc is a truth plant (else the truth runs use the linear G_p)
+  sim::ResampleResult conversion;  ///< of the given model (given only)
+  int given_states = 0;    ///< states of the given model before its delay was appended
 };
-/// Builds them. Throws InputError naming `pid` when Assumption 2 fails (PID loop not stable).
+/// Builds them: the surrogate, or plant.model_file (sim::ResampleZoh to plant.sample_time_s,
+/// AppendDelayStates) and truth.model_file (continuous, or discrete delay-free through D2cZoh).
+/// Throws InputError naming plant.model_file / truth.model_file (unreadable, malformed, no such
+/// key, not SISO, not convertible) or `pid` when Assumption 2 fails (PID loop not stable).
 RcModels MakeRcModels(const StageInputs& in);
 
 /// Samples per period N of every scan rate of the config (checked whole numbers).
@@ -39,6 +51,12 @@ std::vector<design::RcOptions> Fig9Points(const StageInputs& in);
 
 /// "plant": order, DC gain, sensor gain, the continuous poles and model.
 pipeline::Json PlantResults(const StageInputs& in, const RcModels& m);
+/// "plant" of a given model: the file, its conversion to T_s (FRF error, delay), order, DC gain.
+pipeline::Json GivenPlantResults(const StageInputs& in, const RcModels& m);
+/// "margins": gain, phase, delay margins and the peak of |S| of the PID and PID + RC ([rc] at
+/// analysis.scan_hz, N = n_analysis) open loops on G_p and, with plant.frf_file, on the measured
+/// points below Nyquist (flag measured_disagrees). Throws InputError (margins.min_hz, frf_file).
+pipeline::Json MarginsResults(const StageInputs& in, const RcModels& m, int n_analysis);
 /// "pid": the gains of eq. (14), its formula and the spectral radius of the PID loop.
 pipeline::Json PidResults(const StageInputs& in, const RcModels& m);
 /// "crossover_hz" (Fig. 8 inset, rows with kinds) and the CSVs crossover_vs_m2.csv and
@@ -49,8 +67,10 @@ pipeline::Json CrossoverResults(const StageInputs& in, const RcModels& m, const 
 /// small_gain_margin.csv. Throws as design::MakeRcParameters.
 pipeline::Json KrcBoundResults(const StageInputs& in, const RcModels& m, const Eigen::VectorXd& omega, int n_analysis,
                                pipeline::OutputDir& out);
-/// "stability": Table 1 (small-gain and exact) from the calibration facts.
-pipeline::Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, int n_analysis);
+/// "stability": Table 1 (small-gain and exact) from the facts of the design model; rows of the
+/// surrogate are fitted where the calibration is (else derived), those of a given model derived.
+pipeline::Json StabilityResults(const StageInputs& in, const plants::RcPlantFacts& facts, int n_analysis,
+                                bool surrogate);
 /// The calibration's target-versus-achieved table ("table") and the targets by fact ("targets").
 pipeline::Json CalibrationTable(const plants::RcPlantFacts& f, const plants::RcPlantTargets& t,
                                 const plants::RcPlantCalibrationOptions& calibration);

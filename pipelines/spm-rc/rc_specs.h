@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "spm/ident/frf.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/resample.h"
 
 namespace spm::rc_stage {
 
@@ -169,6 +171,68 @@ struct SweepSpec {
   }
   long Points() const {
     return static_cast<long>(m1.size() * m2.size() * krc.size() * q_cutoff_hz.size() * scan_hz.size());
+  }
+};
+
+/// [plant] keys of a given design model (bound beside the surrogate's RcPlantOptions; a model file
+/// and the surrogate's pole/zero keys together are refused).
+struct GivenPlantSpec {
+  /// The design model G_p from this model file instead of the surrogate ("" = the surrogate of
+  /// [plant]): a results.json (spm-ident's, key model_key) or a bare model object (model_key = ""),
+  /// continuous (s) or discrete; converted to plant.sample_time_s when it differs (sim::ResampleZoh).
+  /// Relative to the config file's folder.
+  std::string model_file;
+  std::string model_key = "model_g1";  ///< key of the model in model_file; "" = the file is the model
+  /// Measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) the model was
+  /// identified from, for the margins against the measurement; "" = margins on the model only.
+  std::string frf_file;
+  sim::ResampleOptions resample;  ///< [plant.resample]: the FRF-error grid and d2c tolerances
+  ident::FrfReadOptions frf;      ///< [plant.frf]: how frf_file is read (duplicates, limits)
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("model_file", model_file, "", "design model file (results.json or model object); \"\" = the surrogate");
+    v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
+    v("frf_file", frf_file, "", "measured FRF CSV the model was identified from (margins); \"\" = none");
+    v("resample", resample, "", "sample-time conversion of the given model");
+    v("frf", frf, "", "reader options of frf_file");
+  }
+  void Validate() const {}
+};
+
+/// [truth] model of the simulated experiments (the hysteresis and creep of [truth.*] act on it).
+struct TruthModelSpec {
+  /// Continuous model file (or a discrete one without delay, converted by sim::D2cZoh) of the
+  /// truth plant for CVODE; "" = the surrogate G(s), or with plant.model_file the linear design
+  /// model (no hysteresis, creep).
+  std::string model_file;
+  std::string model_key = "";  ///< key of the model in model_file; "" = the file is the model
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("model_file", model_file, "", "truth plant model file for CVODE; \"\" = surrogate / design model");
+    v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
+  }
+  void Validate() const {}
+};
+
+/// [margins]: loop margins of the PID and PID + RC loops (sim::LoopMarginsOfModel / FromPoints).
+struct MarginsSpec {
+  double min_hz = 1.0;                     ///< lowest frequency of the model grid (Hz); > 0
+  int grid_points = 4000;                  ///< log-spaced points min_hz..Nyquist; >= 10
+  double peak_sensitivity_limit_db = 6.0;  ///< |S| peak above which a loop is flagged (dB; 6 dB = |S| 2)
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("min_hz", min_hz, "Hz", "lowest frequency of the margin grid; > 0, below Nyquist");
+    v("grid_points", grid_points, "", "log-spaced points of the margin grid; >= 10");
+    v("peak_sensitivity_limit_db", peak_sensitivity_limit_db, "dB", "peak of |S| above which a loop is flagged");
+  }
+  void Validate() const {
+    Require(std::isfinite(min_hz) && min_hz > 0.0, "MarginsSpec::min_hz", min_hz, "min_hz > 0");
+    Require(grid_points >= 10, "MarginsSpec::grid_points", grid_points, "grid_points >= 10");
+    Require(std::isfinite(peak_sensitivity_limit_db), "MarginsSpec::peak_sensitivity_limit_db",
+            peak_sensitivity_limit_db, "finite");
   }
 };
 

@@ -27,6 +27,9 @@ struct StageInputs {
   explicit StageInputs(pipeline::Config c) : config(std::move(c)) {}
   pipeline::Config config;
   plants::RcPlantOptions plant;
+  GivenPlantSpec given;  ///< [plant] model_file, model_key, frf_file, [plant.resample]
+  TruthModelSpec truth_model;  ///< [truth] model_file, model_key
+  MarginsSpec margins;
   design::PidOptions pid;
   design::RcOptions rc;
   design::RcStabilityOptions stability;
@@ -67,7 +70,9 @@ struct SweepOutput {
 /// Validates every grid point (exit-2 errors name sweep.<key>) before any simulation.
 void ValidateSweep(const StageInputs& in);
 /// Runs the grid points of `shard` (contiguous block) and formats rows; `threads` workers.
-std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int threads, bool quiet);
+/// gp: the discrete design model (delay-free).
+std::string RunSweepRows(const StageInputs& in, const sim::StateSpace& gp, const ShardSpec& shard, int threads,
+                         bool quiet);
 /// The sweep object of results from the CSV text of all points (so that merge gives the same).
 pipeline::Json SweepSummary(const std::string& csv);
 /// Header line of sweep.csv.

@@ -65,24 +65,26 @@ Eigen::VectorXd TrackingReference(const StageInputs& in, double scan_hz, int per
 }
 
 /// The cases of every tracking section, not yet run.
-TrackingRuns MakeTrackingRuns(const StageInputs& in, const SampleCounts& n) {
+/// truth_plant: a truth plant exists (else the truth rows, the offset scan are skipped and the
+/// trajectories run on the linear design model).
+TrackingRuns MakeTrackingRuns(const StageInputs& in, const SampleCounts& n, bool truth_plant) {
   const std::vector<Controller> ctrls = Controllers(in.rc);
   const TrackingSpec& t = in.tracking;
   TrackingRuns runs;
   for (size_t s = 0; s < t.scan_hz.size(); ++s) {
     const Eigen::VectorXd r = TrackingReference(in, t.scan_hz[s], t.periods);
     for (bool truth : {false, true}) {
-      if (truth && !t.truth) continue;
+      if (truth && !(t.truth && truth_plant)) continue;
       for (const auto& c : ctrls) runs.table.push_back(TrackingCase{c, t.scan_hz[s], truth, n.tracking[s], t.periods, r, {}, {}});
     }
   }
   if (t.trajectory_periods > 0) {
     const Eigen::VectorXd r = TrackingReference(in, t.trajectory_scan_hz, t.trajectory_periods);
     for (const auto& c : ctrls) {
-      runs.trajectories.push_back(TrackingCase{c, t.trajectory_scan_hz, true, n.trajectory, t.trajectory_periods, r, {}, {}});
+      runs.trajectories.push_back(TrackingCase{c, t.trajectory_scan_hz, truth_plant, n.trajectory, t.trajectory_periods, r, {}, {}});
     }
   }
-  if (t.offset_um != 0.0 && t.truth) {
+  if (t.offset_um != 0.0 && t.truth && truth_plant) {
     const Eigen::VectorXd r = TrackingReference(in, t.trajectory_scan_hz, t.periods, t.offset_um);
     for (const auto& c : ctrls) runs.offset.push_back(TrackingCase{c, t.trajectory_scan_hz, true, n.trajectory, t.periods, r, {}, {}});
   }
@@ -196,13 +198,13 @@ pipeline::CsvTable TimeAndReference(const Eigen::VectorXd& r, double ts, double 
 
 /// Fig. 12: the error over time of each controller per scan rate (truth when simulated, else
 /// linear), tracking_errors_<f>hz.csv.
-void AddFig12Csvs(const StageInputs& in, const std::vector<TrackingCase>& cases, pipeline::OutputDir& out) {
+void AddFig12Csvs(const StageInputs& in, const std::vector<TrackingCase>& cases, bool truth, pipeline::OutputDir& out) {
   const double sensor = in.plant.sensor_um_per_v;
   for (double f : in.tracking.scan_hz) {
     pipeline::CsvTable fig{{"t_s", "x_ref_um"}, {{}, {}}};
     bool first = true;
     for (const auto& c : cases) {
-      if (c.scan_hz != f || c.truth != in.tracking.truth) continue;
+      if (c.scan_hz != f || c.truth != truth) continue;
       if (first) fig = TimeAndReference(c.r, in.plant.sample_time_s, sensor);
       first = false;
       fig.header.push_back("e_" + c.controller.label + "_um");
@@ -241,16 +243,18 @@ Json LastPeriodsRows(const StageInputs& in, const std::vector<TrackingCase>& cas
 }
 
 /// "tracking": Table 2, the reductions and the per-cycle CSV; the Fig. 12 CSVs.
-Json TrackingSection(const StageInputs& in, const std::vector<TrackingCase>& cases, pipeline::OutputDir& out) {
+/// truth: the table has truth rows (tracking.truth and a truth plant).
+Json TrackingSection(const StageInputs& in, const std::vector<TrackingCase>& cases, bool truth,
+                     pipeline::OutputDir& out) {
   Json tr = Json::object();
   tr["amplitude_um"] = in.tracking.amplitude_um;
   tr["error_periods"] = in.tracking.error_periods;
   tr["periods"] = in.tracking.periods;
   tr["table"] = Table2Rows(in, cases);
-  tr["reductions"] = ReductionTable(cases, in.tracking.truth, in.tracking.error_periods);
+  tr["reductions"] = ReductionTable(cases, truth, in.tracking.error_periods);
   tr["error_per_cycle_csv"] = "tracking_error_per_cycle.csv";
   out.AddCsv("tracking_error_per_cycle.csv", ErrorPerCycleCsv(in, cases));
-  AddFig12Csvs(in, cases, out);
+  AddFig12Csvs(in, cases, truth, out);
   return tr;
 }
 
@@ -276,7 +280,7 @@ Json TrajectoriesSection(const StageInputs& in, const std::vector<TrackingCase>&
   tj["csv"] = name;
   tj["periods"] = in.tracking.trajectory_periods;
   tj["samples_per_period"] = n_traj;
-  tj["plant"] = "truth";
+  tj["plant"] = traj.empty() || traj[0].truth ? "truth" : "linear";
   tj["last_periods_errors"] = LastPeriodsRows(in, traj, true);
   return tj;
 }
@@ -285,9 +289,9 @@ Json TrajectoriesSection(const StageInputs& in, const std::vector<TrackingCase>&
 
 void AddTrackingResults(const StageInputs& in, const RcModels& m, const SampleCounts& n, int threads, bool quiet,
                         pipeline::Json& results, pipeline::OutputDir& out) {
-  TrackingRuns runs = MakeTrackingRuns(in, n);
+  TrackingRuns runs = MakeTrackingRuns(in, n, m.has_truth);
   RunTrackingCases(in, m, threads, quiet, runs);
-  results["tracking"] = TrackingSection(in, runs.table, out);
+  results["tracking"] = TrackingSection(in, runs.table, in.tracking.truth && m.has_truth, out);
   if (!runs.offset.empty()) results["offset_scan"] = OffsetScanSection(in, runs.offset, out);
   if (!runs.trajectories.empty()) results["trajectories"] = TrajectoriesSection(in, runs.trajectories, n.trajectory, out);
 }

@@ -85,7 +85,7 @@ SampleCounts CheckMainInputs(const StageInputs& in, bool sharded) {
 
 /// A --shard run: one deterministic slice of the sweep only ("shard", "sweep"; spm-rc merge
 /// joins the slices).
-void AddShardResults(const StageInputs& in, const ShardSpec& shard, int threads, bool quiet, Json& results,
+void AddShardResults(const StageInputs& in, const sim::StateSpace& gp, const ShardSpec& shard, int threads, bool quiet, Json& results,
                      pipeline::OutputDir& out) {
   const long total = in.sweep.Points();
   Json sh = Json::object();
@@ -95,15 +95,15 @@ void AddShardResults(const StageInputs& in, const ShardSpec& shard, int threads,
   sh["end"] = total * (shard.index + 1) / shard.count;
   sh["grid_points"] = total;
   results["shard"] = sh;
-  const std::string csv = RunSweepRows(in, shard, threads, quiet);
+  const std::string csv = RunSweepRows(in, gp, shard, threads, quiet);
   results["sweep"] = SweepSummary(csv);
   out.AddFile("sweep.csv", csv);
 }
 
 /// "sweep": the whole grid (sweep.csv) or, disabled, {enabled: false, points: 0, csv: null}.
-Json SweepResults(const StageInputs& in, int threads, bool quiet, pipeline::OutputDir& out) {
+Json SweepResults(const StageInputs& in, const sim::StateSpace& gp, int threads, bool quiet, pipeline::OutputDir& out) {
   if (!in.sweep.enabled) return {{"enabled", false}, {"points", 0}, {"csv", nullptr}};
-  const std::string csv = RunSweepRows(in, ShardSpec{}, threads, quiet);
+  const std::string csv = RunSweepRows(in, gp, ShardSpec{}, threads, quiet);
   out.AddFile("sweep.csv", csv);
   return SweepSummary(csv);
 }
@@ -132,6 +132,15 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.AllowFreeform("paper");
   cfg.AllowFreeform("study");
   cfg.Bind("plant", in.plant);
+  cfg.Bind("plant", in.given);
+  if (!in.given.model_file.empty()) {
+    // A model file replaces the surrogate's G(s): its keys together with the file are ambiguous.
+    for (const char* key : {"dc_gain", "delay_s", "pade_order", "pole_freq_hz", "pole_zeta", "zero_freq_hz",
+                            "zero_zeta"}) {
+      const std::string k = std::string("plant.") + key;
+      Require(!cfg.HasKey(k), cfg.Where(k), key, "either the surrogate's [plant] keys or plant.model_file, not both");
+    }
+  }
   cfg.Bind("pid", in.pid);
   cfg.Bind("rc", in.rc);
   cfg.Bind("stability", in.stability);
@@ -143,6 +152,8 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.Bind("m1_sweep", in.m1_sweep);
   cfg.Bind("fig9", in.fig9);
   cfg.Bind("sweep", in.sweep);
+  cfg.Bind("truth", in.truth_model);
+  cfg.Bind("margins", in.margins);
   cfg.Bind("truth.hysteresis", in.hysteresis);
   cfg.Bind("truth.creep", in.creep);
   cfg.Bind("truth.cvode", in.cvode);
@@ -168,17 +179,19 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   const int threads = options.Threads();
   const RcModels models = MakeRcModels(in);  // Assumption 2 first
   const SampleCounts n = CheckMainInputs(in, sharded);
+  const Json margins = sharded ? Json() : MarginsResults(in, models, n.analysis);  // may refuse input
 
   pipeline::OutputDir out(options.out_dir);
   Json results = pipeline::StartResults("spm-rc", in.config.Resolved());
   if (sharded) {
-    AddShardResults(in, shard, threads, options.quiet, results, out);
+    AddShardResults(in, models.gp, shard, threads, options.quiet, results, out);
     out.Commit(results);
     return;
   }
   results["plant_model"] = pipeline::ModelToJson(models.gp);
   results["plant"] = PlantResults(in, models);
   results["pid"] = PidResults(in, models);
+  results["margins"] = margins;
   pipeline::Progress progress("spm-rc", "analysis and tracking", 6, options.quiet);
   long step = 0;
 
@@ -186,9 +199,11 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   results["crossover_hz"] = CrossoverResults(in, models, omega, out);
   progress.Update(++step);
   results["krc_bound"] = KrcBoundResults(in, models, omega, n.analysis, out);
-  const plants::RcPlantFacts facts = plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
-  results["calibration"] = CalibrationTable(facts, in.targets, in.calibration);
-  results["stability"] = StabilityResults(in, facts, n.analysis);
+  const plants::RcPlantFacts facts =
+      models.given ? plants::EvaluateRcModelFacts(models.gp, in.pid, in.targets, in.calibration, true)
+                   : plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
+  if (!models.given) results["calibration"] = CalibrationTable(facts, in.targets, in.calibration);
+  results["stability"] = StabilityResults(in, facts, n.analysis, !models.given);
   progress.Update(++step);
 
   AddTrackingResults(in, models, n, threads, options.quiet, results, out);
@@ -199,7 +214,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   if (!fig9_points.empty()) results["fig9"] = Fig9Table(in, models, omega, fig9_points, n.fig9, threads);
   progress.Update(++step);
 
-  results["sweep"] = SweepResults(in, threads, options.quiet, out);
+  results["sweep"] = SweepResults(in, models.gp, threads, options.quiet, out);
   progress.Update(++step);
   progress.Finish();
   out.Commit(results);

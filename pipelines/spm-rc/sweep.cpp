@@ -145,7 +145,8 @@ void ValidateSweep(const StageInputs& in) {
   }
 }
 
-std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int threads, bool quiet) {
+std::string RunSweepRows(const StageInputs& in, const sim::StateSpace& gp, const ShardSpec& shard, int threads,
+                         bool quiet) {
   const SweepSpec& s = in.sweep;
   const long total = s.Points();
   const long begin = total * shard.index / shard.count;
@@ -154,7 +155,7 @@ std::string RunSweepRows(const StageInputs& in, const ShardSpec& shard, int thre
   design::RcStabilityOptions stab = in.stability;
   stab.compute_radius = s.spectral_radius;
   const design::RcGridContext ctx =
-      design::MakeRcGridContext(plants::RcPlantDiscrete(in.plant), in.pid, in.analysis.grid_points, stab,
+      design::MakeRcGridContext(gp, in.pid, in.analysis.grid_points, stab,
                                 s.error_periods, s.divergence_factor, s.converge_tolerance);
   std::map<double, Eigen::VectorXd> refs;
   for (double f : s.scan_hz) {

@@ -47,6 +47,17 @@ struct BadInput {
 #define FRF_HEADER "freq_hz,re,im,coherence\n"
 #define REAL_MAT "{data}/real/afm_z_axis_frf_long.mat"
 
+// spm-rc on a given plant: a config without the surrogate's pole/zero keys, the design model from
+// {dir}/g.json (a bare model object), the paper targets that Table 1 needs.
+#define RC_GIVEN "{bin}/spm-rc --config {dir}/rc.toml --quiet"
+#define RC_GIVEN_TOML \
+  "[plant]\nmodel_file = \"g.json\"\nmodel_key = \"\"\nsample_time_s = 1e-4\n[calibration.targets]\n" \
+  "crossover_m2_0_hz = 486.0\ncrossover_m2_7_hz = 2000.0\ncrossover_peak_m2 = 9\npid_emax_1hz_pct = 1.48\n" \
+  "pid_emax_25hz_pct = 10.7\ntable1_m2 = [0]\ntable1_cutoff_hz = [250.0]\ntable1_stable = [1]\n" \
+  "table1_krc = 0.4\ntable1_scan_hz = 25.0\n"
+// A continuous second-order model (1 kHz, zeta 0.2, DC gain 0.32; s in rad/s).
+#define RC_GIVEN_MODEL "{\"a\": [[0, 1], [-39478417.6, -2513.27]], \"b\": [[0], [12633093.6]], \"c\": [[1, 0]], \"d\": [[0]], \"ts_s\": 0}"
+
 // Wrappers that run the stage command (their arguments, ending in --out DIR) on a folder that is
 // a 8 kB tmpfs (disk full) or a read-only bind mount, inside a private mount namespace.
 #define TINY_DISK_SH \
@@ -358,6 +369,32 @@ const std::vector<BadInput>& Catalogue() {
        {{"studies/s/report.toml", "[[table\n"}}, 2, "malformed TOML"},
       {"AnUnknownStudyToReport", "asked spm-report for a study that has no report.toml",
        "{bin}/spm-report --results {dir}/results --studies {src}/studies --study nosuch", {}, 2, "no such study"},
+      // ---- spm-rc on a given plant (issue 15) ----
+      {"ARcDesignModelFileThatDoesNotExist", "named a plant.model_file that is not there",
+       RC_GIVEN, {{"rc.toml", RC_GIVEN_TOML}}, 2, "plant.model_file"},
+      {"ARcDesignModelFileThatIsNotJson", "gave a plant.model_file that is not JSON",
+       RC_GIVEN, {{"rc.toml", RC_GIVEN_TOML}, {"g.json", "{\"a\": [[1"}}, 2, "plant.model_file"},
+      {"ARcDesignModelKeyThatNamesNoModel", "named a model_key the results.json does not have",
+       RC_GIVEN " --set plant.model_key=model_g9", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", "{\"model_g1\": " RC_GIVEN_MODEL "}"}},
+       2, "model_g9"},
+      {"ARcDesignModelThatIsNotSiso", "gave a design model with two inputs",
+       RC_GIVEN, {{"rc.toml", RC_GIVEN_TOML}, {"g.json", "{\"a\": [[0.5]], \"b\": [[1, 1]], \"c\": [[1]], \"d\": [[0, 0]], \"ts_s\": 1e-4}"}},
+       2, "SISO model"},
+      {"ARcDesignModelThatCannotBeConverted", "gave a model at 50 kHz with a real pole at z = -0.5 (no ZOH inverse)",
+       RC_GIVEN, {{"rc.toml", RC_GIVEN_TOML}, {"g.json", "{\"a\": [[-0.5]], \"b\": [[1]], \"c\": [[1]], \"d\": [[0]], \"ts_s\": 2e-5}"}},
+       2, "z <= 0"},
+      {"ARcDesignModelBesideTheSurrogatePoleLists", "gave plant.model_file in a config that keeps the surrogate's [plant]",
+       RC " --set plant.model_file={dir}/g.json", {{"g.json", RC_GIVEN_MODEL}}, 2, "not both"},
+      {"ARcDesignModelWhosePidLoopIsUnstable", "gave a model the PID gains destabilise (Assumption 2)",
+       RC_GIVEN " --set pid.kp=30.0", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2, "Assumption 2"},
+      {"ARcTruthModelWithAnInputDelay", "gave a discrete truth.model_file with an input delay (CVODE needs continuous)",
+       RC_GIVEN " --set truth.model_file={dir}/t.json",
+       {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL},
+        {"t.json", "{\"a\": [[0.9]], \"b\": [[0.1]], \"c\": [[1]], \"d\": [[0]], \"ts_s\": 1e-4, \"input_delay_samples\": 2}"}},
+       2, "truth.model_file"},
+      {"ARcMeasuredFrfFileThatDoesNotExist", "named a plant.frf_file that is not there",
+       RC_GIVEN " --set plant.frf_file={dir}/none.csv", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2,
+       "plant.frf_file"},
   };
   return rows;
 }

@@ -37,6 +37,7 @@
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/fields.h"
 #include "spm/pipeline/model_spec.h"
+#include "spm/sim/resample.h"
 #include "spm/plants/npxy100a_stage.h"
 #include "spm/plants/picoplus_tube.h"
 #include "spm/sim/actuators.h"
@@ -131,7 +132,7 @@ using OptionsTypes = ::testing::Types<
     sim::SweptSineOptions, sim::StepMetricsOptions, sim::HopgSurfaceOptions, sim::ImageOptions,
     sim::SaturationOptions, sim::SlewRateLimitOptions, sim::BoucWenOptions, sim::PrandtlIshlinskiiOptions,
     sim::LogCreepOptions, sim::GratingOptions, sim::AfmScanOptions, sim::ContinuousSimulatorOptions,
-    sim::AtomDetectionOptions, sim::LatticePairOptions, sim::PngOptions,
+    sim::AtomDetectionOptions, sim::LatticePairOptions, sim::PngOptions, sim::ResampleOptions,
     // libident
     ident::EraOptions, ident::FitOptions, ident::RefineOptions, ident::DelayOptions, ident::FrfReadOptions,
     ident::FrfEstimateOptions, ident::MatFields,
@@ -148,7 +149,8 @@ using OptionsTypes = ::testing::Types<
     lqr_stage::SweepSpec, lqr_stage::OfflineFitSpec, lqr_stage::EstimatorCheckSpec, ident_stage::FrfSourceSpec,
     ident_stage::ExperimentSpec, ident_stage::FitSpec, ident_stage::RefineSwitch, preview_stage::PreviewCasesSpec,
     preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, rc_stage::TrackingSpec, rc_stage::AnalysisSpec,
-    rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec, image_stage::AfmImageStageOptions,
+    rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec, rc_stage::GivenPlantSpec,
+    rc_stage::TruthModelSpec, rc_stage::MarginsSpec, image_stage::AfmImageStageOptions,
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec>;
 

@@ -163,14 +163,20 @@ sim::StateSpace PidLoopStateSpace(const sim::StateSpace& plant, const PidOptions
   return sim::Feedback(open, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), plant.ts_s));
 }
 
+sim::StateSpace RcControllerStateSpace(const PidOptions& pid, const RcOptions& rc, int samples_per_period) {
+  const sim::StateSpace gc = PidToStateSpace(pid);
+  const sim::StateSpace rcb = RepetitiveToStateSpace(rc, samples_per_period, pid.sample_time_s);
+  // PID input e + c: Parallel(1, RC) (state x_RC), then G_c.
+  const sim::StateSpace plug = sim::Parallel(rcb, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), gc.ts_s));
+  return sim::Series(plug, gc);
+}
+
 sim::StateSpace RcLoopStateSpace(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc,
                                  int samples_per_period) {
-  const sim::StateSpace gc = PidToStateSpace(pid);
+  pid.Validate();
   RequireDiscreteSisoPlant(plant, pid.sample_time_s, "plant");
-  const sim::StateSpace rcb = RepetitiveToStateSpace(rc, samples_per_period, pid.sample_time_s);
-  // PID input e + c: Parallel(1, RC) (state x_RC), then G_c, then G_p, unit negative feedback.
-  const sim::StateSpace plug = sim::Parallel(rcb, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), gc.ts_s));
-  const sim::StateSpace open = sim::Series(sim::Series(plug, gc), plant);
+  // G_c (1 + RC), then G_p, unit negative feedback.
+  const sim::StateSpace open = sim::Series(RcControllerStateSpace(pid, rc, samples_per_period), plant);
   return sim::Feedback(open, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), plant.ts_s));
 }
 

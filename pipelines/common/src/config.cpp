@@ -151,6 +151,8 @@ bool Config::HasSection(const std::string& section) const {
   return node && node->is_table();
 }
 
+bool Config::HasKey(const std::string& dotted_key) const { return impl_->Find(dotted_key) != nullptr; }
+
 namespace {
 
 }  // namespace

@@ -188,6 +188,13 @@ RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::Pid
                                       const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
                                       bool exact = true);
 
+/// The same facts of a given discrete SISO design model G_p(z) (delay-free: its delay appended as
+/// states; ts_s = pid.sample_time_s): what EvaluateRcPlantFacts computes after RcPlantDiscrete.
+/// Throws InputError (invalid options, model not discrete SISO at the PID's sample time).
+RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOptions& pid,
+                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                  bool exact = true);
+
 /// Weighted least-squares objective of the calibration: sum of w r^2 with relative residuals of
 /// the crossovers and PID errors, the peak residual sum_{m < peak} max(0, c_m - c_{m+1}) / f_N +
 /// sum_{m > peak} max(0, c_m - c_peak) / f_N (c the crossover, f_N Nyquist), and the Table 1

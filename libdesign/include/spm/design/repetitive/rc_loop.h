@@ -140,6 +140,12 @@ class RepetitiveController {
 /// Throws InputError as RepetitiveController.
 sim::StateSpace RepetitiveToStateSpace(const RcOptions& rc, int samples_per_period, double sample_time_s);
 
+/// The controller of Fig. 2(a) from the error e to the plant input u, C_rc = G_c (1 + RC)
+/// (sim::Parallel of the RC block and 1, then sim::Series with G_c): state [x_RC (D+1); x_PID (2)].
+/// Its product with G_p is the open loop whose margins the stage reports.
+/// Throws InputError as RepetitiveController and PidToStateSpace.
+sim::StateSpace RcControllerStateSpace(const PidOptions& pid, const RcOptions& rc, int samples_per_period);
+
 /// The closed loop of Fig. 2(a) from r to y as one state-space model built with libsim's
 /// interconnections: C_rc = G_c (1 + RC) (sim::Parallel, sim::Series), y = G_p C_rc e closed by
 /// sim::Feedback with unit negative feedback. State [x_RC (D+1); x_PID (2); x_plant (n)].

@@ -56,6 +56,10 @@ class Config {
   /// True when the dotted table exists in the file or overrides.
   bool HasSection(const std::string& section) const;
 
+  /// True when the dotted key (a value or a table) is written in the file or overrides (a
+  /// default that Bind filled in does not count).
+  bool HasKey(const std::string& dotted_key) const;
+
   /// Throws InputError("unknown key", "<file> line N, <key>", value) for the first key that no
   /// Bind consumed and that is not inside a free-form section.
   void CheckAllConsumed() const;
