@@ -81,6 +81,7 @@ design::InverseLqrResult InverseLqrSection(const sim::StateSpace& g1, const LqrC
 /// u_ss is at or beyond the saturation, "constrained LQR failed" for another failed move.
 struct ClqrTracking {
   design::ClosedLoopRun sim, experiment;
+  std::vector<design::SetpointSegment> segments;  ///< the tracked moves (for the controller export)
 };
 ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& actuator,
                              const design::TrackingController& controller, const design::InverseLqrResult& inv,

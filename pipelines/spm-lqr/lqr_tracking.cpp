@@ -145,6 +145,7 @@ ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& 
   }
   results["clqr"] = {{"horizon", c.clqr.horizon}, {"formulation", std::string(NameOf(c.clqr.formulation))}, {"moves", moves}};
   ClqrTracking t;
+  t.segments = segments;
   t.sim = design::SimulateSetpoints(controller.g1, nullptr, controller, segments, c.tracking_sim);
   t.experiment = design::SimulateSetpoints(truth, &actuator, controller, segments, c.tracking_sim);
   out.AddCsv("step_response_clqr.csv", ResponseCsv(t.sim, t.experiment, setpoints, c.tracking_sim.band, &y_star));

@@ -4,6 +4,7 @@
 
 #include "given_model.h"
 #include "lqr_config.h"
+#include "lqr_controllers.h"
 #include "lqr_sections.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/output.h"
@@ -64,6 +65,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   // 7. Table I mirror and the surrogate's target-versus-achieved table.
   results["settling"] = SettlingJson(linear, clqr, c);
   WriteSurrogate(cal, linear, clqr, c, config, results);
+  results["controllers"] = WriteLqrControllers(controller, clqr.segments, c, "spm-lqr run", options.config_path, out);
   out.Commit(results);
   progress.Update(7);
   progress.Finish();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "rc_controllers.h"
 #include "rc_results.h"
 #include "rc_stage.h"
 #include "spm/pipeline/fields.h"
@@ -202,6 +203,7 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   results["sweep"] = SweepResults(in, threads, options.quiet, out);
   progress.Update(++step);
   progress.Finish();
+  results["controllers"] = WriteRcControllers(in, models, n, options.config_path, out);
   out.Commit(results);
 }
 

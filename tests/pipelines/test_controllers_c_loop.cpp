@@ -1,0 +1,182 @@
+// Issue 15 part 6: the controllers.h a real spm-lqr run writes compiles as C99 and as C++17
+// (cc -std=c99 -Wall -Werror, c++ -std=c++17 -Wall -Werror), and a small C program
+// (c_loop/lqr_loop.c) that runs the exported law on the exported plant reproduces the stage's
+// own predicted tracking (step_response_linear.csv, and step_response_clqr.csv with the
+// feedforward tables) to 1e-9 in double. The float variant's deviation is printed.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "run_command.h"
+
+namespace spm::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kToml = std::string(SPM_SOURCE_DIR) + "/studies/afm_clqr/lqr.toml";
+const std::string kLoopSource = std::string(SPM_SOURCE_DIR) + "/tests/pipelines/c_loop/lqr_loop.c";
+// Issue 15 part 6: the exported double controller matches the stage's prediction to 1e-9 (um, V).
+constexpr double kDoubleTol = 1e-9;
+// Loose bound on the float variant, relative to the peak of the signal: float carries 24 bits
+// (6e-8 relative per operation); the 22-state plant with poles near z = 1 and the integrator
+// amplify rounding over the 1600 samples (seen: 4e-7 of the peak in y, 1e-7 in u on the
+// afm_clqr design); 1e-4 leaves a factor of 250 and still says the float variant is usable.
+constexpr double kFloatRelBound = 1e-4;
+
+/// Columns of a numeric CSV with a header row.
+std::map<std::string, std::vector<double>> ReadCsv(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string cell;
+    for (size_t i = 0; i < header.size() && std::getline(ls, cell, ','); ++i) cols[header[i]].push_back(std::stod(cell));
+  }
+  return cols;
+}
+
+/// The first of `names` found on PATH, or "".
+std::string FindProgram(const std::vector<std::string>& names, const fs::path& scratch) {
+  for (const auto& n : names) {
+    if (RunCommand("command -v " + n, scratch).exit_code == 0) return n;
+  }
+  return "";
+}
+
+/// One spm-lqr run shared by the tests (the afm_clqr study, lighter checks that do not touch the
+/// design: no calibration re-run, fewer estimator-check samples and sweep points).
+class ControllersCLoop : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new fs::path(FreshTempDir("controllers_c_loop"));
+    run_ = new CommandResult(RunCommand(StageBinary("spm-lqr") + " run --config " + kToml +
+                                            " --quiet --set estimator_check.samples=1000 --set sweep.step_inc_um=3.0"
+                                            " --set surrogate.calibration.enabled=false --out " +
+                                            (*scratch_ / "out").string(),
+                                        *scratch_));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*scratch_);
+    delete run_;
+    delete scratch_;
+  }
+
+  /// Compiles lqr_loop.c with `compiler` and `flags` against the run's controllers.h, feeds it
+  /// `input` (one sample per line) and returns its (y, u) per sample; empty on failure.
+  static std::vector<std::pair<double, double>> RunLoop(const std::string& compiler, const std::string& flags,
+                                                        const std::string& input, const std::string& tag) {
+    const fs::path exe = *scratch_ / ("loop_" + tag);
+    const fs::path in = *scratch_ / ("input_" + tag + ".txt");
+    std::ofstream(in) << input;
+    const CommandResult build = RunCommand(compiler + " " + flags + " -Wall -Werror -I" + (*scratch_ / "out").string() +
+                                               " " + kLoopSource + " -o " + exe.string(), *scratch_);
+    EXPECT_EQ(build.exit_code, 0) << compiler << " " << flags << ":\n" << build.err;
+    if (build.exit_code != 0) return {};
+    const CommandResult run = RunCommand(exe.string() + " < " + in.string(), *scratch_);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    std::vector<std::pair<double, double>> yu;
+    std::istringstream os(run.out);
+    for (double y, u; os >> y >> u;) yu.emplace_back(y, u);
+    return yu;
+  }
+
+  static inline fs::path* scratch_ = nullptr;
+  static inline CommandResult* run_ = nullptr;
+};
+
+/// max |a_k - b_k| over the shorter of the two.
+double MaxDiff(const std::vector<std::pair<double, double>>& yu, const std::vector<double>& ref, bool second) {
+  double d = 0.0;
+  for (size_t k = 0; k < std::min(yu.size(), ref.size()); ++k) {
+    d = std::max(d, std::abs((second ? yu[k].second : yu[k].first) - ref[k]));
+  }
+  return d;
+}
+
+double Peak(const std::vector<double>& v) {
+  double p = 0.0;
+  for (double x : v) p = std::max(p, std::abs(x));
+  return p;
+}
+
+TEST_F(ControllersCLoop, TheStageListsItsControllersAndTheHeaderInTheManifest) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->err;
+  std::ifstream in(*scratch_ / "out" / "results.json");
+  const nlohmann::json results = nlohmann::json::parse(in);
+  ASSERT_TRUE(results.contains("controllers"));
+  std::vector<std::string> files;
+  for (const auto& f : results["files"]) files.push_back(f["name"]);
+  for (const auto& c : results["controllers"]) {
+    EXPECT_TRUE(std::find(files.begin(), files.end(), c["file"].get<std::string>()) != files.end()) << c.dump();
+  }
+  EXPECT_TRUE(std::find(files.begin(), files.end(), "controllers.h") != files.end());
+  EXPECT_EQ(results["controllers"][0]["kind"], "state_space");
+}
+
+TEST_F(ControllersCLoop, TheExportedLinearLawOnTheExportedPlantReproducesTheStagesLinearTracking) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->err;
+  const std::string cc = FindProgram({"cc", "gcc", "clang"}, *scratch_);
+  const std::string cxx = FindProgram({"c++", "g++", "clang++"}, *scratch_);
+  if (cc.empty() && cxx.empty()) GTEST_SKIP() << "no C or C++ compiler on PATH (cc, gcc, clang, c++, g++)";
+  auto csv = ReadCsv(*scratch_ / "out" / "step_response_linear.csv");
+  ASSERT_GT(csv["y_ref_um"].size(), 100u);
+  std::string input;
+  char buf[64];
+  for (double r : csv["y_ref_um"]) input += std::string(buf, std::snprintf(buf, sizeof buf, "%.17g\n", r));
+  const double y_peak = Peak(csv["y_sim_um"]), u_peak = Peak(csv["u_sim_v"]);
+  for (const auto& [compiler, flags, tag] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {cc, "-std=c99", "c99"}, {cxx, "-x c++ -std=c++17", "cxx17"}}) {
+    if (compiler.empty()) continue;
+    const auto yu = RunLoop(compiler, flags, input, tag);
+    ASSERT_EQ(yu.size(), csv["y_sim_um"].size()) << tag;
+    EXPECT_LE(MaxDiff(yu, csv["y_sim_um"], false), kDoubleTol) << tag;
+    EXPECT_LE(MaxDiff(yu, csv["u_sim_v"], true), kDoubleTol) << tag;
+  }
+  const std::string any = cc.empty() ? cxx : cc;
+  const auto yf = RunLoop(any, (cc.empty() ? "-x c++ -std=c++17" : "-std=c99") + std::string(" -DSPM_CONTROLLERS_FLOAT"),
+                          input, "float");
+  ASSERT_EQ(yf.size(), csv["y_sim_um"].size());
+  const double dy = MaxDiff(yf, csv["y_sim_um"], false), du = MaxDiff(yf, csv["u_sim_v"], true);
+  std::printf("single precision (SPM_CONTROLLERS_FLOAT): max |y - y_sim| = %.3g um (%.3g of the peak), "
+              "max |u - u_sim| = %.3g V (%.3g of the peak); stated bound %.0e of the peak\n",
+              dy, dy / y_peak, du, du / u_peak, kFloatRelBound);
+  EXPECT_LE(dy, kFloatRelBound * y_peak);
+  EXPECT_LE(du, kFloatRelBound * u_peak);
+}
+
+TEST_F(ControllersCLoop, TheTrackingLawFedTheFeedforwardTablesReproducesTheStagesClqrTracking) {
+  ASSERT_EQ(run_->exit_code, 0) << run_->err;
+  const std::string cc = FindProgram({"cc", "gcc", "clang"}, *scratch_);
+  if (cc.empty()) GTEST_SKIP() << "no C compiler on PATH (cc, gcc, clang)";
+  std::ifstream in(*scratch_ / "out" / "results.json");
+  const nlohmann::json results = nlohmann::json::parse(in);
+  std::string input;
+  char buf[96];
+  for (const auto& c : results["controllers"]) {
+    if (c["kind"] != "feedforward") continue;
+    auto ff = ReadCsv(*scratch_ / "out" / c["file"].get<std::string>());
+    for (size_t k = 0; k < ff["k"].size(); ++k) {
+      input += std::string(buf, std::snprintf(buf, sizeof buf, "%.17g %.17g\n", ff["y_star"][k], ff["u_ff"][k]));
+    }
+  }
+  auto csv = ReadCsv(*scratch_ / "out" / "step_response_clqr.csv");
+  const auto yu = RunLoop(cc, "-std=c99 -DSPM_LAW_TRACKING", input, "tracking");
+  ASSERT_EQ(yu.size(), csv["y_sim_um"].size());
+  EXPECT_LE(MaxDiff(yu, csv["y_sim_um"], false), kDoubleTol);
+  EXPECT_LE(MaxDiff(yu, csv["u_sim_v"], true), kDoubleTol);
+}
+
+}  // namespace
+}  // namespace spm::test
