@@ -84,7 +84,10 @@ class ControllersCLoop : public ::testing::Test {
                                                " " + kLoopSource + " -o " + exe.string(), *scratch_);
     EXPECT_EQ(build.exit_code, 0) << compiler << " " << flags << ":\n" << build.err;
     if (build.exit_code != 0) return {};
-    const CommandResult run = RunCommand(exe.string() + " < " + in.string(), *scratch_);
+    // A subshell: RunCommand appends </dev/null, which the inner redirection overrides.
+    std::ostringstream command;
+    command << "(" << exe.string() << " < " << in.string() << ")";
+    const CommandResult run = RunCommand(command.str(), *scratch_);
     EXPECT_EQ(run.exit_code, 0) << run.err;
     std::vector<std::pair<double, double>> yu;
     std::istringstream os(run.out);
@@ -134,7 +137,10 @@ TEST_F(ControllersCLoop, TheExportedLinearLawOnTheExportedPlantReproducesTheStag
   ASSERT_GT(csv["y_ref_um"].size(), 100u);
   std::string input;
   char buf[64];
-  for (double r : csv["y_ref_um"]) input += std::string(buf, std::snprintf(buf, sizeof buf, "%.17g\n", r));
+  for (double r : csv["y_ref_um"]) {
+    std::snprintf(buf, sizeof buf, "%.17g\n", r);
+    input += buf;
+  }
   const double y_peak = Peak(csv["y_sim_um"]), u_peak = Peak(csv["u_sim_v"]);
   for (const auto& [compiler, flags, tag] : std::vector<std::tuple<std::string, std::string, std::string>>{
            {cc, "-std=c99", "c99"}, {cxx, "-x c++ -std=c++17", "cxx17"}}) {
@@ -168,7 +174,8 @@ TEST_F(ControllersCLoop, TheTrackingLawFedTheFeedforwardTablesReproducesTheStage
     if (c["kind"] != "feedforward") continue;
     auto ff = ReadCsv(*scratch_ / "out" / c["file"].get<std::string>());
     for (size_t k = 0; k < ff["k"].size(); ++k) {
-      input += std::string(buf, std::snprintf(buf, sizeof buf, "%.17g %.17g\n", ff["y_star"][k], ff["u_ff"][k]));
+      std::snprintf(buf, sizeof buf, "%.17g %.17g\n", ff["y_star"][k], ff["u_ff"][k]);
+      input += buf;
     }
   }
   auto csv = ReadCsv(*scratch_ / "out" / "step_response_clqr.csv");
