@@ -127,17 +127,18 @@ struct AxisRun {
   design::DcGainInverse dc;                // u = y_d / G(0), y = G u
 };
 
-/// G of one axis, its optimal inverse (eq. (6); Assumption 1 is checked inside, reported at
+/// G of one axis (continuous, s in rad/ms), its optimal inverse (eq. (6); Assumption 1 is checked inside, reported at
 /// [model.<axis>]) and the split of G_opt (eqs. (17)-(18)).
-AxisRun DesignAxis(const std::string& axis, const pipeline::ZpkSpec& spec, const design::InverseWeights& weights,
-                   const AnalyzeOptions& o, const pipeline::Config& config) {
+AxisRun DesignAxis(const AxisModel& model, const design::InverseWeights& weights, const AnalyzeOptions& o,
+                   const pipeline::Config& config) {
   AxisRun run;
-  run.axis = axis;
-  run.g = sim::ZpkToStateSpace(spec.ToZpk());
+  run.axis = model.axis;
+  run.g = model.g;
+  const std::string where = model.source ? "model." + model.axis + ".model_file" : "model." + model.axis;
   try {
     run.inv = design::DesignOptimalInverse(run.g, weights, o.weights.rho, o.inverse);
   } catch (const InputError& e) {
-    throw e.WithWhere(config.Where("model." + axis) + " (" + e.Where() + ")");
+    throw e.WithWhere(config.Where(where) + " (" + e.Where() + ")");
   }
   run.split = design::SplitStableUnstable(run.inv.g_opt);
   return run;
@@ -299,7 +300,7 @@ pipeline::CsvTable InputsCsv(const AxisRun& run, const std::vector<double>& case
 /// run.y_d, engine, cases and dc; returns results.preview.<axis>; two progress steps.
 Json PreviewResults(AxisRun& run, const design::RasterTrajectory& raster, const AnalyzeOptions& o,
                     pipeline::OutputDir& out, const std::function<void()>& step) {
-  run.y_d = run.axis == "x" ? raster.x : raster.y;
+  run.y_d = run.axis == "y" ? raster.y : raster.x;  // y: the staircase; x and any other axis: the triangle
   const double k_y = run.y_d.values.cwiseAbs().maxCoeff();
   Json pv = PreviewAnalysisJson(design::AnalyzePreview(run.g, run.inv.poles, run.split, k_y, o.preview));
   step();
@@ -367,8 +368,16 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   long done = 0;
   const std::function<void()> step = [&] { progress.Update(++done); };
   std::vector<AxisRun> runs;
-  for (const auto& [axis, spec] : axes) {
-    AxisRun run = DesignAxis(axis, spec, weights, o, config);
+  for (const AxisModel& model : axes) {
+    if (model.g.IsDiscrete()) {  // issue 15 part 3 (the discrete path of libdesign) is not wired here yet
+      throw InputError("a discrete model file is not yet supported by spm-preview analyze (continuous only)",
+                       config.Where("model." + model.axis + ".model_file"), ErrorValue(model.g.ts_s / 1000.0) + " s");
+    }
+  }
+  for (const AxisModel& model : axes) {
+    const std::string& axis = model.axis;
+    if (model.source) results["model_source"][axis] = *model.source;
+    AxisRun run = DesignAxis(model, weights, o, config);
     results["optinv"][axis] = OptimalInverseJson(run, weights, o.weights.rho);
     results["bandwidth"][axis] = BandwidthJson(run.g);
     results["split"][axis] = SplitJson(run, split_omega);
@@ -380,8 +389,14 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
     step();
     runs.push_back(std::move(run));
   }
-  if (runs.size() == 2) {
-    results["trajectories"] = TrajectoriesResults(runs[0], runs[1], raster, o.cases.cases_ms, out);
+  auto run_of = [&](const char* axis) -> const AxisRun* {
+    for (const AxisRun& r : runs) {
+      if (r.axis == axis) return &r;
+    }
+    return nullptr;
+  };
+  if (const AxisRun *x = run_of("x"), *y = run_of("y"); x && y) {  // the image needs both scan axes
+    results["trajectories"] = TrajectoriesResults(*x, *y, raster, o.cases.cases_ms, out);
   }
   out.Commit(results);
   progress.Finish();

@@ -24,13 +24,14 @@ void RunModel(const pipeline::CommonOptions& options) {
   pipeline::OutputDir out(options.out_dir);
   Json results = pipeline::StartResults("spm-preview model", config.Resolved());
   const Eigen::VectorXd omega = sim::LogSpace(grid.w_min, grid.w_max, grid.points);
-  for (const auto& [axis, spec] : axes) {
-    const sim::StateSpace sys = sim::ZpkToStateSpace(spec.ToZpk());
+  for (const auto& [axis, sys, source] : axes) {
     Json r = Json::object();
     r["model"] = pipeline::ModelToJson(sys);
-    r["poles_rad_per_ms"] = pipeline::ComplexListToJson(sim::Poles(sys));
-    r["zeros_rad_per_ms"] = pipeline::ComplexListToJson(sim::TransmissionZeros(sys));
+    const std::string unit = sys.IsDiscrete() ? "_z" : "_rad_per_ms";  // a discrete model's are in z
+    r["poles" + unit] = pipeline::ComplexListToJson(sim::Poles(sys));
+    r["zeros" + unit] = pipeline::ComplexListToJson(sim::TransmissionZeros(sys));
     r["dc_gain_angstrom_per_v"] = sim::DcGain(sys)(0, 0);
+    if (source) r["model_source"] = *source;
     results["model"][axis] = r;
 
     const Eigen::VectorXcd g = sim::FrequencyResponseSiso(sys, omega);

@@ -4,15 +4,13 @@
 #include <utility>
 #include <vector>
 
+#include "axis_models.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/pipeline/stage.h"
 
 namespace spm::preview_stage {
 
-/// Binds the SISO models of [model.x] and [model.y] (each optional) as ZPK specs, in axis order.
-std::vector<std::pair<std::string, pipeline::ZpkSpec>> BindAxisModels(pipeline::Config& config);
-
-/// `spm-preview model`: for each [model.<axis>] ZPK table, the minimal realization, its poles,
+/// `spm-preview model`: for each [model.<axis>] (ZPK or model file, BindAxisModels), the minimal realization, its poles,
 /// transmission zeros, DC gain and Bode data (bode_<axis>.csv) over [bode].
 void RunModel(const pipeline::CommonOptions& options);
 

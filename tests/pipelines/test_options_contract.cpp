@@ -51,6 +51,7 @@
 #include "spm-image/image_command.h"
 #include "spm-lqr/lqr_specs.h"
 #include "spm-preview/analyze_specs.h"
+#include "spm-preview/axis_models.h"
 #include "spm-rc/rc_specs.h"
 #include "spm-report/spec.h"
 
@@ -147,7 +148,7 @@ using OptionsTypes = ::testing::Types<
     ZpkSpec, FrequencyGridSpec, lqr_stage::ActuatorSpec, lqr_stage::IdentSpec, lqr_stage::ClqrSpec,
     lqr_stage::SweepSpec, lqr_stage::OfflineFitSpec, lqr_stage::EstimatorCheckSpec, ident_stage::FrfSourceSpec,
     ident_stage::ExperimentSpec, ident_stage::FitSpec, ident_stage::RefineSwitch, preview_stage::PreviewCasesSpec,
-    preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, rc_stage::TrackingSpec, rc_stage::AnalysisSpec,
+    preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, preview_stage::ModelFileSpec, rc_stage::TrackingSpec, rc_stage::AnalysisSpec,
     rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec, image_stage::AfmImageStageOptions,
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec>;

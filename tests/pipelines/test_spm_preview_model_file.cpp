@@ -1,0 +1,125 @@
+// spm-preview on a model file (issue 15, parts 1 and 3): model.<axis>.model_file / model_key for
+// any axis name, continuous files in seconds converted to the study's ms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <fstream>
+#include <vector>
+#include <nlohmann/json.hpp>
+
+#include "run_command.h"
+#include "spm/pipeline/json_io.h"
+#include "spm/sim/conversions.h"
+
+namespace spm::test {
+namespace {
+
+// The x model of the stm_preview study (studies/stm_preview/preview.toml [model.x], eq. (26) of
+// Zou & Devasia 2004), s in rad/ms.
+const char* const kModelX = R"([model.x]
+gain = 29.28
+zeros = [[9.274, 41.659], [9.274, -41.659], [-2.484, 30.434], [-2.484, -30.434]]
+poles = [[-0.188, 31.326], [-0.188, -31.326], [-0.857, 24.570], [-0.857, -24.570], [-7.263, 0.0], [-3.198, 0.0]]
+)";
+// The rest of a small analyze run: the study's weights and raster, a short root locus and sweep.
+const char* const kRest = R"(
+[weights]
+rho = 0.0025
+r_zero_rad_per_ms = 4.0
+r_pole_rad_per_ms = 80.0
+[trajectory]
+scan_rate_hz = 250.0
+scan_size_angstrom = 20.0
+lines = 32
+samples_per_period = 4000
+[preview]
+tp_ms = [0.24, 0.26, 1.0, 4.0]
+cases_ms = [4.0]
+[root_locus]
+num_rho = 4
+max_refine_depth = 0
+)";
+// Scaling time by 1000 (s <-> ms) is exact in the model but rounds A, B once each way: results
+// of the ZPK axis and of the file axis agree to rounding of a 6-state eigenproblem.
+constexpr double kSameModelTol = 1e-9;
+// Sec. IV-B prints the poles to 3 decimals from a model printed to 3-4 decimals (as test_spm_preview).
+constexpr double kPaperPoleTol = 1e-3;
+
+/// The x model realized from its ZPK with the time in seconds (A, B times 1000: s in rad/s),
+/// continuous (ts_s = 0), as a model object of the conventions.
+nlohmann::ordered_json ModelXInSeconds() {
+  const std::vector<std::complex<double>> zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
+  const std::vector<std::complex<double>> poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570},
+                                                   {-0.857, -24.570}, {-7.263, 0.0},    {-3.198, 0.0}};
+  sim::StateSpace g = sim::ZpkToStateSpace(sim::Zpk{zeros, poles, 29.28, 0.0});
+  g.A *= 1000.0;
+  g.B *= 1000.0;
+  return pipeline::ModelToJson(g);
+}
+
+class SpmPreviewModelFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = FreshTempDir(std::string("preview_mf_") +
+                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
+  void Write(const std::string& name, const std::string& text) { std::ofstream(scratch_ / name) << text; }
+  CommandResult Analyze(const std::string& toml_text) {
+    Write("preview.toml", toml_text);
+    return RunCommand(StageBinary("spm-preview") + " analyze --config " + (scratch_ / "preview.toml").string() +
+                          " --quiet --out " + (scratch_ / "out").string(),
+                      scratch_);
+  }
+  nlohmann::json Results() const { return nlohmann::json::parse(ReadText(scratch_ / "out" / "results.json")); }
+  std::filesystem::path scratch_;
+};
+
+double MaxRelativeDifference(const nlohmann::json& a, const nlohmann::json& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    const std::complex<double> za{a[i][0].get<double>(), a[i][1].get<double>()};
+    const std::complex<double> zb{b[i][0].get<double>(), b[i][1].get<double>()};
+    worst = std::max(worst, std::abs(za - zb) / std::max(1.0, std::abs(zb)));
+  }
+  return worst;
+}
+
+TEST_F(SpmPreviewModelFile, AContinuousModelFileInSecondsGivesTheInverseOfItsZpkInMilliseconds) {
+  Write("gx_s.json", ModelXInSeconds().dump());
+  const auto r = Analyze(std::string(kModelX) + "[model.z]\nmodel_file = \"gx_s.json\"\nmodel_key = \"\"\n" + kRest);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = Results();
+  EXPECT_LT(MaxRelativeDifference(j["optinv"]["z"]["poles_rad_per_ms"], j["optinv"]["x"]["poles_rad_per_ms"]),
+            kSameModelTol);
+  const auto& sx = j["preview"]["x"]["sweep"];
+  const auto& sz = j["preview"]["z"]["sweep"];
+  ASSERT_EQ(sz.size(), 4u);
+  for (size_t k = 0; k < sz.size(); ++k) {
+    EXPECT_EQ(sz[k]["tp_ms"], sx[k]["tp_ms"]);
+    EXPECT_NEAR(sz[k]["e_i"].get<double>(), sx[k]["e_i"].get<double>(), kSameModelTol);
+  }
+  EXPECT_EQ(j["model_source"]["z"]["ts_s"], 0.0);
+  EXPECT_NE(j["model_source"]["z"]["time_scaling"].get<std::string>().find("A / 1000"), std::string::npos);
+  EXPECT_FALSE(j["model_source"].contains("x"));  // the ZPK axis is as before
+  EXPECT_FALSE(j.contains("trajectories"));       // no y axis
+}
+
+TEST_F(SpmPreviewModelFile, AResultsFileIsReadAtTheDefaultKeyModelG1) {
+  Write("ident_results.json", nlohmann::ordered_json{{"stage", "spm-ident"}, {"model_g1", ModelXInSeconds()}}.dump());
+  const auto r = Analyze(std::string("[model.z]\nmodel_file = \"ident_results.json\"\n") + kRest);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = Results();
+  EXPECT_EQ(j["model_source"]["z"]["model_key"], "model_g1");
+  // Sec. IV-B prints the unstable poles of G_opt,x to 3 decimals: 0.202 +- 31.327i, 1.0488 +- 24.645i.
+  const auto& unstable = j["optinv"]["z"]["unstable_poles_rad_per_ms"];
+  for (const std::complex<double> paper : {std::complex<double>{0.202, 31.327}, {1.0488, 24.645}}) {
+    double best = 1e300;
+    for (const auto& p : unstable) best = std::min(best, std::abs(std::complex<double>{p[0], p[1]} - paper));
+    EXPECT_LT(best, kPaperPoleTol) << paper;
+  }
+}
+
+}  // namespace
+}  // namespace spm::test
