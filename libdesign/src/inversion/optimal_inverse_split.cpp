@@ -131,9 +131,10 @@ void CleanBelowBlocks(Eigen::MatrixXd& T, const std::vector<int>& sizes) {
   }
 }
 
-}  // namespace
-
-OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol) {
+// Real Schur form of A reordered so that the blocks `select(lambda, re)` accepts come first
+// (`select` throws InputError for an eigenvalue on the boundary of the two regions).
+template <class Select>
+OrderedSchur SelectedFirstSchur(const Eigen::MatrixXd& A, Select&& select) {
   const int n = static_cast<int>(A.rows());
   if (A.cols() != n) {
     throw InputError("matrix is not square", "StableFirstSchur(A)", fmt::format("{}x{}", n, A.cols()));
@@ -156,15 +157,8 @@ OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol) {
   std::vector<int> sizes;
   std::vector<char> stable;
   for (const auto& b : blocks) {
-    const std::complex<double> lambda = BlockEigenvalue(T, b);
-    const double re = BlockRealPart(T, b);
-    if (!(std::abs(re) > axis_tol * std::max(1.0, std::abs(lambda)))) {
-      throw InputError("eigenvalue on the imaginary axis (model not hyperbolic)",
-                       "StableFirstSchur(A)",
-                       fmt::format("{}{:+}i", lambda.real(), lambda.imag()));
-    }
     sizes.push_back(b.size);
-    stable.push_back(re < 0.0);
+    stable.push_back(select(BlockEigenvalue(T, b), BlockRealPart(T, b)));
   }
   CleanBelowBlocks(T, sizes);
   // Bubble sort: move stable blocks up past unstable ones (stable order among themselves kept).
@@ -190,6 +184,56 @@ OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol) {
   out.T = std::move(T);
   out.U = std::move(U);
   return out;
+}
+
+// G = G_s + G_u from the ordered Schur form `os` of sys.A (selected block first), see
+// SplitStableUnstable.
+StableUnstableSplit SplitFromOrderedSchur(const sim::StateSpace& sys, const OrderedSchur& os) {
+  const int n = sys.NumStates();
+  const int ns = os.num_selected, nu = n - ns;
+  const Eigen::MatrixXd Bt = os.U.transpose() * sys.B;
+  const Eigen::MatrixXd Ct = sys.C * os.U;
+  const Eigen::MatrixXd T11 = os.T.topLeftCorner(ns, ns);
+  const Eigen::MatrixXd T22 = os.T.bottomRightCorner(nu, nu);
+  const Eigen::MatrixXd T12 = os.T.topRightCorner(ns, nu);
+  const Eigen::MatrixXd X = SolveSylvesterQuasiTriangular(T11, T22, -T12);
+  StableUnstableSplit out;
+  out.reorder_residual = os.reorder_residual;
+  out.sylvester_residual =
+      (ns > 0 && nu > 0) ? (T11 * X - X * T22 + T12).norm() / std::max(1.0, T12.norm()) : 0.0;
+  out.stable.A = T11;
+  out.stable.B = Bt.topRows(ns) - X * Bt.bottomRows(nu);
+  out.stable.C = Ct.leftCols(ns);
+  out.stable.D = sys.D;
+  out.unstable.A = T22;
+  out.unstable.B = Bt.bottomRows(nu);
+  out.unstable.C = Ct.leftCols(ns) * X + Ct.rightCols(nu);
+  out.unstable.D = Eigen::MatrixXd::Zero(sys.D.rows(), sys.D.cols());
+  out.stable.ts_s = out.unstable.ts_s = sys.ts_s;
+  return out;
+}
+
+}  // namespace
+
+OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol) {
+  return SelectedFirstSchur(A, [&](std::complex<double> lambda, double re) {
+    if (!(std::abs(re) > axis_tol * std::max(1.0, std::abs(lambda)))) {
+      throw InputError("eigenvalue on the imaginary axis (model not hyperbolic)", "StableFirstSchur(A)",
+                       fmt::format("{}{:+}i", lambda.real(), lambda.imag()));
+    }
+    return re < 0.0;
+  });
+}
+
+OrderedSchur InsideUnitCircleFirstSchur(const Eigen::MatrixXd& A, double circle_tol) {
+  return SelectedFirstSchur(A, [&](std::complex<double> lambda, double) {
+    const double r = std::abs(lambda);
+    if (!(std::abs(r - 1.0) > circle_tol)) {
+      throw InputError("eigenvalue on the unit circle (model not hyperbolic about |z| = 1)",
+                       "InsideUnitCircleFirstSchur(A)", fmt::format("{}{:+}i (|z| = {})", lambda.real(), lambda.imag(), r));
+    }
+    return r < 1.0;
+  });
 }
 
 Eigen::MatrixXd SolveSylvesterQuasiTriangular(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
@@ -251,28 +295,20 @@ StableUnstableSplit SplitStableUnstable(const sim::StateSpace& sys, double axis_
     throw InputError("the stable/unstable split is for continuous models", "SplitStableUnstable(sys).ts_s",
                      ErrorValue(sys.ts_s));
   }
-  const int n = sys.NumStates();
-  const OrderedSchur os = StableFirstSchur(sys.A, axis_tol);
-  const int ns = os.num_selected, nu = n - ns;
-  const Eigen::MatrixXd Bt = os.U.transpose() * sys.B;
-  const Eigen::MatrixXd Ct = sys.C * os.U;
-  const Eigen::MatrixXd T11 = os.T.topLeftCorner(ns, ns);
-  const Eigen::MatrixXd T22 = os.T.bottomRightCorner(nu, nu);
-  const Eigen::MatrixXd T12 = os.T.topRightCorner(ns, nu);
-  const Eigen::MatrixXd X = SolveSylvesterQuasiTriangular(T11, T22, -T12);
-  StableUnstableSplit out;
-  out.reorder_residual = os.reorder_residual;
-  out.sylvester_residual =
-      (ns > 0 && nu > 0) ? (T11 * X - X * T22 + T12).norm() / std::max(1.0, T12.norm()) : 0.0;
-  out.stable.A = T11;
-  out.stable.B = Bt.topRows(ns) - X * Bt.bottomRows(nu);
-  out.stable.C = Ct.leftCols(ns);
-  out.stable.D = sys.D;
-  out.unstable.A = T22;
-  out.unstable.B = Bt.bottomRows(nu);
-  out.unstable.C = Ct.leftCols(ns) * X + Ct.rightCols(nu);
-  out.unstable.D = Eigen::MatrixXd::Zero(sys.D.rows(), sys.D.cols());
-  return out;
+  return SplitFromOrderedSchur(sys, StableFirstSchur(sys.A, axis_tol));
+}
+
+StableUnstableSplit SplitInsideOutsideUnitCircle(const sim::StateSpace& sys, double circle_tol) {
+  sim::Validate(sys, "SplitInsideOutsideUnitCircle(sys)");
+  if (!sys.IsDiscrete()) {
+    throw InputError("the split about the unit circle is for discrete models",
+                     "SplitInsideOutsideUnitCircle(sys).ts_s", ErrorValue(sys.ts_s));
+  }
+  if (sys.input_delay_samples != 0) {
+    throw InputError("split the delay-free part (input_delay_samples = 0)",
+                     "SplitInsideOutsideUnitCircle(sys).input_delay_samples", ErrorValue(sys.input_delay_samples));
+  }
+  return SplitFromOrderedSchur(sys, InsideUnitCircleFirstSchur(sys.A, circle_tol));
 }
 
 double SplitResidual(const sim::StateSpace& sys, const StableUnstableSplit& split,

@@ -33,6 +33,12 @@ struct OrderedSchur {
 /// NumericalError (Schur iteration did not converge, or a block swap failed its residual check).
 OrderedSchur StableFirstSchur(const Eigen::MatrixXd& A, double axis_tol = 1e-9);
 
+/// Real Schur form of A reordered so that all eigenvalues inside the unit circle (|lambda| < 1)
+/// come first (T11: stable in discrete time, T22: |lambda| > 1). Sizes: A n x n.
+/// Preconditions: A finite, | |lambda| - 1 | > circle_tol for every eigenvalue.
+/// Throws InputError (eigenvalue on the unit circle, naming it) and NumericalError as StableFirstSchur.
+OrderedSchur InsideUnitCircleFirstSchur(const Eigen::MatrixXd& A, double circle_tol = 1e-9);
+
 /// Solves A X - X B = C for X (m x n) with A (m x m) and B (n x n) upper quasi-triangular
 /// (real Schur forms: 2x2 blocks marked by a nonzero subdiagonal entry) by Bartels-Stewart back
 /// substitution. Unique when A and B have no common eigenvalue.
@@ -61,6 +67,13 @@ struct StableUnstableSplit {
 /// The Schur coordinates keep A_s, A_u quasi-triangular (eigenvalues on their diagonal blocks).
 /// Throws InputError (discrete model, a pole on the imaginary axis) and NumericalError.
 StableUnstableSplit SplitStableUnstable(const sim::StateSpace& sys, double axis_tol = 1e-9);
+
+/// The discrete counterpart of SplitStableUnstable: G(z) = G_s(z) + G_u(z) with the poles of G_s
+/// inside and those of G_u outside the unit circle (InsideUnitCircleFirstSchur, then the same
+/// Sylvester block diagonalization; D_s = D, D_u = 0; both at the model's ts_s). G_u is realized
+/// anticausally by the caller (x_k = A_u^-1 (x_{k+1} - B_u u_k)).
+/// Throws InputError (continuous model, input delay != 0, a pole on the unit circle) and NumericalError.
+StableUnstableSplit SplitInsideOutsideUnitCircle(const sim::StateSpace& sys, double circle_tol = 1e-9);
 
 /// max_w ||G_s(jw) + G_u(jw) - G(jw)||_2 / max(1e-300, max_w ||G(jw)||_2) over `omega`
 /// (FrequencyResponse of each), the check of eq. (17). omega in rad per the model's time unit.
