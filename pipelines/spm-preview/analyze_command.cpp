@@ -8,7 +8,8 @@
 #include <numbers>
 #include <optional>
 
-#include "analyze_specs.h"
+#include "analyze_common.h"
+#include "discrete_analyze.h"
 #include "preview_commands.h"
 #include "spm/design/inversion/optimal_inverse.h"
 #include "spm/design/inversion/optimal_inverse_split.h"
@@ -29,35 +30,10 @@ namespace {
 
 using pipeline::Json;
 
-// s is in rad/ms: f (Hz) = 1000 w / (2 pi).
-constexpr double kHzPerRadPerMs = 1000.0 / (2.0 * std::numbers::pi);
-
-/// "4", "0.26", "0.24": the T_p label of a case (method preview_<label>ms).
-std::string CaseLabel(double tp_ms) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", tp_ms);
-  return buf;
-}
-
-/// The values of an Eigen vector as a CSV column.
-std::vector<double> ToStd(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
-
 /// A frequency in rad/ms as Hz, null when absent.
 Json HzOrNull(const std::optional<double>& w_rad_per_ms) {
   return w_rad_per_ms ? Json(*w_rad_per_ms * kHzPerRadPerMs) : Json(nullptr);
 }
-
-/// The config sections of `spm-preview analyze`: the libraries' options and the stage's specs.
-struct AnalyzeOptions {
-  design::WeightOptions weights;
-  design::TrajectoryOptions trajectory;
-  design::PreviewOptions preview;
-  PreviewCasesSpec cases;
-  design::RootLocusOptions locus;
-  design::OptimalInverseOptions inverse;
-  SplitCheckSpec split;
-  std::optional<WeightClaimsSpec> claims;  // only with a [weight_claims] section
-};
 
 /// Binds every section (the axis models apart) of `config`.
 AnalyzeOptions BindAnalyzeOptions(pipeline::Config& config) {
@@ -174,40 +150,6 @@ Json SplitJson(const AxisRun& run, const Eigen::VectorXd& split_omega) {
   return sp;
 }
 
-/// The Lemma 4 check at one end of the locus as JSON.
-Json Lemma4ToJson(const design::Lemma4Limit& l) {
-  Json j = Json::object();
-  j["rho"] = l.rho;
-  j["max_distance"] = l.max_distance;
-  j["expected_rad_per_ms"] = pipeline::ComplexListToJson(l.expected);
-  j["matched_rad_per_ms"] = pipeline::ComplexListToJson(l.matched);
-  j["distance"] = l.distance;
-  j["unmatched_count"] = l.unmatched.size();
-  return j;
-}
-
-/// Fig. 4: root_locus_<axis>.csv (the finite branch points) and results.root_locus.<axis> (grid
-/// sizes and the Lemma 4 checks).
-Json RootLocusResults(const design::RootLocus& locus, const std::string& axis, pipeline::OutputDir& out) {
-  pipeline::CsvTable csv{{"rho", "branch", "re_rad_per_ms", "im_rad_per_ms"}, {{}, {}, {}, {}}};
-  for (const design::LocusPoint& p : design::FiniteLocusPoints(locus)) {
-    csv.columns[0].push_back(p.rho);
-    csv.columns[1].push_back(static_cast<double>(p.branch));
-    csv.columns[2].push_back(p.pole.real());
-    csv.columns[3].push_back(p.pole.imag());
-  }
-  out.AddCsv("root_locus_" + axis + ".csv", csv);
-  Json rl = Json::object();
-  rl["num_rho"] = locus.rho.size();
-  rl["num_refined"] = locus.num_refined;
-  rl["num_branches"] = locus.poles.cols();
-  rl["lemma4_start"] = Lemma4ToJson(locus.start);
-  rl["lemma4_start_limit"] = Lemma4ToJson(locus.start_limit);
-  rl["lemma4_end"] = Lemma4ToJson(locus.end);
-  rl["lemma4_end_limit"] = Lemma4ToJson(locus.end_limit);
-  return rl;
-}
-
 /// The preview-time analysis (Sec. II-C, IV-B, Remark 12, Lemma 7) as the start of
 /// results.preview.<axis>.
 Json PreviewAnalysisJson(const design::PreviewAnalysis& a) {
@@ -260,41 +202,6 @@ void AddSweepResults(const design::CheckedPreviewSweep& s, const std::string& ax
   out.AddCsv("preview_errors_" + axis + ".csv", csv);
 }
 
-/// results.preview.<axis>.cases: the Fig. 7 cases by label ("4ms", "0.26ms", ...).
-Json CasesJson(const std::vector<design::PreviewCase>& cases, const std::vector<double>& cases_ms) {
-  Json j = Json::object();
-  for (size_t c = 0; c < cases.size(); ++c) {
-    const design::PreviewSweepPoint& p = cases[c].errors;
-    j[CaseLabel(cases_ms[c]) + "ms"] =
-        Json{{"tp_ms", p.tp_ms}, {"e_i", p.e_i}, {"e_o", p.e_o}, {"e_i_pct", 100.0 * p.e_i},
-             {"e_o_pct", 100.0 * p.e_o}, {"max_input_error_v", cases[c].max_input_error_v},
-             {"max_output_difference_angstrom", cases[c].max_output_difference_angstrom}};
-  }
-  return j;
-}
-
-/// inputs_<axis>.csv (Figs. 5, 7): u_opt, the case inputs, y_d, y_opt and its error, the case
-/// outputs and the DC-gain input and output over one period of y_d.
-pipeline::CsvTable InputsCsv(const AxisRun& run, const std::vector<double>& cases_ms) {
-  pipeline::CsvTable csv;
-  auto add = [&](const std::string& name, const Eigen::VectorXd& v) {
-    csv.header.push_back(name);
-    csv.columns.push_back(ToStd(v));
-  };
-  add("t_ms", design::SampleTimesMs(run.y_d));
-  add("u_opt_v", run.engine->UOpt());
-  for (size_t c = 0; c < run.cases.size(); ++c) add("u_tp_" + CaseLabel(cases_ms[c]) + "ms_v", run.cases[c].finite.u);
-  add("y_des_angstrom", run.y_d.values);
-  add("y_opt_angstrom", run.engine->YOpt());
-  add("y_opt_minus_des_angstrom", run.engine->YOpt() - run.y_d.values);  // Fig. 5
-  for (size_t c = 0; c < run.cases.size(); ++c) {
-    add("y_tp_" + CaseLabel(cases_ms[c]) + "ms_angstrom", run.cases[c].finite.y);
-  }
-  add("u_dc_v", run.dc.u.values);
-  add("y_dc_angstrom", run.dc.y);
-  return csv;
-}
-
 /// The preview steps of one axis (Sec. II-C, IV-B; Figs. 5-7): the analysis, the E_i/E_o sweep
 /// checked against the frequency-domain path, the Fig. 7 cases and the DC-gain input. Fills
 /// run.y_d, engine, cases and dc; returns results.preview.<axis>; two progress steps.
@@ -311,14 +218,15 @@ Json PreviewResults(AxisRun& run, const design::RasterTrajectory& raster, const 
   for (double tp : o.cases.cases_ms) run.cases.push_back(design::EvaluatePreviewCase(*run.engine, tp));
   pv["cases"] = CasesJson(run.cases, o.cases.cases_ms);
   run.dc = design::InvertByDcGain(run.g, run.y_d);
-  out.AddCsv("inputs_" + run.axis + ".csv", InputsCsv(run, o.cases.cases_ms));
+  const AxisInputs inputs{run.y_d, run.engine->UOpt(), run.engine->YOpt(), run.cases, run.dc};
+  out.AddCsv("inputs_" + run.axis + ".csv", InputsCsv(inputs, o.cases.cases_ms));
   return pv;
 }
 
 /// trajectories.csv over one frame (the y period) for spm-image (Table I): the desired, DC-gain,
 /// optimal-inverse and case outputs of both axes; the periodic x signals repeat every x period.
 /// Returns results.trajectories.
-Json TrajectoriesResults(const AxisRun& x, const AxisRun& y, const design::RasterTrajectory& raster,
+Json TrajectoriesResults(const AxisSignals& x, const AxisSignals& y, const design::RasterTrajectory& raster,
                          const std::vector<double>& cases_ms, pipeline::OutputDir& out) {
   const Eigen::Index n = y.y_d.values.size();
   pipeline::CsvTable csv;
@@ -331,17 +239,105 @@ Json TrajectoriesResults(const AxisRun& x, const AxisRun& y, const design::Raste
   csv.header.push_back("t_ms");
   csv.columns.push_back(ToStd(design::SampleTimesMs(y.y_d)));
   add("des", x.y_d.values, y.y_d.values);
-  add("dc_gain", x.dc.y, y.dc.y);
-  add("optimal_inverse", x.engine->YOpt(), y.engine->YOpt());
+  add("dc_gain", x.y_dc, y.y_dc);
+  add("optimal_inverse", x.y_opt, y.y_opt);
   for (size_t c = 0; c < cases_ms.size(); ++c) {
-    add("preview_" + CaseLabel(cases_ms[c]) + "ms", x.cases[c].finite.y, y.cases[c].finite.y);
+    add("preview_" + CaseLabel(cases_ms[c]) + "ms", x.y_cases[c], y.y_cases[c]);
   }
   out.AddCsv("trajectories.csv", csv);
   return Json{{"file", "trajectories.csv"}, {"samples", n}, {"sample_time_ms", y.y_d.h_ms},
               {"frame_ms", raster.frame_ms}, {"period_ms", raster.period_ms}};
 }
 
+/// The continuous path of one axis (s in rad/ms): inverse, split, root locus, preview; fills
+/// results.<section>.<axis>; five progress steps. Returns what trajectories.csv takes from it.
+AxisSignals AnalyzeContinuousAxis(const AxisModel& model, const design::InverseWeights& weights,
+                                  const design::RasterTrajectory& raster, const AnalyzeOptions& o,
+                                  const AnalyzeContext& ctx) {
+  const std::string& axis = model.axis;
+  Json& results = ctx.results;
+  AxisRun run = DesignAxis(model, weights, o, ctx.config);
+  results["optinv"][axis] = OptimalInverseJson(run, weights, o.weights.rho);
+  results["bandwidth"][axis] = BandwidthJson(run.g);
+  const Eigen::VectorXd split_omega = sim::LogSpace(o.split.w_min_rad_per_ms, o.split.w_max_rad_per_ms, o.split.points);
+  results["split"][axis] = SplitJson(run, split_omega);
+  ctx.step();
+  const design::RootLocus locus = design::ComputeRootLocus(run.g, weights, o.locus, o.inverse);
+  results["root_locus"][axis] = RootLocusResults(locus, axis, ctx.out, "rad_per_ms");
+  ctx.step();
+  results["preview"][axis] = PreviewResults(run, raster, o, ctx.out, ctx.step);
+  ctx.step();
+  AxisSignals sig{axis, run.y_d, run.engine->YOpt(), run.dc.y, {}};
+  for (const design::PreviewCase& c : run.cases) sig.y_cases.push_back(c.finite.y);
+  return sig;
+}
+
 }  // namespace
+
+/// The Lemma 4 check at one end of the locus as JSON (points with the key suffix `unit`).
+Json Lemma4ToJson(const design::Lemma4Limit& l, const std::string& unit) {
+  Json j = Json::object();
+  j["rho"] = l.rho;
+  j["max_distance"] = l.max_distance;
+  j["expected_" + unit] = pipeline::ComplexListToJson(l.expected);
+  j["matched_" + unit] = pipeline::ComplexListToJson(l.matched);
+  j["distance"] = l.distance;
+  j["unmatched_count"] = l.unmatched.size();
+  return j;
+}
+
+Json RootLocusResults(const design::RootLocus& locus, const std::string& axis, pipeline::OutputDir& out,
+                      const std::string& unit) {
+  pipeline::CsvTable csv{{"rho", "branch", "re_" + unit, "im_" + unit}, {{}, {}, {}, {}}};
+  for (const design::LocusPoint& p : design::FiniteLocusPoints(locus)) {
+    csv.columns[0].push_back(p.rho);
+    csv.columns[1].push_back(static_cast<double>(p.branch));
+    csv.columns[2].push_back(p.pole.real());
+    csv.columns[3].push_back(p.pole.imag());
+  }
+  out.AddCsv("root_locus_" + axis + ".csv", csv);
+  Json rl = Json::object();
+  rl["num_rho"] = locus.rho.size();
+  rl["num_refined"] = locus.num_refined;
+  rl["num_branches"] = locus.poles.cols();
+  rl["lemma4_start"] = Lemma4ToJson(locus.start, unit);
+  rl["lemma4_start_limit"] = Lemma4ToJson(locus.start_limit, unit);
+  rl["lemma4_end"] = Lemma4ToJson(locus.end, unit);
+  rl["lemma4_end_limit"] = Lemma4ToJson(locus.end_limit, unit);
+  return rl;
+}
+
+Json CasesJson(const std::vector<design::PreviewCase>& cases, const std::vector<double>& cases_ms) {
+  Json j = Json::object();
+  for (size_t c = 0; c < cases.size(); ++c) {
+    const design::PreviewSweepPoint& p = cases[c].errors;
+    j[CaseLabel(cases_ms[c]) + "ms"] =
+        Json{{"tp_ms", p.tp_ms}, {"e_i", p.e_i}, {"e_o", p.e_o}, {"e_i_pct", 100.0 * p.e_i},
+             {"e_o_pct", 100.0 * p.e_o}, {"max_input_error_v", cases[c].max_input_error_v},
+             {"max_output_difference_angstrom", cases[c].max_output_difference_angstrom}};
+  }
+  return j;
+}
+
+pipeline::CsvTable InputsCsv(const AxisInputs& run, const std::vector<double>& cases_ms) {
+  pipeline::CsvTable csv;
+  auto add = [&](const std::string& name, const Eigen::VectorXd& v) {
+    csv.header.push_back(name);
+    csv.columns.push_back(ToStd(v));
+  };
+  add("t_ms", design::SampleTimesMs(run.y_d));
+  add("u_opt_v", run.u_opt);
+  for (size_t c = 0; c < run.cases.size(); ++c) add("u_tp_" + CaseLabel(cases_ms[c]) + "ms_v", run.cases[c].finite.u);
+  add("y_des_angstrom", run.y_d.values);
+  add("y_opt_angstrom", run.y_opt);
+  add("y_opt_minus_des_angstrom", run.y_opt - run.y_d.values);  // Fig. 5
+  for (size_t c = 0; c < run.cases.size(); ++c) {
+    add("y_tp_" + CaseLabel(cases_ms[c]) + "ms_angstrom", run.cases[c].finite.y);
+  }
+  add("u_dc_v", run.dc.u.values);
+  add("y_dc_angstrom", run.dc.y);
+  return csv;
+}
 
 void RunAnalyze(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
@@ -355,7 +351,9 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   const design::InverseWeights weights = design::ZouDevasiaWeights(o.weights);
   const design::RasterTrajectory raster = design::RasterScan(o.trajectory);
   RequirePreviewTimesOnGrid(o, raster.x.h_ms, config);
-  const Eigen::VectorXd split_omega = sim::LogSpace(o.split.w_min_rad_per_ms, o.split.w_max_rad_per_ms, o.split.points);
+  for (const AxisModel& model : axes) {
+    if (model.g.IsDiscrete()) RequireReferenceOnModelGrid(model, raster, config);
+  }
 
   pipeline::OutputDir out(options.out_dir);
   Json results = pipeline::StartResults("spm-preview analyze", config.Resolved());
@@ -367,35 +365,20 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
                               options.quiet);
   long done = 0;
   const std::function<void()> step = [&] { progress.Update(++done); };
-  std::vector<AxisRun> runs;
+  const AnalyzeContext ctx{config, out, results, step};
+  std::vector<AxisSignals> signals;
   for (const AxisModel& model : axes) {
-    if (model.g.IsDiscrete()) {  // issue 15 part 3 (the discrete path of libdesign) is not wired here yet
-      throw InputError("a discrete model file is not yet supported by spm-preview analyze (continuous only)",
-                       config.Where("model." + model.axis + ".model_file"), ErrorValue(model.g.ts_s / 1000.0) + " s");
-    }
+    if (model.source) results["model_source"][model.axis] = *model.source;
+    signals.push_back(model.g.IsDiscrete() ? AnalyzeDiscreteAxis(model, raster, o, ctx)
+                                           : AnalyzeContinuousAxis(model, weights, raster, o, ctx));
   }
-  for (const AxisModel& model : axes) {
-    const std::string& axis = model.axis;
-    if (model.source) results["model_source"][axis] = *model.source;
-    AxisRun run = DesignAxis(model, weights, o, config);
-    results["optinv"][axis] = OptimalInverseJson(run, weights, o.weights.rho);
-    results["bandwidth"][axis] = BandwidthJson(run.g);
-    results["split"][axis] = SplitJson(run, split_omega);
-    step();
-    const design::RootLocus locus = design::ComputeRootLocus(run.g, weights, o.locus, o.inverse);
-    results["root_locus"][axis] = RootLocusResults(locus, axis, out);
-    step();
-    results["preview"][axis] = PreviewResults(run, raster, o, out, step);
-    step();
-    runs.push_back(std::move(run));
-  }
-  auto run_of = [&](const char* axis) -> const AxisRun* {
-    for (const AxisRun& r : runs) {
-      if (r.axis == axis) return &r;
+  auto signals_of = [&](const char* axis) -> const AxisSignals* {
+    for (const AxisSignals& s : signals) {
+      if (s.axis == axis) return &s;
     }
     return nullptr;
   };
-  if (const AxisRun *x = run_of("x"), *y = run_of("y"); x && y) {  // the image needs both scan axes
+  if (const AxisSignals *x = signals_of("x"), *y = signals_of("y"); x && y) {  // the image needs both scan axes
     results["trajectories"] = TrajectoriesResults(*x, *y, raster, o.cases.cases_ms, out);
   }
   out.Commit(results);

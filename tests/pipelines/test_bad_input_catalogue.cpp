@@ -383,6 +383,14 @@ const std::vector<BadInput>& Catalogue() {
        {{"g.json", ModelJson("[[1.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "1e-06")}}, 2, "|z| = 1.5"},
       {"AModelKeyWithoutAModelFile", "set model.z.model_key but no model_file",
        ANALYZE " --set model.z.model_key=model_g1", {}, 2, "Violated constraint: a file name (required)"},
+      {"ADiscretePreviewModelOffTheReferenceGrid", "gave spm-preview a discrete model at 40 us for a raster sampled at 1 us",
+       ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"'",
+       {{"g.json", ModelJson("[[0.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "4e-05")}}, 2,
+       "the reference is not sampled at the discrete model's sample time"},
+      {"ADiscretePreviewModelWithAPoleAtZero", "gave spm-preview a discrete model with a pole at z = 0 (an FIR model)",
+       ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"'",
+       {{"g.json", ModelJson("[[0.0]]", "[[1.0]]", "[[1.0]]", "[[1.0]]", "1e-06")}}, 2,
+       "A is singular (a pole at z = 0): G^T(1/z) has no state-space form, --set model.z.model_file"},
   };
   return rows;
 }

@@ -11,6 +11,7 @@
 #include "run_command.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/sim/conversions.h"
+#include "spm/sim/discretize.h"
 
 namespace spm::test {
 namespace {
@@ -46,17 +47,25 @@ constexpr double kSameModelTol = 1e-9;
 // Sec. IV-B prints the poles to 3 decimals from a model printed to 3-4 decimals (as test_spm_preview).
 constexpr double kPaperPoleTol = 1e-3;
 
+// Issue 15 part 2: the STM models discretized by ZOH at a fine rate give E_i(T_p) within 0.01 of
+// the continuous path at the T_p that are whole numbers of samples.
+constexpr double kDiscreteCrossCheckTol = 0.01;
+// The raster's own sample time: 1 / (250 Hz * 4000 samples) = 1 us (kRest [trajectory]).
+constexpr double kRasterSampleTimeS = 1e-6;
+
 /// The x model realized from its ZPK with the time in seconds (A, B times 1000: s in rad/s),
 /// continuous (ts_s = 0), as a model object of the conventions.
-nlohmann::ordered_json ModelXInSeconds() {
+sim::StateSpace GxInSeconds() {
   const std::vector<std::complex<double>> zeros = {{9.274, 41.659}, {9.274, -41.659}, {-2.484, 30.434}, {-2.484, -30.434}};
   const std::vector<std::complex<double>> poles = {{-0.188, 31.326}, {-0.188, -31.326}, {-0.857, 24.570},
                                                    {-0.857, -24.570}, {-7.263, 0.0},    {-3.198, 0.0}};
   sim::StateSpace g = sim::ZpkToStateSpace(sim::Zpk{zeros, poles, 29.28, 0.0});
   g.A *= 1000.0;
   g.B *= 1000.0;
-  return pipeline::ModelToJson(g);
+  return g;
 }
+
+nlohmann::ordered_json ModelXInSeconds() { return pipeline::ModelToJson(GxInSeconds()); }
 
 class SpmPreviewModelFile : public ::testing::Test {
  protected:
@@ -119,6 +128,29 @@ TEST_F(SpmPreviewModelFile, AResultsFileIsReadAtTheDefaultKeyModelG1) {
     for (const auto& p : unstable) best = std::min(best, std::abs(std::complex<double>{p[0], p[1]} - paper));
     EXPECT_LT(best, kPaperPoleTol) << paper;
   }
+}
+
+TEST_F(SpmPreviewModelFile, AZohDiscretizedStmModelGivesTheContinuousPreviewErrorsAtWholeSamples) {
+  // G_x of eq. (26) in seconds, sampled by ZOH at the raster's 1 us, handed over as a model file.
+  const sim::StateSpace g_d = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
+  Write("gx_d.json", pipeline::ModelToJson(g_d).dump());
+  const auto r = Analyze(std::string(kModelX) + "[model.z]\nmodel_file = \"gx_d.json\"\nmodel_key = \"\"\n" + kRest);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = Results();
+  const auto& sx = j["preview"]["x"]["sweep"];
+  const auto& sz = j["preview"]["z"]["sweep"];
+  ASSERT_EQ(sz.size(), sx.size());
+  for (size_t k = 0; k < sz.size(); ++k) {
+    const double tp_ms = sx[k]["tp_ms"].get<double>();  // 0.24, 0.26, 1, 4 ms: whole samples of 1 us
+    EXPECT_EQ(sz[k]["tp_samples"].get<int>(), std::lround(tp_ms * 1e-3 / kRasterSampleTimeS)) << tp_ms;
+    EXPECT_NEAR(sz[k]["tp_ms"].get<double>(), tp_ms, 1e-12) << tp_ms;
+    EXPECT_NEAR(sz[k]["e_i"].get<double>(), sx[k]["e_i"].get<double>(), kDiscreteCrossCheckTol) << tp_ms;
+  }
+  // The unstable poles of G_opt as ln(z) / h are those of the continuous path (Sec. IV-B).
+  EXPECT_LT(MaxRelativeDifference(j["optinv"]["z"]["unstable_poles_equivalent_rad_per_ms"],
+                                  j["optinv"]["x"]["unstable_poles_rad_per_ms"]),
+            kDiscreteCrossCheckTol);
+  EXPECT_EQ(j["optinv"]["z"]["delay_samples"], 0);
 }
 
 }  // namespace

@@ -98,11 +98,28 @@ DiscretePreviewEngine::DiscretePreviewEngine(const sim::StateSpace& g, const Sta
 }
 
 Eigen::VectorXd DiscretePreviewEngine::PeriodicOutput(const Eigen::VectorXd& u) const {
-  const Eigen::VectorXd y1 = PeriodicDiscreteResponse(g1_, u);
+  return PeriodicDelayedResponse(g1_, n_d_, u);
+}
+
+Eigen::VectorXd PeriodicDelayedResponse(const sim::StateSpace& g1, int delay_samples, const Eigen::VectorXd& u) {
+  const Eigen::VectorXd y1 = PeriodicDiscreteResponse(g1, u);
   const long n = u.size();
   Eigen::VectorXd y(n);
-  for (long k = 0; k < n; ++k) y(k) = y1(Wrap(k - n_d_, n));  // y = G_1 z^-n_d u
+  for (long k = 0; k < n; ++k) y(k) = y1(Wrap(k - delay_samples, n));  // y = G_1 z^-n_d u
   return y;
+}
+
+DcGainInverse InvertDiscreteByDcGain(const sim::StateSpace& g, const SampledSignal& y_d) {
+  Require(g.IsDiscrete() && g.NumInputs() == 1 && g.NumOutputs() == 1, "InvertDiscreteByDcGain(g)", g.ts_s,
+          "a discrete SISO model");
+  Require(y_d.periodic, "InvertDiscreteByDcGain(y_d).periodic", y_d.Size(), "a periodic y_d");
+  sim::StateSpace g1 = g;
+  g1.input_delay_samples = 0;
+  DcGainInverse out;
+  out.u = y_d;
+  out.u.values = y_d.values / sim::DcGain(g1)(0, 0);
+  out.y = PeriodicDelayedResponse(g1, g.input_delay_samples, out.u.values);
+  return out;
 }
 
 Eigen::VectorXd DiscretePreviewEngine::InputCorrection(int tp_samples) const {
@@ -145,14 +162,33 @@ DiscretePreviewPoint DiscretePreviewEngine::Errors(int tp_samples) const {
                               PeriodicOutput(du).cwiseAbs().maxCoeff() / std::max(1e-300, y_inf)};
 }
 
+double ImpulseResponseL1Norm(const sim::StateSpace& g) {
+  Require(g.NumInputs() == 1 && g.NumOutputs() == 1, "ImpulseResponseL1Norm(g)", g.NumInputs(), "a SISO model");
+  double radius = 0.0;
+  for (const auto& p : sim::Poles(g)) radius = std::max(radius, std::abs(p));
+  Require(radius < 1.0, "ImpulseResponseL1Norm(g).a", radius, "a stable model (spectral radius < 1)");
+  constexpr double kTailRel = 1e-13;
+  constexpr long kMaxTerms = 10000000;
+  const double c_norm = g.C.norm();
+  double sum = std::abs(g.D(0, 0));
+  Eigen::VectorXd ab = g.B.col(0);  // A^k B
+  for (long k = 0; k < kMaxTerms; ++k, ab = g.A * ab) {
+    sum += std::abs((g.C * ab)(0));
+    if (c_norm * ab.norm() / (1.0 - radius) <= kTailRel * sum) break;
+  }
+  return sum;
+}
+
 DiscretePreviewAnalysis AnalyzeDiscretePreview(const DiscretePreviewEngine& engine, double rule_factor,
-                                               double epsilon_v, int max_samples) {
+                                               double epsilon_y, int max_samples) {
   Require(rule_factor > 0.0, "AnalyzeDiscretePreview(rule_factor)", rule_factor, "rule_factor > 0");
-  Require(epsilon_v > 0.0, "AnalyzeDiscretePreview(epsilon_v)", epsilon_v, "epsilon > 0");
+  Require(epsilon_y > 0.0, "AnalyzeDiscretePreview(epsilon_y)", epsilon_y, "epsilon > 0");
   DiscretePreviewAnalysis out;
   const sim::StateSpace& gu = engine.Split().unstable;
   const int n_d = engine.DelaySamples();
+  out.plant_l1_norm = ImpulseResponseL1Norm(engine.DelayFreePlant());
   if (gu.NumStates() == 0) {
+    out.tp_rule_samples = n_d;
     out.tp_bound_samples = n_d;
     return out;
   }
@@ -163,17 +199,30 @@ DiscretePreviewAnalysis AnalyzeDiscretePreview(const DiscretePreviewEngine& engi
   if (out.dominant_unstable_pole.imag() < 0.0) out.dominant_unstable_pole = std::conj(out.dominant_unstable_pole);
   out.decay_per_sample = 1.0 / nearest;
   out.tp_rule_samples = rule_factor / std::log(nearest) + n_d;
-  double x_max = 0.0;
-  for (Eigen::Index k = 0; k < engine.AnticausalStates().cols(); ++k) x_max = std::max(x_max, engine.AnticausalStates().col(k).norm());
+  for (Eigen::Index k = 0; k < engine.AnticausalStates().cols(); ++k) {
+    out.x_max = std::max(out.x_max, engine.AnticausalStates().col(k).norm());
+  }
   const Eigen::MatrixXd psi = gu.A.partialPivLu().inverse();
   Eigen::RowVectorXd w = gu.C * psi;  // C_u A_u^-(p+1) at p = 0
   for (int p = 0; p + n_d <= max_samples; ++p, w = w * psi) {
-    if (w.norm() * x_max <= epsilon_v) {
+    if (out.plant_l1_norm * w.norm() * out.x_max <= epsilon_y) {
       out.tp_bound_samples = p + n_d;
       break;
     }
   }
   return out;
+}
+
+double DiscretePreviewOutputBound(const DiscretePreviewEngine& engine, const DiscretePreviewAnalysis& analysis,
+                                  int tp_samples) {
+  const int p = tp_samples - engine.DelaySamples();
+  Require(p >= 0, "DiscretePreviewOutputBound(tp_samples)", tp_samples,
+          "tp_samples >= n_d = " + std::to_string(engine.DelaySamples()));
+  const sim::StateSpace& gu = engine.Split().unstable;
+  if (gu.NumStates() == 0) return 0.0;
+  const Eigen::MatrixXd psi = gu.A.partialPivLu().inverse();
+  const double w_norm = (gu.C * MatrixPower(psi, p + 1)).norm();
+  return analysis.plant_l1_norm * w_norm * analysis.x_max;
 }
 
 }  // namespace spm::design

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <limits>
 
+#include "spm/design/inversion/discrete_optimal_inverse.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/interconnect.h"
@@ -87,8 +88,9 @@ namespace {
 // C = [C_R, C_gqg], D = rho D_R + D_gqg. Its zeros are eig(A - B D^-1 C).
 class GrqFamily {
  public:
-  GrqFamily(const sim::StateSpace& g, const InverseWeights& w) {
-    const sim::StateSpace gqg = sim::Series(sim::Series(g, w.Q), sim::ParaConjugate(g));
+  // g_tilde: the para-conjugate of g (G^T(-s) or, in discrete time, G^T(1/z)).
+  GrqFamily(const sim::StateSpace& g, const InverseWeights& w, const sim::StateSpace& g_tilde) {
+    const sim::StateSpace gqg = sim::Series(sim::Series(g, w.Q), g_tilde);
     base_ = sim::Parallel(w.R_o, gqg);
     nr_ = w.R_o.NumStates();
     dr_ = w.R_o.D;
@@ -217,22 +219,8 @@ void Append(sim::ComplexVector& to, const sim::ComplexVector& from, double sign 
   for (const auto& z : from) to.push_back(sign * z);
 }
 
-}  // namespace
-
-sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights, double rho) {
-  Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
-  return GrqFamily(g, weights).Zeros(rho);
-}
-
-RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
-                           const RootLocusOptions& options, const OptimalInverseOptions& inverse_options) {
-  options.Validate();
-  // Assumptions 1-3 at both ends (throws with the assumption's name); Assumption 2 on the finite
-  // axis (no zero of G_rq there) is checked on every branch point below.
-  CheckOptimalInverseAssumptions(g, weights, options.rho_min, inverse_options);
-  CheckOptimalInverseAssumptions(g, weights, options.rho_max, inverse_options);
-
-  const GrqFamily fam(g, weights);
+/// The branch points over the refined log grid of rho (Refiner), branches tracked by MatchNearest.
+RootLocus TraceLocus(const GrqFamily& fam, const RootLocusOptions& options) {
   RootLocus out;
   std::vector<sim::ComplexVector> poles;
   const double lmin = std::log(options.rho_min), lmax = std::log(options.rho_max);
@@ -250,23 +238,40 @@ RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weigh
     ref.Interval(base[k - 1], pa, base[k], fam.Zeros(base[k]), 0);
   }
   out.num_refined = ref.refined;
-  for (size_t k = 0; k < poles.size(); ++k) {
-    for (const auto& p : poles[k]) {
-      if (!(std::abs(p.real()) > inverse_options.axis_tol * std::max(1.0, std::abs(p)))) {
-        throw InputError("Assumption 2 violated: G_rq(jw) is singular on the imaginary axis",
-                         fmt::format("root locus at rho = {}", out.rho[k]),
-                         fmt::format("zero of G_rq at {}{:+}i", p.real(), p.imag()));
-      }
-    }
-  }
   const int nb = static_cast<int>(poles.front().size());
   out.poles.resize(static_cast<Eigen::Index>(out.rho.size()), nb);
   for (size_t k = 0; k < poles.size(); ++k) {
     for (int b = 0; b < nb; ++b) out.poles(static_cast<Eigen::Index>(k), b) = poles[k][b];
   }
+  return out;
+}
 
-  // Lemma 4 limits.
-  const sim::StateSpace g_tilde = sim::ParaConjugate(g);
+/// Throws InputError(what) at the first branch point p (in rho order) with on_boundary(p): a zero
+/// of G_rq on the imaginary axis (s) or the unit circle (z).
+template <class OnBoundary>
+void RequireNoBranchPointOn(const RootLocus& out, OnBoundary on_boundary, const char* what) {
+  for (size_t k = 0; k < out.rho.size(); ++k) {
+    for (Eigen::Index b = 0; b < out.poles.cols(); ++b) {
+      const sim::Complex p = out.poles(static_cast<Eigen::Index>(k), b);
+      if (on_boundary(p)) {
+        throw InputError(what, fmt::format("root locus at rho = {}", out.rho[k]),
+                         fmt::format("zero of G_rq at {}{:+}i", p.real(), p.imag()));
+      }
+    }
+  }
+}
+
+/// The branch points at one grid row of the locus.
+sim::ComplexVector LocusRow(const RootLocus& locus, Eigen::Index k) {
+  sim::ComplexVector row(static_cast<size_t>(locus.poles.cols()));
+  for (Eigen::Index b = 0; b < locus.poles.cols(); ++b) row[static_cast<size_t>(b)] = locus.poles(k, b);
+  return row;
+}
+
+/// Lemma 4 (the same in s and z): rho -> 0: zeros of G, G~, Q and poles of R_o; rho -> inf: poles
+/// of G, G~, Q and zeros of R_o; at the grid ends and at lemma4_rho_small / _large.
+void SetLemma4Limits(const GrqFamily& fam, const RootLocusOptions& options, const sim::StateSpace& g,
+                     const sim::StateSpace& g_tilde, const InverseWeights& weights, RootLocus& out) {
   sim::ComplexVector start, end;
   Append(start, sim::TransmissionZerosQz(g));
   Append(start, sim::TransmissionZerosQz(g_tilde));
@@ -276,10 +281,53 @@ RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weigh
   Append(end, sim::Poles(g_tilde));
   Append(end, sim::Poles(weights.Q));
   Append(end, sim::TransmissionZerosQz(weights.R_o));
-  out.start = CheckLimit(out.rho.front(), poles.front(), start);
-  out.end = CheckLimit(out.rho.back(), poles.back(), end);
+  out.start = CheckLimit(out.rho.front(), LocusRow(out, 0), start);
+  out.end = CheckLimit(out.rho.back(), LocusRow(out, out.poles.rows() - 1), end);
   out.start_limit = CheckLimit(options.lemma4_rho_small, fam.Zeros(options.lemma4_rho_small), start);
   out.end_limit = CheckLimit(options.lemma4_rho_large, fam.Zeros(options.lemma4_rho_large), end);
+}
+
+}  // namespace
+
+sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights, double rho) {
+  Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
+  return GrqFamily(g, weights, sim::ParaConjugate(g)).Zeros(rho);
+}
+
+RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
+                           const RootLocusOptions& options, const OptimalInverseOptions& inverse_options) {
+  options.Validate();
+  // Assumptions 1-3 at both ends (throws with the assumption's name); Assumption 2 on the finite
+  // axis (no zero of G_rq there) is checked on every branch point below.
+  CheckOptimalInverseAssumptions(g, weights, options.rho_min, inverse_options);
+  CheckOptimalInverseAssumptions(g, weights, options.rho_max, inverse_options);
+
+  const sim::StateSpace g_tilde = sim::ParaConjugate(g);
+  const GrqFamily fam(g, weights, g_tilde);
+  RootLocus out = TraceLocus(fam, options);
+  const double tol = inverse_options.axis_tol;
+  RequireNoBranchPointOn(out, [tol](sim::Complex p) { return !(std::abs(p.real()) > tol * std::max(1.0, std::abs(p))); },
+                         "Assumption 2 violated: G_rq(jw) is singular on the imaginary axis");
+  SetLemma4Limits(fam, options, g, g_tilde, weights, out);
+  return out;
+}
+
+RootLocus ComputeDiscreteRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
+                                   const RootLocusOptions& options, const OptimalInverseOptions& inverse_options) {
+  options.Validate();
+  // The assumptions at both ends (no pole at z = 0, no zero of G_1 on the circle, G_rq(inf) > 0):
+  // DesignDiscreteOptimalInverse throws naming the one violated.
+  DesignDiscreteOptimalInverse(g, weights, options.rho_min, inverse_options);
+  DesignDiscreteOptimalInverse(g, weights, options.rho_max, inverse_options);
+  sim::StateSpace g1 = g;
+  g1.input_delay_samples = 0;  // |G| = |G_1| on the circle: the delay moves no branch
+  const sim::StateSpace g1_tilde = DiscreteParaConjugate(g1);
+  const GrqFamily fam(g1, weights, g1_tilde);
+  RootLocus out = TraceLocus(fam, options);
+  const double tol = inverse_options.axis_tol;
+  RequireNoBranchPointOn(out, [tol](sim::Complex p) { return !(std::abs(std::abs(p) - 1.0) > tol); },
+                         "Assumption 2 violated: G_rq(e^{jwh}) is singular on the unit circle");
+  SetLemma4Limits(fam, options, g1, g1_tilde, weights, out);
   return out;
 }
 

@@ -9,6 +9,7 @@
 
 #include "spm/design/inversion/discrete_optimal_inverse.h"
 #include "spm/design/inversion/discrete_preview.h"
+#include "spm/design/inversion/root_locus.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
@@ -168,6 +169,98 @@ TEST(DiscretePreviewEngine, TheFirTapsAndTheCausalPartGiveTheFinitePreviewInput)
     for (size_t j = 0; j < filter.taps.size(); ++j) expected += filter.taps[j] * y.values((k + 2 + j) % kPeriodSamples);
     EXPECT_NEAR(u(k), expected, 1e-10 * engine.UOpt().cwiseAbs().maxCoeff()) << k;
   }
+}
+
+
+TEST(ComputeDiscreteRootLocus, BranchPointsAreThePolesOfTheInverseMirroredInTheCircle) {
+  const WeightOptions o;
+  const DiscreteWeights dw = DiscreteZouDevasiaWeights(o, kH);
+  sim::StateSpace g = sim::C2dZoh(StmX(), kH);
+  g.input_delay_samples = 3;  // moves no branch point
+  RootLocusOptions lo;
+  lo.rho_min = 1e-4;
+  lo.rho_max = 1e2;
+  lo.num_rho = 4;
+  lo.max_refine_depth = 0;
+  const RootLocus locus = ComputeDiscreteRootLocus(g, dw.weights, lo);
+  ASSERT_EQ(locus.rho.size(), 4u);
+  for (Eigen::Index k = 0; k < locus.poles.rows(); ++k) {
+    sim::ComplexVector row(locus.poles.cols());
+    for (Eigen::Index b = 0; b < locus.poles.cols(); ++b) row[b] = locus.poles(k, b);
+    // Second algorithm: the eigenvalues of the minimal realization of G_1,opt at this rho, each a
+    // branch point (the QZ set may hold more: cancelled pole-zero pairs of G_rq^-1 G~ Q).
+    const sim::ComplexVector design = DesignDiscreteOptimalInverse(g, dw.weights, locus.rho[k]).poles;
+    ASSERT_LE(design.size(), row.size());
+    const std::vector<int> match = MatchNearest(design, row);
+    for (size_t i = 0; i < design.size(); ++i) {
+      EXPECT_LT(std::abs(design[i] - row[match[i]]), 1e-6 * std::abs(design[i])) << locus.rho[k];
+    }
+    // The branch points of a para-Hermitian G_rq come in pairs p, 1 / conj(p).
+    sim::ComplexVector mirrored;
+    for (const auto& p : row) mirrored.push_back(1.0 / std::conj(p));
+    EXPECT_LT(MatchedRelativeDistance(row, mirrored), 1e-6) << locus.rho[k];
+  }
+  // Lemma 4 far outside the grid (the limits are approached like sqrt(rho)).
+  EXPECT_LT(locus.start_limit.max_distance, 1e-3);
+  EXPECT_LT(locus.end_limit.max_distance, 1e-3);
+}
+
+/// A hand-made first-order case of the preview bound: G = z^-n_d / (z - 1/2) (||g||_1 = 2), an
+/// anticausal part C_u / (z - A_u) with A_u = 2, B_u = 1, C_u = 3 and y_d = 1: x_k = -sum_j
+/// 2^-(j+1) = -1, so u~ - u_opt = 3 2^-(p+1) and y~ - y_opt = 2 * 3 2^-(p+1) = bound(m), p = m - n_d.
+struct FirstOrderPreview {
+  static constexpr int kDelay = 2;
+  sim::StateSpace g, gs, gu;
+  StableUnstableSplit split;
+  SampledSignal y_d;
+  FirstOrderPreview() {
+    g = sim::StateSpace{Eigen::MatrixXd::Constant(1, 1, 0.5), Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1),
+                        Eigen::MatrixXd::Zero(1, 1), kH};
+    g.input_delay_samples = kDelay;
+    split.stable = sim::StateSpace{Eigen::MatrixXd::Constant(1, 1, 0.25), Eigen::MatrixXd::Ones(1, 1),
+                                   Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Ones(1, 1), kH};
+    split.unstable = sim::StateSpace{Eigen::MatrixXd::Constant(1, 1, 2.0), Eigen::MatrixXd::Ones(1, 1),
+                                     Eigen::MatrixXd::Constant(1, 1, 3.0), Eigen::MatrixXd::Zero(1, 1), kH};
+    y_d.h_ms = kH;
+    y_d.values = Eigen::VectorXd::Ones(10);
+  }
+};
+
+TEST(AnalyzeDiscretePreview, GivesTheClosedFormBoundRuleAndPreviewOfAFirstOrderCase) {
+  const FirstOrderPreview f;
+  const DiscretePreviewEngine engine(f.g, f.split, f.y_d);
+  const double epsilon = 0.01, rule = 4.0;
+  const DiscretePreviewAnalysis a = AnalyzeDiscretePreview(engine, rule, epsilon);
+  EXPECT_NEAR(a.plant_l1_norm, 2.0, 1e-12);  // sum_k 2^-k
+  EXPECT_NEAR(a.x_max, 1.0, 1e-12);
+  EXPECT_NEAR(a.dominant_unstable_pole.real(), 2.0, 1e-12);
+  EXPECT_NEAR(a.decay_per_sample, 0.5, 1e-12);
+  EXPECT_NEAR(a.tp_rule_samples, rule / std::log(2.0) + f.kDelay, 1e-12);
+  // 6 2^-(p+1) <= 0.01  <=>  p + 1 >= log2(600) = 9.23: p = 9, m = p + n_d.
+  const int p = static_cast<int>(std::ceil(std::log2(6.0 / epsilon))) - 1;
+  EXPECT_EQ(a.tp_bound_samples, p + f.kDelay);
+  for (int m : {f.kDelay, f.kDelay + 3, a.tp_bound_samples}) {
+    const double exact = 6.0 * std::pow(2.0, -(m - f.kDelay + 1));
+    EXPECT_NEAR(DiscretePreviewOutputBound(engine, a, m), exact, 1e-12) << m;
+    const PreviewEngine::Finite fin = engine.Evaluate(m);
+    EXPECT_NEAR((fin.y - engine.YOpt()).cwiseAbs().maxCoeff(), exact, 1e-12) << m;  // tight here
+  }
+}
+
+TEST(AnalyzeDiscretePreview, TheBoundIsAboveTheMeasuredOutputErrorOfTheStmModel) {
+  const Fixture f(2);
+  const DiscretePreviewEngine engine(f.g, f.split, Cosine(3));
+  const double epsilon = 1e-3 * engine.YOpt().cwiseAbs().maxCoeff();
+  const DiscretePreviewAnalysis a = AnalyzeDiscretePreview(engine, 4.0, epsilon);
+  ASSERT_GT(a.tp_bound_samples, 2);
+  const double y_inf = engine.YOpt().cwiseAbs().maxCoeff();
+  for (int m : {2, 5, 10, 20, 50, 100, 200, a.tp_bound_samples}) {
+    const double measured = engine.Errors(m).e_o * y_inf;  // max_k |y~_k - y_opt,k|
+    EXPECT_LE(measured, DiscretePreviewOutputBound(engine, a, m) * (1.0 + 1e-9)) << m;
+  }
+  EXPECT_LE(engine.Errors(a.tp_bound_samples).e_o * y_inf, epsilon);
+  // The bound of one sample less is above epsilon (the smallest such m).
+  EXPECT_GT(DiscretePreviewOutputBound(engine, a, a.tp_bound_samples - 1), epsilon);
 }
 
 }  // namespace

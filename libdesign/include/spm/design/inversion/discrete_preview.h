@@ -41,6 +41,7 @@ class DiscretePreviewEngine {
   double SampleTime() const { return h_; }
   const StableUnstableSplit& Split() const { return split_; }
   const Eigen::MatrixXd& AnticausalStates() const { return x_u_; }  ///< x_k of G_u, n_u x N
+  const sim::StateSpace& DelayFreePlant() const { return g1_; }      ///< G_1 of G = G_1 z^-n_d
 
   /// u~ and y~ at a preview of m >= 0 samples. Throws InputError for m < 0.
   PreviewEngine::Finite Evaluate(int tp_samples) const;
@@ -60,26 +61,53 @@ class DiscretePreviewEngine {
   Eigen::VectorXd u_opt_, y_opt_;
 };
 
-/// The preview-time analysis in discrete time (analogue of Remark 12 and Lemma 7): the anticausal
-/// modes decay geometrically, |A_u^-(p+1)| ~ |z_dom|^-(p+1) with z_dom the unstable pole of G_opt
-/// nearest the circle, so the rule T_p = rule_factor / ln|z_dom| samples (the continuous
-/// 4 / Re(lambda) with Re(lambda) = ln|z| / h), and the bound
-///   max_k |u~_k - u_opt,k| <= ||C_u A_u^-(p+1)||_2 max_k ||x_k||_2 =: bound(p),
-/// of which the smallest p with bound(p) <= epsilon_v (+ n_d) is reported.
+/// The preview-time analysis in discrete time (analogue of Remark 12 and Lemma 7). With p = m - n_d
+/// >= 0 samples left for the anticausal sum, the dropped tail is exactly (see Evaluate)
+///   u~_k - u_opt,k = -C_u A_u^-(p+1) x_{k + n_d + p + 1},
+/// so, with x_max = max_k ||x_k||_2 over the period and ||g||_1 = sum_k |g_k| the l1 norm of the
+/// plant's impulse response (its l_inf -> l_inf gain), the output error is bounded by
+///   max_k |y~_k - y_opt,k| <= ||g||_1 ||C_u A_u^-(p+1)||_2 x_max =: bound(m)
+/// (Cauchy-Schwarz, then Young's inequality), the discrete analogue of eq. (24). The anticausal
+/// modes decay geometrically, |A_u^-(p+1)| ~ |z_dom|^-(p+1) with z_dom the unstable pole nearest
+/// the circle, hence the rule T_p = rule_factor / ln|z_dom| samples (+ n_d), the continuous
+/// 4 / Re(lambda) with Re(lambda) = ln|z| / h.
 struct DiscretePreviewAnalysis {
   sim::Complex dominant_unstable_pole;  ///< z_dom (Im >= 0)
   double decay_per_sample = 0.0;        ///< 1 / |z_dom|
   double tp_rule_samples = 0.0;         ///< rule_factor / ln|z_dom| + n_d
-  int tp_bound_samples = -1;            ///< smallest m with bound(m - n_d) <= epsilon_v; -1 if none up to max_samples
+  double plant_l1_norm = 0.0;           ///< ||g||_1 (unit of y per unit of u)
+  double x_max = 0.0;                   ///< max_k ||x_k||_2 of the anticausal states
+  int tp_bound_samples = -1;            ///< smallest m >= n_d with bound(m) <= epsilon_y; -1 if none up to max_samples
 };
 
-/// The analysis above for an engine; epsilon_v is in the unit of u (V). max_samples caps the search.
-/// Throws InputError for epsilon_v <= 0 or rule_factor <= 0.
+/// The analysis above for an engine; epsilon_y is in the unit of y (angstrom). ||g||_1 is summed
+/// until the remaining Markov parameters are below 1e-13 of the sum (||C|| ||A^k B|| and the
+/// geometric tail of the spectral radius). max_samples caps the search.
+/// Throws InputError for epsilon_y <= 0 or rule_factor <= 0.
 DiscretePreviewAnalysis AnalyzeDiscretePreview(const DiscretePreviewEngine& engine, double rule_factor,
-                                               double epsilon_v, int max_samples = 1000000);
+                                               double epsilon_y, int max_samples = 1000000);
+
+/// bound(m) of DiscretePreviewAnalysis for m >= n_d samples of preview (0 without unstable part).
+/// Throws InputError for m < n_d.
+double DiscretePreviewOutputBound(const DiscretePreviewEngine& engine, const DiscretePreviewAnalysis& analysis,
+                                  int tp_samples);
+
+/// ||g||_1 = |D| + sum_{k >= 0} |C A^k B| of a stable discrete SISO model (delay-free), truncated
+/// where ||C|| ||A^k B|| / (1 - spectral radius) drops below 1e-13 of the sum (at most 10^7 terms).
+/// Throws InputError (not SISO, not stable).
+double ImpulseResponseL1Norm(const sim::StateSpace& g);
 
 /// The periodic steady-state response y_k = C x_k + D u_k of a stable discrete model
 /// x_{k+1} = A x_k + B u_k to one period u (x_0 = (I - A^N)^-1 x_N|_{x_0 = 0}), without delay.
 Eigen::VectorXd PeriodicDiscreteResponse(const sim::StateSpace& sys, const Eigen::VectorXd& u);
+
+/// The periodic steady-state response of G = G_1 z^-n_d: y_k = [G_1 u]_{(k - n_d) mod N}, with
+/// [G_1 u] = PeriodicDiscreteResponse(g1, u) (g1 delay-free, stable). Sizes: u and y N.
+Eigen::VectorXd PeriodicDelayedResponse(const sim::StateSpace& g1, int delay_samples, const Eigen::VectorXd& u);
+
+/// The DC-gain baseline of Fig. 7 / Table I in discrete time: u = y_d / G(z = 1), y = G u
+/// (PeriodicDelayedResponse, the delay of g included). Throws InputError (not discrete SISO,
+/// aperiodic y_d, a pole at z = 1).
+DcGainInverse InvertDiscreteByDcGain(const sim::StateSpace& g, const SampledSignal& y_d);
 
 }  // namespace spm::design

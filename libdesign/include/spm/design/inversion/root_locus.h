@@ -87,6 +87,20 @@ RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weigh
                            const RootLocusOptions& options = {},
                            const OptimalInverseOptions& inverse_options = {});
 
+/// The root locus of a DISCRETE G = G_1 z^-n_d (issue 15, part 2): the same grid, refinement,
+/// branch tracking and Lemma 4 checks as ComputeRootLocus, with G~_1(z) = G_1^T(1/z)
+/// (DiscreteParaConjugate) and weights in z (DiscreteZouDevasiaWeights): the branch points are the
+/// zeros of G_rq(z) = rho R_o(z) + G~_1 Q G_1 (QZ on its Rosenbrock pencil), the poles of
+/// G_1,opt, symmetric about the real axis and the unit circle (p, conj(p), 1 / conj(p)). The
+/// delay does not move them (|G| = |G_1| on the circle; it adds n_d samples of preview). Lemma 4:
+/// rho -> 0: zeros of G_1, G~_1, Q and poles of R_o; rho -> inf: poles of G_1, G~_1, Q and zeros
+/// of R_o. Points in z (dimensionless). Throws InputError (options; the assumptions of
+/// DesignDiscreteOptimalInverse at rho_min and rho_max; a branch point on the unit circle,
+/// | |p| - 1 | <= axis_tol) and NumericalError (QZ).
+RootLocus ComputeDiscreteRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
+                                   const RootLocusOptions& options = {},
+                                   const OptimalInverseOptions& inverse_options = {});
+
 /// Zeros of G_rq(s) = rho R_o + G~ Q G at one rho (the root-locus branch points, QZ as above), unsorted.
 sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights,
                                          double rho);
