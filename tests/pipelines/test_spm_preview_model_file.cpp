@@ -74,10 +74,10 @@ class SpmPreviewModelFile : public ::testing::Test {
                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
   void Write(const std::string& name, const std::string& text) { std::ofstream(scratch_ / name) << text; }
-  CommandResult Analyze(const std::string& toml_text) {
+  CommandResult Analyze(const std::string& toml_text, const std::string& extra_args = "") {
     Write("preview.toml", toml_text);
     return RunCommand(StageBinary("spm-preview") + " analyze --config " + (scratch_ / "preview.toml").string() +
-                          " --quiet --out " + (scratch_ / "out").string(),
+                          " --quiet --out " + (scratch_ / "out").string() + extra_args,
                       scratch_);
   }
   nlohmann::json Results() const { return nlohmann::json::parse(ReadText(scratch_ / "out" / "results.json")); }
@@ -134,7 +134,10 @@ TEST_F(SpmPreviewModelFile, AZohDiscretizedStmModelGivesTheContinuousPreviewErro
   // G_x of eq. (26) in seconds, sampled by ZOH at the raster's 1 us, handed over as a model file.
   const sim::StateSpace g_d = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
   Write("gx_d.json", pipeline::ModelToJson(g_d).dump());
-  const auto r = Analyze(std::string(kModelX) + "[model.z]\nmodel_file = \"gx_d.json\"\nmodel_key = \"\"\n" + kRest);
+  // Lemma 4's rho -> 0 limits in z include the ZOH sampling zero near z = -1 and its mirror, where
+  // |G|^2 q ~ 1e-13: they are reached only for rho far below that (1e-16 leaves 0.98 relative).
+  const auto r = Analyze(std::string(kModelX) + "[model.z]\nmodel_file = \"gx_d.json\"\nmodel_key = \"\"\n" + kRest,
+                         " --set root_locus.lemma4_rho_small=1e-24");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = Results();
   const auto& sx = j["preview"]["x"]["sweep"];
@@ -151,6 +154,10 @@ TEST_F(SpmPreviewModelFile, AZohDiscretizedStmModelGivesTheContinuousPreviewErro
                                   j["optinv"]["x"]["unstable_poles_rad_per_ms"]),
             kDiscreteCrossCheckTol);
   EXPECT_EQ(j["optinv"]["z"]["delay_samples"], 0);
+  // The root locus in z ends at Lemma 4's points (zeros of G_1, G~_1, Q, poles of R_o as rho -> 0;
+  // poles of G_1, G~_1, Q, zeros of R_o as rho -> inf), as the continuous one (1e-3, report trend).
+  EXPECT_LT(j["root_locus"]["z"]["lemma4_start_limit"]["max_distance"].get<double>(), 1e-3);
+  EXPECT_LT(j["root_locus"]["z"]["lemma4_end_limit"]["max_distance"].get<double>(), 1e-3);
 }
 
 }  // namespace
