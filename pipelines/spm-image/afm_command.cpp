@@ -10,6 +10,7 @@
 #include "spm/sim/afm_image.h"
 #include "spm/sim/lattice_analysis.h"
 #include "spm/sim/stm_image.h"
+#include "height_png.h"
 #include "trajectory_csv.h"
 
 namespace spm::image_stage {
@@ -17,21 +18,6 @@ namespace spm::image_stage {
 namespace {
 
 using pipeline::Json;
-
-// PNG bytes of a height image through the STM stage's encoder (grey linear from the image's
-// minimum to its maximum). EncodePng takes an StmImage; its extents are only used for overlays,
-// which these images do not have, so they are passed in um.
-std::string HeightPng(const cv::Mat& height_nm, double x_min, double x_max, double y_min, double y_max, int scale) {
-  sim::StmImage img;
-  img.current = height_nm;
-  img.x_min = x_min;
-  img.x_max = x_max;
-  img.y_min = y_min;
-  img.y_max = y_max;
-  sim::PngOptions png;
-  png.scale = scale;
-  return sim::EncodePng(img, png);
-}
 
 /// The config sections of `spm-image afm`.
 struct AfmSetup {

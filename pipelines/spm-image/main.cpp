@@ -4,6 +4,7 @@
 // (Aridogan, Shan & Leang 2009, Sec. 5.1, Fig. 14), `spm-image afm`.
 #include "afm_command.h"
 #include "image_command.h"
+#include "zscan_command.h"
 #include "spm/pipeline/stage.h"
 
 int main(int argc, char** argv) {
@@ -23,8 +24,12 @@ int main(int argc, char** argv) {
   spm::pipeline::CommonOptions afm_options;
   auto* afm = app.add_subcommand("afm", "AFM images of a calibration grating from spm-rc's tracking trajectories, RMS and SSIM ([afm_image] sections)");
   spm::pipeline::AddCommonOptions(*afm, afm_options);
+  spm::pipeline::CommonOptions zscan_options;
+  auto* zscan = app.add_subcommand("zscan", "z scan of a measured AFM height image by a feedback loop over line rates, "
+                                            "error in % of the levelled peak-to-valley ([zscan], [scan], [comparison] sections)");
+  spm::pipeline::AddCommonOptions(*zscan, zscan_options);
   return spm::pipeline::RunStage("spm-image", app, argc, argv, [&] {
-    if (stm->parsed() || afm->parsed()) {
+    if (stm->parsed() || afm->parsed() || zscan->parsed()) {
       for (const CLI::Option* o : app.get_options()) {
         if (o->count() > 0) {
           throw spm::InputError("bad command line", "arguments",
@@ -33,6 +38,7 @@ int main(int argc, char** argv) {
       }
       if (stm->parsed()) spm::image_stage::RunImage(stm_options);
       if (afm->parsed()) spm::image_stage::RunAfmImage(afm_options);
+      if (zscan->parsed()) spm::image_stage::RunZScan(zscan_options);
       return;
     }
     if (default_options.out_dir.empty()) throw spm::InputError("bad command line", "arguments", "--out is required");
