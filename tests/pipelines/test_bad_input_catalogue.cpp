@@ -358,6 +358,27 @@ const std::vector<BadInput>& Catalogue() {
        {{"studies/s/report.toml", "[[table\n"}}, 2, "malformed TOML"},
       {"AnUnknownStudyToReport", "asked spm-report for a study that has no report.toml",
        "{bin}/spm-report --results {dir}/results --studies {src}/studies --study nosuch", {}, 2, "no such study"},
+      // ---- spm-image zscan (issue 15 part 7) ----
+#define ZSCAN "{bin}/spm-image zscan --config {src}/studies/afm_z_grating/zscan.toml --quiet --set 'scan.line_rate_hz=[25.0]'"
+#define ZSCAN_G ZSCAN " --set zscan.model_file={dir}/g.json --set 'zscan.model_key=\"\"' --set 'zscan.crop=[0,0,16,16]'"
+#define ZSCAN_GOOD_G {"g.json", "{\"a\": [[0.5]], \"b\": [[0.5]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 4e-05}"}
+      {"AZScanModelFileThatDoesNotExist", "gave spm-image zscan a model file that is not there",
+       ZSCAN " --set zscan.model_file={dir}/nope.json", {}, 2, "cannot read model file"},
+      {"AZScanModelFileThatIsMalformed", "gave spm-image zscan a model file cut off mid-way", ZSCAN_G,
+       {{"g.json", "{\"a\": [[0.5]"}}, 2, "malformed JSON"},
+      {"AZScanModelThatIsNotSiso", "gave spm-image zscan a model with two outputs", ZSCAN_G,
+       {{"g.json", ModelJson("[[0.5]]", "[[1.0]]", "[[1.0], [2.0]]", "[[0.0], [0.0]]")}}, 2, "SISO model"},
+      {"AControllerFileOfAnUnknownKind", "gave a controller file whose kind is none of the four of docs/CONTROLLERS.md",
+       ZSCAN_G " --set zscan.controller_file={dir}/c.json", {ZSCAN_GOOD_G, {"c.json", "{\"kind\": \"fuzzy_logic\"}"}}, 2,
+       "unknown controller kind"},
+      {"AZScanImageWithTheWrongShape", "told spm-image zscan the image has 255 lines (it has 256)",
+       ZSCAN_G " --set zscan.image_rows=255", {ZSCAN_GOOD_G}, 2, "more lines than image_rows"},
+      {"AZScanImageWithANonIntegerPixel", "gave an image CSV with a fractional height",
+       ZSCAN " --set zscan.model_file={dir}/g.json --set 'zscan.model_key=\"\"' --set zscan.image={dir}/img.csv"
+       " --set zscan.image_rows=2 --set zscan.image_cols=3",
+       {ZSCAN_GOOD_G, {"img.csv", "1,2,3\n4,5.5,6\n"}}, 2, "not a 16-bit integer count"},
+      {"AZScanLineRateWhosePeriodIsNoWholeNumberOfSamples", "asked for 30 Hz lines at 25 kHz (833.3 samples per line)",
+       ZSCAN_G " --set 'scan.line_rate_hz=[30.0]'", {ZSCAN_GOOD_G}, 2, "line period not a whole number of samples"},
   };
   return rows;
 }

@@ -13,6 +13,7 @@
 #include <set>
 #include <string>
 
+#include "spm/design/feedback/integral_gain.h"
 #include "spm/design/inversion/optimal_inverse.h"
 #include "spm/design/inversion/preview.h"
 #include "spm/design/inversion/raster_reference.h"
@@ -41,6 +42,7 @@
 #include "spm/plants/picoplus_tube.h"
 #include "spm/sim/actuators.h"
 #include "spm/sim/afm_image.h"
+#include "spm/sim/afm_topography.h"
 #include "spm/sim/cvode_simulator.h"
 #include "spm/sim/lattice_analysis.h"
 #include "spm/sim/step_metrics.h"
@@ -48,6 +50,7 @@
 #include "spm/sim/swept_sine.h"
 #include "spm-ident/ident_specs.h"
 #include "spm-image/afm_command.h"
+#include "spm-image/zscan_command.h"
 #include "spm-image/image_command.h"
 #include "spm-lqr/lqr_specs.h"
 #include "spm-preview/analyze_specs.h"
@@ -150,7 +153,9 @@ using OptionsTypes = ::testing::Types<
     preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, rc_stage::TrackingSpec, rc_stage::AnalysisSpec,
     rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec, image_stage::AfmImageStageOptions,
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
-    report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec>;
+    report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec, sim::TopographyOptions,
+    design::IntegralGainOptions, image_stage::ZScanStageOptions, image_stage::ZScanRatesOptions,
+    image_stage::ZScanBudgetOptions>;
 
 class TypeNames {
  public:
