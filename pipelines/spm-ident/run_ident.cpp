@@ -10,6 +10,7 @@
 #include "spm/ident/frf_estimate.h"
 #include "spm/ident/frf_mat.h"
 #include "spm/ident/identify.h"
+#include "spm/ident/swept_sine_experiment.h"
 #include "spm/ident/validate.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
@@ -60,10 +61,7 @@ Experiment RunExperiment(const ExperimentSpec& spec, const pipeline::ZpkSpec& tr
   const double nyquist_hz = 0.5 / ts_s;
   Require(spec.freq_max_hz < nyquist_hz, "ExperimentSpec::freq_max_hz", spec.freq_max_hz,
           "freq_max_hz < Nyquist = 1 / (2 ts_s)");
-  Eigen::VectorXd freq = spec.even_grid
-                             ? Eigen::VectorXd::LinSpaced(spec.points, spec.freq_min_hz, spec.freq_max_hz)
-                             : sim::LogSpace(spec.freq_min_hz, spec.freq_max_hz, spec.points);
-  e.estimate = ident::EstimateFrf(sim::SweptSine(e.truth, freq, sine), est);
+  e.estimate = ident::SweptSineExperiment(e.truth, spec.Grid(), sine, est);
   return e;
 }
 

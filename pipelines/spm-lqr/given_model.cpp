@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
 
 #include "spm/pipeline/json_io.h"
@@ -54,6 +55,53 @@ sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spe
                      DescribeMode(mode.lambda, g1.ts_s));
   }
   return g1;
+}
+
+namespace {
+
+/// The surrogate object of a `spm-lqr experiment` results.json `j` (its parts that WriteSurrogate
+/// extends), none when `j` is not one; InputError naming `where` when it is one but malformed.
+std::optional<pipeline::Json> ExperimentSurrogate(const pipeline::Json& j, const std::string& where) {
+  if (!j.is_object() || j.value("stage", std::string()) != kExperimentStageName) return std::nullopt;
+  const pipeline::Json& s = j.contains("surrogate") ? j["surrogate"] : pipeline::Json();
+  const bool ok = s.is_object() && s.contains("table") && s["table"].is_array() && s.contains("targets") &&
+                  s["targets"].is_object() && s.contains("calibration") && s["calibration"].is_object() &&
+                  s["calibration"].contains("solver");
+  Require(ok, where + ": surrogate", "(malformed or missing)",
+          "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver)");
+  return s;
+}
+
+}  // namespace
+
+GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec, double sample_time_s) {
+  const std::string key_where = config.Where("truth.model_file");
+  const std::string path = config.ResolvePath(spec.model_file).string();
+  GivenTruth t;
+  try {
+    t.truth = pipeline::ReadModelFile(path, spec.model_key);
+  } catch (const InputError& e) {
+    throw e.WithWhere(key_where + " (" + e.Where() + ")");
+  }
+  const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
+  auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
+  Require(std::abs(t.truth.ts_s - sample_time_s) <= kSampleTimeRelTol * sample_time_s, where("ts_s"), t.truth.ts_s,
+          fmt::format("discrete model at surrogate.sample_time_s = {:g} s", sample_time_s));
+  Require(t.truth.NumInputs() == 1 && t.truth.NumOutputs() == 1, where("b, c"),
+          fmt::format("{} inputs, {} outputs", t.truth.NumInputs(), t.truth.NumOutputs()), "SISO model");
+  Require(t.truth.NumStates() >= 1, where("a"), t.truth.NumStates(), "at least one state");
+  if (spec.model_key.empty()) return t;
+  // ReadModelFile has parsed and verified this results.json already.
+  std::ifstream in(path);
+  const pipeline::Json j = pipeline::Json::parse(in, nullptr, /*allow_exceptions=*/false);
+  t.surrogate = ExperimentSurrogate(j, key_where + " (" + path + ")");
+  if (t.surrogate) {
+    const pipeline::Json cal_config =
+        j.value("config", pipeline::Json::object()).value("surrogate", pipeline::Json::object())
+            .value("calibration", pipeline::Json::object());
+    t.calibrated = cal_config.value("enabled", true);
+  }
+  return t;
 }
 
 }  // namespace spm::lqr_stage

@@ -14,15 +14,20 @@
 //    RiccatiOptions::boundary_tol of it or beyond), for which the DARE of the dual problem has no
 //    stabilizing solution; the DARE reports it with its own status (no_stabilizing_solution).
 //    A pole at z = 1 is rejected before, by the steady-state computation (exit 2).
+#include <optional>
 #include <string>
 #include <utility>
 
 #include "lqr_specs.h"
 #include "spm/pipeline/config.h"
+#include "spm/pipeline/json_io.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::lqr_stage {
+
+/// The "stage" of the results.json that `spm-lqr experiment` writes.
+inline constexpr const char* kExperimentStageName = "spm-lqr experiment";
 
 /// Reads G_1 from `spec.model_file` (resolved by Config::ResolvePath against the config file's
 /// folder), key `spec.model_key` ("" = the file is the model object), and checks it on entry:
@@ -34,6 +39,23 @@ namespace spm::lqr_stage {
 /// "<config key ident.model_file> (<file and field>)" and the offending value.
 sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s,
                             int delay_samples, double pbh_tol, double boundary_tol);
+
+/// The truth of `spm-lqr design` (truth.model_file) and what came with it.
+struct GivenTruth {
+  sim::StateSpace truth;                    ///< discrete SISO at the design's sample time, its own delay
+  std::optional<pipeline::Json> surrogate;  ///< results surrogate of a `spm-lqr experiment` run, else none
+  bool calibrated = false;                  ///< that run calibrated the surrogate (its surrogate.calibration.enabled)
+};
+
+/// Reads the truth from `spec.model_file` (Config::ResolvePath), key `spec.model_key` ("" = the
+/// file is the model object), and checks it: discrete with ts_s = sample_time_s (1e-12
+/// relative), SISO, at least one state. When the file is the results.json of `spm-lqr
+/// experiment` (its "stage"), its surrogate object (SurrogateCalibrationJson) and whether that
+/// run calibrated are returned too. Preconditions: spec.model_file non-empty. Throws InputError
+/// with where "<config key truth.model_file> (<file and field>)" and the offending value
+/// (missing or malformed file, no such key, a malformed model, a surrogate object that is not
+/// one of an experiment run: table, targets, calibration.solver).
+GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec, double sample_time_s);
 
 /// Runs the design step `step` (a callable) on G_1 and returns its result. When G_1 is a given
 /// model (`model_where` = the config's place of ident.model_file; "" for an identified G_1), an

@@ -10,7 +10,7 @@ std::string SettlingLabel(const std::string& controller, const std::string& mode
   return fmt::format("{}_{}_{}", controller, mode, move);
 }
 
-LqrConfig BindLqrConfig(pipeline::Config& config) {
+LqrConfig BindLqrConfig(pipeline::Config& config, bool with_truth) {
   config.AllowFreeform("paper");
   config.AllowFreeform("study");
   LqrConfig c;
@@ -31,6 +31,7 @@ LqrConfig BindLqrConfig(pipeline::Config& config) {
   config.Bind("inverse_lqr", c.inverse_lqr);
   config.Bind("clqr", c.clqr);
   config.Bind("fitted_offline", c.offline_fit);
+  if (with_truth) config.Bind("truth", c.truth);
   config.CheckAllConsumed();
   for (const auto& label : c.offline_fit.rows) {
     bool known = false;

@@ -28,6 +28,7 @@ struct LqrConfig {
   design::InverseLqrOptions inverse_lqr;             ///< [inverse_lqr]
   ClqrSpec clqr;                                     ///< [clqr]
   OfflineFitSpec offline_fit;                        ///< [fitted_offline]
+  TruthSpec truth;                                   ///< [truth]: bound for `spm-lqr design` only
   /// The settling band of Table I (the library's 1 %, as the sweep and the slew calibration use
   /// it), passed on explicitly wherever the stage simulates or plots settling (not a config key).
   design::TrackingSimOptions tracking_sim;
@@ -36,10 +37,12 @@ struct LqrConfig {
 /// Binds every section of `config` (Config::Bind: defaults, types, Validate()), then checks
 /// CheckAllConsumed, that each fitted_offline.rows entry is a settling.table label
 /// (SettlingLabel of linear/clqr, sim/experiment, move 1..#setpoints) and that
-/// place.sample_time_s equals surrogate.sample_time_s (1e-12 relative). Stage defaults:
+/// place.sample_time_s equals surrogate.sample_time_s (1e-12 relative). [truth] is bound only
+/// when `with_truth` (`spm-lqr design`; elsewhere a [truth] key is unknown and the resolved
+/// config of `run` and `experiment` has no such section). Stage defaults:
 /// ident.frf_error.max_freq_hz = 5000 Hz, observer.riccati.check_pbh = false (see lqr_config.cpp).
 /// Throws InputError naming the config key.
-LqrConfig BindLqrConfig(pipeline::Config& config);
+LqrConfig BindLqrConfig(pipeline::Config& config, bool with_truth = false);
 
 /// The label of a Table I row (settling.table): controller_mode_move, e.g. "clqr_sim_1".
 std::string SettlingLabel(const std::string& controller, const std::string& mode, size_t move);

@@ -5,11 +5,11 @@
 #include "lqr_sections.h"
 #include "spm/ident/frf_estimate.h"
 #include "spm/ident/identify.h"
+#include "spm/ident/swept_sine_experiment.h"
 #include "spm/ident/validate.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/frequency_response.h"
-#include "spm/sim/swept_sine.h"
 
 namespace spm::lqr_stage {
 
@@ -17,9 +17,8 @@ namespace {
 constexpr int kBodePoints = 400;  ///< log-spaced points of the model-versus-truth comparison
 }  // namespace
 
-Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) {
-  const double ts = truth.ts_s;
-  Require(spec.freq_max_hz < 0.5 / ts, "IdentSpec::freq_max_hz", spec.freq_max_hz, "freq_max_hz < Nyquist");
+ident::FrfEstimate ExperimentOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) {
+  Require(spec.freq_max_hz < 0.5 / truth.ts_s, "IdentSpec::freq_max_hz", spec.freq_max_hz, "freq_max_hz < Nyquist");
   sim::SweptSineOptions sine;
   sine.amplitude_v = spec.amplitude_v;
   sine.settle_time_s = spec.settle_time_s;
@@ -30,8 +29,13 @@ Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) 
   sine.Validate();
   ident::FrfEstimateOptions est;
   est.num_blocks = spec.num_blocks;
-  const auto estimate =
-      ident::EstimateFrf(sim::SweptSine(truth, sim::LogSpace(spec.freq_min_hz, spec.freq_max_hz, spec.points), sine), est);
+  const ident::ExcitationGrid grid{spec.freq_min_hz, spec.freq_max_hz, spec.points, /*even_grid=*/false};
+  return ident::SweptSineExperiment(truth, grid, sine, est);
+}
+
+Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) {
+  const double ts = truth.ts_s;
+  const ident::FrfEstimate estimate = ExperimentOnTruth(truth, spec);
   ident::IdentificationOptions steps;
   steps.delay.mode = ident::DelayMode::kKnown;
   steps.delay.delay_samples = truth.input_delay_samples;

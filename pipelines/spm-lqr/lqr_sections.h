@@ -1,17 +1,21 @@
 #pragma once
 // The sections of `spm-lqr run` (run_lqr.h), one builder each: it calls the libraries, adds its
 // part of results.json and queues its CSV figures. RunLqr calls them in order.
+#include <optional>
 #include <string>
 
 #include "lqr_config.h"
 #include "spm/design/lq/clqr_moves.h"
+#include "spm/design/lq/inverse_lqr.h"
 #include "spm/design/lq/observer.h"
 #include "spm/design/lq/pole_placement.h"
 #include "spm/design/lq/setpoint_tracking.h"
 #include "spm/ident/frf.h"
+#include "spm/ident/frf_estimate.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/output.h"
+#include "spm/pipeline/progress.h"
 #include "spm/plants/npxy100a_stage.h"
 #include "spm/sim/actuators.h"
 
@@ -29,7 +33,13 @@ struct Identified {
   std::string refine_status = "not_run";
 };
 
-/// The simulated experiment on `truth` (swept sines on the log grid of spec, FRF estimate with
+/// The simulated swept-sine experiment on `truth` (ident::SweptSineExperiment on the log grid of
+/// spec, amplitude, settling (at least 20 periods), periods, noise and seed of spec, FRF estimate
+/// with spec.num_blocks): the measured FRF with coherence. Throws InputError (freq_max_hz at or
+/// above Nyquist, options).
+ident::FrfEstimate ExperimentOnTruth(const sim::StateSpace& truth, const IdentSpec& spec);
+
+/// The simulated experiment on `truth` (ExperimentOnTruth: swept sines on the log grid of spec, FRF estimate with
 /// spec.num_blocks) and ident::IdentifyModel with the known delay truth.input_delay_samples, ERA
 /// of order spec.order on a spec.hankel_size square Hankel matrix, Refine (defaults) when
 /// spec.refine. G_1 = {A, B, C, 0} (eq. (21)) with n_d, G_2 = AppendDelayStates(G_1).
@@ -87,13 +97,40 @@ ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& 
                              const LqrConfig& c, const pipeline::Config& config, Json& results,
                              pipeline::OutputDir& out);
 
-/// Table I mirror (settling.table), each row with its kind: fitted (the run's calibration, or
-/// [fitted_offline]), else derived.
-Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c);
+/// Table I mirror (settling.table), each row with its kind: fitted (linear_sim_1 when
+/// `calibrated`: the surrogate calibration tuned real_pole_hz to it; or [fitted_offline]), else
+/// derived.
+Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c, bool calibrated);
 
-/// The surrogate's target-versus-achieved table (surrogate.table, .targets), its parameters and
-/// calibration, and the check of the written slew limit (written_parameters) into `results`.
-void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedback& linear, const ClqrTracking& clqr,
+/// The calibration's part of results surrogate (`spm-lqr experiment`, and `run` before the design
+/// adds its part): params, calibration (NLopt outcome, free values, the slew limit on the truth
+/// design, solver report), hinf_loop, and the calibration's rows of table and targets.
+Json SurrogateCalibrationJson(const plants::SurrogateCalibration& cal, const LqrConfig& c);
+
+/// written_parameters (the slew limit written in [actuator] against the one this design
+/// calibrates on the truth) and, given the calibration's part (SurrogateCalibrationJson, or the
+/// surrogate object an experiment run wrote), results surrogate: that part with the design's
+/// rows appended to table and targets (breakdown threshold, experiment settling, breakdown,
+/// constrained-LQR settling against [paper.table1]) and the design's slew limits in calibration.
+void WriteSurrogate(const std::optional<Json>& calibration, const LinearFeedback& linear, const ClqrTracking& clqr,
                     const LqrConfig& c, const pipeline::Config& config, Json& results);
+
+/// What the design part of `run` and `design` (DesignAndTrack) designed and simulated.
+struct DesignOutcome {
+  design::PolePlacementResult place;     ///< III-B placement on G_3 (K_aug)
+  design::ObserverDesign observer;       ///< L_1 of the dual LQR
+  design::TrackingController controller; ///< G_1, L_1 and K split
+  LinearFeedback linear;
+  design::InverseLqrResult inverse_lqr;
+  ClqrTracking clqr;
+};
+
+/// Steps 2-7 of run_lqr.h on G_1 (`id`) with `truth` as the experiment's plant: identification
+/// results, placement, observer, linear feedback and sweep, inverse LQR, constrained LQR and
+/// tracking, settling.table (SettlingJson with `calibrated`), written into `results` and `out` in
+/// that order; progress steps 2-6. Throws what the sections throw.
+DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
+                             const pipeline::Config& config, const std::string& model_where, bool calibrated,
+                             pipeline::Progress& progress, Json& results, pipeline::OutputDir& out);
 
 }  // namespace spm::lqr_stage

@@ -81,6 +81,27 @@ struct IdentSpec {
   }
 };
 
+/// [truth] (`spm-lqr design` only): the plant of the "experiment" columns, given by a model file
+/// in place of the surrogate calibration that `spm-lqr run` and `spm-lqr experiment` do.
+struct TruthSpec {
+  /// The truth model file ("" = none: the experiment columns run on G_1 itself behind the
+  /// actuator limits). A path relative to the config file's folder (also when given by --set).
+  /// Discrete at surrogate.sample_time_s, SISO, with its own input delay. When it is the
+  /// results.json of `spm-lqr experiment`, that run's surrogate calibration (results surrogate)
+  /// is carried into the design's surrogate table.
+  std::string model_file;
+  /// Key of the model inside model_file when that is a results.json (`spm-lqr experiment` writes
+  /// "truth_model"); "" = the file is the model object of the conventions (truth_model.json).
+  std::string model_key = "truth_model";
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("model_file", model_file, "", "truth model file of the experiment columns (\"\" = G_1 behind the actuator)");
+    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
+  }
+  void Validate() const {}  // any path and key: the file is checked when it is read (ReadGivenTruth)
+};
+
 /// [clqr]: the setpoint sequence (23) and the constrained LQR (28) of Sec. IV-V.
 struct ClqrSpec {
   int horizon = 400;                             ///< N, samples (paper: 400), > 0

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -27,7 +28,7 @@ double Settling(const design::ClosedLoopRun& run, size_t j) {
 
 }  // namespace
 
-Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c) {
+Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c, bool calibrated) {
   struct NamedRun {
     const char* controller;
     const char* mode;
@@ -48,7 +49,7 @@ Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const 
       row["overshoot_pct"] = r.run.overshoot_pct[j];
       row["violates_limits"] = r.run.max_abs_u_v[j] > c.actuator.u_max_v ||
                                r.run.max_abs_du_v[j] > c.actuator.slew_max_v_per_sample;
-      if (label == calibrated_label && c.calibration.enabled) {
+      if (label == calibrated_label && calibrated) {
         pipeline::SetKind(row, pipeline::ValueKind::kFitted, "surrogate.calibration.target_settling_s");
       } else if (OfflineFitted(c.offline_fit, label)) {
         pipeline::SetKind(row, pipeline::ValueKind::kFitted, c.offline_fit.parameter);
@@ -61,65 +62,93 @@ Json SettlingJson(const LinearFeedback& linear, const ClqrTracking& clqr, const 
   return {{"band", c.tracking_sim.band}, {"samples_per_setpoint", c.clqr.samples_per_setpoint}, {"table", table}};
 }
 
-void WriteSurrogate(const plants::SurrogateCalibration& cal, const LinearFeedback& linear, const ClqrTracking& clqr,
-                    const LqrConfig& c, const pipeline::Config& config, Json& results) {
-  Json rows = Json::array(), targets = Json::object();
-  // fitted_key: the config key the value was tuned to ("" = not fitted: derived).
-  auto add_row = [&](const std::string& fact, const std::string& source, double target, double achieved,
-                     const std::string& unit, const std::string& fitted_key) {
-    const std::string id = "fact_" + std::to_string(rows.size() + 1);
-    targets[id] = target;
-    Json row = {{"id", id}, {"fact", fact}, {"source", source}, {"target", target},
-                {"achieved", std::isnan(achieved) ? Json(nullptr) : Json(achieved)}, {"unit", unit},
-                {"calibrated", !fitted_key.empty()}};
-    rows.push_back(fitted_key.empty() ? pipeline::SetKind(row, pipeline::ValueKind::kDerived)
-                                      : pipeline::SetKind(row, pipeline::ValueKind::kFitted, fitted_key));
-  };
-  for (const auto& r : cal.rows) {
-    add_row(r.fact, r.source, r.target, r.achieved, r.unit,
-            r.calibrated && c.calibration.enabled ? "surrogate.calibration." + r.target_field : "");
-  }
-  add_row("first-step size beyond which linear feedback breaks down (sweep, experiment)", "Fig. 5, Sec. III-C",
-          c.calibration.target_threshold_um, linear.sweep.threshold.value_or(kNan), "um",
-          "surrogate.calibration.target_threshold_um");
+namespace {
+
+/// Appends row fact_<n> (n = rows.size() + 1) of the surrogate table and its target.
+/// fitted_key: the config key the value was tuned to ("" = not fitted: derived).
+void AddSurrogateRow(Json& rows, Json& targets, const std::string& fact, const std::string& source, double target,
+                     double achieved, const std::string& unit, const std::string& fitted_key) {
+  const std::string id = "fact_" + std::to_string(rows.size() + 1);
+  targets[id] = target;
+  Json row = {{"id", id}, {"fact", fact}, {"source", source}, {"target", target},
+              {"achieved", std::isnan(achieved) ? Json(nullptr) : Json(achieved)}, {"unit", unit},
+              {"calibrated", !fitted_key.empty()}};
+  rows.push_back(fitted_key.empty() ? pipeline::SetKind(row, pipeline::ValueKind::kDerived)
+                                    : pipeline::SetKind(row, pipeline::ValueKind::kFitted, fitted_key));
+}
+
+/// The design's rows of the surrogate table (after the calibration's): breakdown threshold of
+/// the sweep, linear 0 -> y_ref^1 settles in the experiment, y_ref^1 -> y_ref^2 breaks down,
+/// constrained-LQR settling in simulation (targets from [paper.table1]).
+void AddDesignRows(const LinearFeedback& linear, const ClqrTracking& clqr, const LqrConfig& c,
+                   const pipeline::Config& config, Json& rows, Json& targets) {
+  AddSurrogateRow(rows, targets, "first-step size beyond which linear feedback breaks down (sweep, experiment)",
+                  "Fig. 5, Sec. III-C", c.calibration.target_threshold_um, linear.sweep.threshold.value_or(kNan), "um",
+                  "surrogate.calibration.target_threshold_um");
   const size_t num_setpoints = c.clqr.setpoints_um.size();
-  add_row(fmt::format("linear feedback 0 -> y_ref^1 settles within {} samples, experiment (slew limit)",
-                      c.clqr.samples_per_setpoint),
-          "Fig. 5", 1.0, std::isnan(Settling(linear.experiment, 0)) ? 0.0 : 1.0, "bool", "");
+  AddSurrogateRow(rows, targets,
+                  fmt::format("linear feedback 0 -> y_ref^1 settles within {} samples, experiment (slew limit)",
+                              c.clqr.samples_per_setpoint),
+                  "Fig. 5", 1.0, std::isnan(Settling(linear.experiment, 0)) ? 0.0 : 1.0, "bool", "");
   if (num_setpoints >= 2) {
-    add_row("linear feedback y_ref^1 -> y_ref^2 breaks down, experiment (settling / sim settling >= breakdown factor)",
-            "Fig. 5", c.sweep.breakdown_factor,
-            std::isnan(Settling(linear.experiment, 1)) ? kNan : Settling(linear.experiment, 1) / Settling(linear.sim, 1),
-            "", "");
+    AddSurrogateRow(
+        rows, targets,
+        "linear feedback y_ref^1 -> y_ref^2 breaks down, experiment (settling / sim settling >= breakdown factor)",
+        "Fig. 5", c.sweep.breakdown_factor,
+        std::isnan(Settling(linear.experiment, 1)) ? kNan : Settling(linear.experiment, 1) / Settling(linear.sim, 1),
+        "", "");
   }
   // The targets of the constrained-LQR rows are Table I's, from [paper.table1] of the study.
   const Json& paper_table1 = config.Resolved().value("paper", Json::object()).value("table1", Json::object());
   for (size_t j = 0; j < std::min<size_t>(2, num_setpoints); ++j) {
     const std::string label = SettlingLabel("clqr", "sim", j + 1);
     const Json& paper_value = paper_table1.contains(label) ? paper_table1[label] : Json();
-    add_row("constrained LQR move " + std::to_string(j + 1) + " settling (1 %), simulation", "Table I",
-            paper_value.is_number() ? paper_value.get<double>() : kNan, Settling(clqr.sim, j), "s",
-            OfflineFitted(c.offline_fit, label) ? c.offline_fit.parameter : "");
+    AddSurrogateRow(rows, targets, "constrained LQR move " + std::to_string(j + 1) + " settling (1 %), simulation",
+                    "Table I", paper_value.is_number() ? paper_value.get<double>() : kNan, Settling(clqr.sim, j), "s",
+                    OfflineFitted(c.offline_fit, label) ? c.offline_fit.parameter : "");
   }
+}
+
+}  // namespace
+
+Json SurrogateCalibrationJson(const plants::SurrogateCalibration& cal, const LqrConfig& c) {
+  Json rows = Json::array(), targets = Json::object();
+  for (const auto& r : cal.rows) {
+    AddSurrogateRow(rows, targets, r.fact, r.source, r.target, r.achieved, r.unit,
+                    r.calibrated && c.calibration.enabled ? "surrogate.calibration." + r.target_field : "");
+  }
+  return {{"params", FieldsToJson(cal.params)},
+          {"calibration", {{"nlopt_status", cal.solver.native_name}, {"nlopt_code", cal.solver.native_code},
+                           {"evaluations", cal.solver.iterations}, {"objective", cal.objective},
+                           {"free", c.calibration.free}, {"free_values", cal.free_values},
+                           {"slew_max_v_per_sample_on_truth_design", cal.slew_max_v_per_sample},
+                           {"solver", pipeline::SolverReportToJson(cal.solver)}}},
+          {"hinf_loop", {{"max_abs_pole", cal.hinf.max_abs_pole}, {"stable", cal.hinf.max_abs_pole < 1.0},
+                         {"rise_time_s", OptionalToJson(cal.hinf.rise_time_s)},
+                         {"overshoot_pct", cal.hinf.overshoot_pct}}},
+          {"table", rows},
+          {"targets", targets}};
+}
+
+void WriteSurrogate(const std::optional<Json>& calibration, const LinearFeedback& linear, const ClqrTracking& clqr,
+                    const LqrConfig& c, const pipeline::Config& config, Json& results) {
   // The slew limit is written by hand into [actuator] (so that --set can change it): checked here
   // against what this run's calibration returns, so a stale value shows in the report.
   const double written = c.actuator.slew_max_v_per_sample, calibrated = linear.slew_calibrated_v_per_sample;
   Json check = {{"parameter", "actuator.slew_max_v_per_sample"}, {"written", written}, {"calibrated", calibrated},
                 {"rel_diff", std::abs(written - calibrated) / std::max(std::abs(calibrated), std::numeric_limits<double>::min())}};
   results["written_parameters"] = Json::array({pipeline::SetKind(check, pipeline::ValueKind::kCheck)});
-  results["surrogate"] = {{"params", FieldsToJson(cal.params)},
-                          {"calibration", {{"nlopt_status", cal.solver.native_name}, {"nlopt_code", cal.solver.native_code},
-                                           {"evaluations", cal.solver.iterations}, {"objective", cal.objective},
-                                           {"free", c.calibration.free}, {"free_values", cal.free_values},
-                                           {"slew_max_v_per_sample_on_truth_design", cal.slew_max_v_per_sample},
-                                           {"slew_max_v_per_sample", calibrated},
-                                           {"slew_max_v_per_sample_used", written},
-                                           {"solver", pipeline::SolverReportToJson(cal.solver)}}},
-                          {"hinf_loop", {{"max_abs_pole", cal.hinf.max_abs_pole}, {"stable", cal.hinf.max_abs_pole < 1.0},
-                                         {"rise_time_s", OptionalToJson(cal.hinf.rise_time_s)},
-                                         {"overshoot_pct", cal.hinf.overshoot_pct}}},
-                          {"table", rows},
-                          {"targets", targets}};
+  if (!calibration) return;
+  Json surrogate = *calibration;
+  AddDesignRows(linear, clqr, c, config, surrogate["table"], surrogate["targets"]);
+  // This design's slew limits go before the solver report (the key order of the calibration).
+  Json& cal = surrogate["calibration"];
+  const Json solver = cal["solver"];
+  cal.erase("solver");
+  cal["slew_max_v_per_sample"] = calibrated;
+  cal["slew_max_v_per_sample_used"] = written;
+  cal["solver"] = solver;
+  results["surrogate"] = surrogate;
 }
 
 }  // namespace spm::lqr_stage

@@ -31,42 +31,53 @@ void RunLqr(const pipeline::CommonOptions& options) {
   const plants::SurrogateCalibration cal =
       plants::CalibrateSurrogate(c.surrogate, c.recipe, c.calibration, c.actuator.u_max_v);
   const sim::StateSpace truth = plants::BuildStageSurrogate(cal.params);
-  const auto actuator = sim::MakeSaturationSlewChain(c.actuator.u_max_v, c.actuator.slew_max_v_per_sample);
   progress.Update(1);
 
-  // 2. Identification, or the given G_1 (the truth still plays "experiment"); G_1 must have a
-  // steady state (no pole at z = 1, nonzero DC gain) for the setpoints: checked here, naming the
-  // model file. Whether the setpoints fit the saturation is the constrained LQR's check (step 6).
+  // 2.-7. Identification (or the given G_1; the truth still plays "experiment"), design and
+  // tracking (DesignAndTrack); then the surrogate's target-versus-achieved table.
   const Identified id = given ? FromGivenModel(*given_g1) : IdentifyOnTruth(truth, c.ident);
+  const DesignOutcome design =
+      DesignAndTrack(id, truth, c, config, model_where, c.calibration.enabled, progress, results, out);
+  WriteSurrogate(SurrogateCalibrationJson(cal, c), design.linear, design.clqr, c, config, results);
+  out.Commit(results);
+  progress.Update(7);
+  progress.Finish();
+}
+
+DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
+                             const pipeline::Config& config, const std::string& model_where, bool calibrated,
+                             pipeline::Progress& progress, Json& results, pipeline::OutputDir& out) {
+  const auto actuator = sim::MakeSaturationSlewChain(c.actuator.u_max_v, c.actuator.slew_max_v_per_sample);
+  // 2. G_1 must have a steady state (no pole at z = 1, nonzero DC gain) for the setpoints:
+  // checked here, naming the model file. Whether the setpoints fit the saturation is the
+  // constrained LQR's check (step 6).
   WriteIdentification(id, truth, c, config, model_where, results, out);
   BlamingGivenModel(model_where, "steady state of G_1", [&] { return design::SteadyStateOf(id.g1, c.clqr.setpoints_um[0]); });
   progress.Update(2);
 
   // 3. Integral augmentation (8)-(12), III-B recipe, robust placement; observer (Sec. III-B) and
   // the estimator check (Sec. III-A).
-  const design::PolePlacementResult place = PlaceRecipe(id, c.recipe, model_where, results, out);
-  const design::ObserverDesign obs = DesignObserverSection(id.g1, truth, c, model_where, results);
+  DesignOutcome d;
+  d.place = PlaceRecipe(id, c.recipe, model_where, results, out);
+  d.observer = DesignObserverSection(id.g1, truth, c, model_where, results);
   progress.Update(3);
 
   // 4. Linear feedback on the sequence, sim and experiment; the first-step sweep.
-  const design::TrackingController controller{id.g1, obs.L1, design::SplitAugmentedGain(place.K)};
-  const LinearFeedback linear = RunLinearFeedback(truth, *actuator, controller, c, results, out);
+  d.controller = design::TrackingController{id.g1, d.observer.L1, design::SplitAugmentedGain(d.place.K)};
+  d.linear = RunLinearFeedback(truth, *actuator, d.controller, c, results, out);
   progress.Update(4);
 
   // 5. Inverse LQR (37)-(39) from K_lqr placed on G_1 with the real pole-zero cancellation (Fig. 7).
-  const design::InverseLqrResult inv = InverseLqrSection(id.g1, c, model_where, results, out);
+  d.inverse_lqr = InverseLqrSection(id.g1, c, model_where, results, out);
   progress.Update(5);
 
   // 6. Constrained LQR per move and trajectory tracking (34)-(35), switching after N.
-  const ClqrTracking clqr = RunClqrTracking(truth, *actuator, controller, inv, c, config, results, out);
+  d.clqr = RunClqrTracking(truth, *actuator, d.controller, d.inverse_lqr, c, config, results, out);
   progress.Update(6);
 
-  // 7. Table I mirror and the surrogate's target-versus-achieved table.
-  results["settling"] = SettlingJson(linear, clqr, c);
-  WriteSurrogate(cal, linear, clqr, c, config, results);
-  out.Commit(results);
-  progress.Update(7);
-  progress.Finish();
+  // 7. Table I mirror.
+  results["settling"] = SettlingJson(d.linear, d.clqr, c, calibrated);
+  return d;
 }
 
 }  // namespace spm::lqr_stage

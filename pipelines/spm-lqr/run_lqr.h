@@ -12,4 +12,21 @@ namespace spm::lqr_stage {
 
 void RunLqr(const pipeline::CommonOptions& options);
 
+/// `spm-lqr experiment` (the first stage of `run` split into stages): the surrogate calibration
+/// and the simulated swept-sine experiment on the truth (ExperimentOnTruth, the [ident] keys of
+/// the experiment). Writes frf.csv (spm-ident's FRF CSV: freq_hz, re, im, coherence, "%.17g"),
+/// truth_model.json (the truth as a model object: discrete, ts_s, input_delay_samples) and
+/// results truth_model, experiment (grid and coherence figures), surrogate (the calibration's
+/// part, SurrogateCalibrationJson), which `spm-lqr design` carries on via truth.model_file.
+void RunLqrExperiment(const pipeline::CommonOptions& options);
+
+/// `spm-lqr design`: steps 2-7 of `run` (DesignAndTrack) on the G_1 of `ident.model_file`
+/// (required here: the spm-ident results.json, key model_g1), the experiment columns on the truth
+/// of `truth.model_file` (ReadGivenTruth; without one on G_1 itself behind the actuator), and
+/// the surrogate table when the truth is an experiment run's. With the same config, the G_1 that
+/// spm-ident identifies from the experiment's frf.csv, and that run's results.json as the
+/// truth, every design number equals `run`'s (tests/pipelines/test_spm_lqr_stages.cpp).
+/// Throws InputError (no ident.model_file; a model file missing, malformed or not fitting).
+void RunLqrDesign(const pipeline::CommonOptions& options);
+
 }  // namespace spm::lqr_stage

@@ -358,6 +358,37 @@ const std::vector<BadInput>& Catalogue() {
        {{"studies/s/report.toml", "[[table\n"}}, 2, "malformed TOML"},
       {"AnUnknownStudyToReport", "asked spm-report for a study that has no report.toml",
        "{bin}/spm-report --results {dir}/results --studies {src}/studies --study nosuch", {}, 2, "no such study"},
+      // ---- spm-lqr as stages (issue 15 part 4: experiment, design) ----
+      {"ADesignWithoutAnIdentifiedModel", "ran spm-lqr design without ident.model_file",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet", {}, 2,
+       "a model file for spm-lqr design"},
+      {"ADesignWithAMissingTruthModelFile", "named a truth.model_file that does not exist",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/nope.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "cannot read model file, --set truth.model_file"},
+      {"ADesignWithAMalformedTruthModelFile", "gave a truth model file cut off in the middle of a matrix",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/truth.json --set 'truth.model_key=\"\"'",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}, {"truth.json", "{\"a\": [[0.9]], \"b\": "}}, 2,
+       "malformed JSON, --set truth.model_file"},
+      {"ADesignWithATruthResultsFileWithoutTheKey", "pointed truth.model_file at a bare model but kept truth.model_key",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/g1.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "results file lacks the model, --set truth.model_file"},
+      {"ADesignWithATruthAtAnotherSampleTime", "gave a truth sampled at 1 kHz to the 25 kHz design",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/truth.json --set 'truth.model_key=\"\"'",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
+        {"truth.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}},
+       2, "surrogate.sample_time_s = 4e-05 s, --set truth.model_file"},
+      {"AnExperimentGivenAModel", "gave spm-lqr experiment a G_1 (the design stage's input)",
+       "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "empty for spm-lqr experiment, --set ident.model_file"},
+      {"AnExperimentWithoutCoherence", "asked spm-lqr experiment for one block per frequency (no coherence for frf.csv)",
+       "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.num_blocks=1", {}, 2,
+       ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks), --set ident.num_blocks"},
+      {"ATruthKeyGivenToRun", "gave spm-lqr run a [truth] key (only spm-lqr design has that section)",
+       LQR " --set truth.model_file=truth.json", {}, 2, "unknown key, --set truth.model_file"},
   };
   return rows;
 }

@@ -53,5 +53,31 @@ TEST(MakeWorkflow, ASecondRunWithNothingChangedRunsNoStage) {
   fs::remove_all(dir);
 }
 
+TEST(MakeWorkflow, TheAfmClqrStudyRunsExperimentThenIdentThenDesignEachOnThePreviousResults) {
+  // make -n prints the recipes in the order make would run them, without running any.
+  const auto dir = FreshTempDir("make_afm_clqr");
+  const auto results = dir / "results";
+  const auto plan = RunCommand(Make(results, "-n study-afm_clqr"), dir);
+  ASSERT_EQ(plan.exit_code, 0) << plan.out << plan.err;
+  const std::string& out = plan.out;
+  const size_t experiment = out.find("spm-lqr experiment");
+  const size_t ident = out.find("spm-ident --config studies/afm_clqr/ident.toml");
+  const size_t design = out.find("spm-lqr design");
+  ASSERT_NE(experiment, std::string::npos) << out;
+  ASSERT_NE(ident, std::string::npos) << out;
+  ASSERT_NE(design, std::string::npos) << out;
+  EXPECT_LT(experiment, ident);
+  EXPECT_LT(ident, design);
+  // Each stage reads the one before: the FRF of the experiment, the model of spm-ident, the truth
+  // of the experiment; the shortcut `spm-lqr run` is not part of the study.
+  const std::string abs = fs::absolute(results).string() + "/afm_clqr";
+  EXPECT_TRUE(Contains(out, "frf.file=" + abs + "/experiment/frf.csv")) << out;
+  EXPECT_TRUE(Contains(out, "ident.model_file=" + abs + "/ident/results.json")) << out;
+  EXPECT_TRUE(Contains(out, "truth.model_file=" + abs + "/experiment/results.json")) << out;
+  EXPECT_TRUE(Contains(out, "--out " + results.string() + "/afm_clqr/first_step_bounded")) << out;
+  EXPECT_FALSE(Contains(out, "spm-lqr run")) << out;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace spm::test

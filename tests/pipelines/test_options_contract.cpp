@@ -33,6 +33,7 @@
 #include "spm/ident/frf_estimate.h"
 #include "spm/ident/frf_mat.h"
 #include "spm/ident/refine.h"
+#include "spm/ident/swept_sine_experiment.h"
 #include "spm/ident/validate.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/fields.h"
@@ -134,7 +135,7 @@ using OptionsTypes = ::testing::Types<
     sim::AtomDetectionOptions, sim::LatticePairOptions, sim::PngOptions,
     // libident
     ident::EraOptions, ident::FitOptions, ident::RefineOptions, ident::DelayOptions, ident::FrfReadOptions,
-    ident::FrfEstimateOptions, ident::MatFields,
+    ident::FrfEstimateOptions, ident::MatFields, ident::ExcitationGrid,
     // libdesign
     design::PoleRecipeOptions, design::ClqrOptions, design::TrackingSimOptions, design::InverseLqrOptions,
     design::ObserverOptions, design::RiccatiOptions, design::TrajectoryOptions, design::WeightOptions,
@@ -145,7 +146,8 @@ using OptionsTypes = ::testing::Types<
     plants::RcPlantTargets, plants::RcPlantCalibrationOptions,
     // pipelines
     ZpkSpec, FrequencyGridSpec, lqr_stage::ActuatorSpec, lqr_stage::IdentSpec, lqr_stage::ClqrSpec,
-    lqr_stage::SweepSpec, lqr_stage::OfflineFitSpec, lqr_stage::EstimatorCheckSpec, ident_stage::FrfSourceSpec,
+    lqr_stage::SweepSpec, lqr_stage::OfflineFitSpec, lqr_stage::EstimatorCheckSpec, lqr_stage::TruthSpec,
+    ident_stage::FrfSourceSpec,
     ident_stage::ExperimentSpec, ident_stage::FitSpec, ident_stage::RefineSwitch, preview_stage::PreviewCasesSpec,
     preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, rc_stage::TrackingSpec, rc_stage::AnalysisSpec,
     rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec, image_stage::AfmImageStageOptions,

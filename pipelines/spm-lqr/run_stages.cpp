@@ -1,0 +1,88 @@
+// `spm-lqr experiment` and `spm-lqr design` (run_lqr.h): `run` as stages, with spm-ident between.
+#include <optional>
+
+#include "given_model.h"
+#include "lqr_config.h"
+#include "lqr_json.h"
+#include "lqr_sections.h"
+#include "run_lqr.h"
+#include "spm/pipeline/json_io.h"
+#include "spm/pipeline/output.h"
+#include "spm/pipeline/progress.h"
+
+namespace spm::lqr_stage {
+
+namespace {
+
+/// frf.csv in the format ident::ReadFrfCsv reads (freq_hz, re, im, coherence), full precision.
+pipeline::CsvTable FrfCsv(const ident::FrfData& frf) {
+  std::vector<double> re, im;
+  for (const auto& g : frf.response) re.push_back(g.real()), im.push_back(g.imag());
+  return NamedCsv({{"freq_hz", ToColumn(frf.freq_hz)}, {"re", re}, {"im", im}, {"coherence", ToColumn(frf.coherence)}});
+}
+
+}  // namespace
+
+void RunLqrExperiment(const pipeline::CommonOptions& options) {
+  auto config = options.LoadConfig();
+  const LqrConfig c = BindLqrConfig(config);
+  Require(c.ident.model_file.empty(), config.Where("ident.model_file"), c.ident.model_file,
+          "empty for spm-lqr experiment (a given G_1 is spm-lqr design's input)");
+  Require(c.ident.num_blocks >= 2, config.Where("ident.num_blocks"), c.ident.num_blocks,
+          ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks)");
+  pipeline::Progress progress("spm-lqr", "experiment", 2, options.quiet);
+  Json results = pipeline::StartResults(kExperimentStageName, config.Resolved());
+  pipeline::OutputDir out(options.out_dir);
+
+  const plants::SurrogateCalibration cal =
+      plants::CalibrateSurrogate(c.surrogate, c.recipe, c.calibration, c.actuator.u_max_v);
+  const sim::StateSpace truth = plants::BuildStageSurrogate(cal.params);
+  progress.Update(1);
+
+  const ident::FrfEstimate estimate = ExperimentOnTruth(truth, c.ident);
+  out.AddCsv("frf.csv", FrfCsv(estimate.frf));
+  out.AddFile("truth_model.json", pipeline::ModelToJson(truth).dump(2) + "\n");
+  const ident::FrfData& frf = estimate.frf;
+  results["truth_model"] = pipeline::ModelToJson(truth);
+  results["experiment"] = {{"points", static_cast<int>(frf.freq_hz.size())},
+                           {"freq_min_hz", frf.freq_hz.minCoeff()},
+                           {"freq_max_hz", frf.freq_hz.maxCoeff()},
+                           {"ts_s", truth.ts_s},
+                           {"delay_samples", truth.input_delay_samples},
+                           {"num_blocks", c.ident.num_blocks},
+                           {"min_coherence", frf.coherence.minCoeff()},
+                           {"max_rel_std", estimate.rel_std.maxCoeff()}};
+  results["surrogate"] = SurrogateCalibrationJson(cal, c);
+  out.Commit(results);
+  progress.Update(2);
+  progress.Finish();
+}
+
+void RunLqrDesign(const pipeline::CommonOptions& options) {
+  auto config = options.LoadConfig();
+  const LqrConfig c = BindLqrConfig(config, /*with_truth=*/true);
+  Require(!c.ident.model_file.empty(), config.Where("ident.model_file"), "\"\"",
+          "a model file for spm-lqr design (the spm-ident results.json, key model_g1)");
+  const std::string model_where = config.Where("ident.model_file");
+  const sim::StateSpace g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
+                                         c.observer.riccati.pbh_tol, c.observer.riccati.boundary_tol);
+  std::optional<GivenTruth> given_truth;
+  if (!c.truth.model_file.empty()) given_truth = ReadGivenTruth(config, c.truth, c.surrogate.sample_time_s);
+
+  pipeline::Progress progress("spm-lqr", "design", 7, options.quiet);
+  Json results = pipeline::StartResults("spm-lqr design", config.Resolved());
+  pipeline::OutputDir out(options.out_dir);
+  progress.Update(1);
+
+  // Without a truth the experiment columns run on G_1 itself (behind the actuator limits).
+  const Identified id = FromGivenModel(g1);
+  const sim::StateSpace& truth = given_truth ? given_truth->truth : g1;
+  const bool calibrated = given_truth && given_truth->surrogate && given_truth->calibrated;
+  const DesignOutcome design = DesignAndTrack(id, truth, c, config, model_where, calibrated, progress, results, out);
+  WriteSurrogate(given_truth ? given_truth->surrogate : std::nullopt, design.linear, design.clqr, c, config, results);
+  out.Commit(results);
+  progress.Update(7);
+  progress.Finish();
+}
+
+}  // namespace spm::lqr_stage

@@ -1,0 +1,212 @@
+// spm-lqr as stages (issue 15, part 4): `spm-lqr experiment` -> spm-ident on its frf.csv ->
+// `spm-lqr design` gives every number of the one-shot `spm-lqr run`, bit for bit. Both paths run
+// here on the afm_clqr study shortened by --set (fewer excitation frequencies, a shorter
+// estimator record, a coarser sweep); the expectation is the other path's output, not a stored
+// number. Also: the experiment's files are what run measured and simulated on (its FRF against
+// run's frf_measured.csv, its truth model against run's poles_truth, both recomputed here).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "compare_matrices.h"
+#include "run_command.h"
+
+namespace spm::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kStudy = std::string(SPM_SOURCE_DIR) + "/studies/afm_clqr/";
+// The shortening of the study for a test (each stage gets the same; about 10 s for both paths).
+const std::string kFast =
+    " --quiet --threads 1 --set ident.points=120 --set estimator_check.samples=2000 --set sweep.step_inc_um=1.0";
+// Numbers recomputed here from a file (dB and phase from re/im; eigenvalues of A): the file holds
+// 17 digits, the recomputation rounds in a different order: 1e-9 relative.
+constexpr double kRecomputedTol = 1e-9;
+
+// The keys of results.json that are not the design's numbers, each with its reason. Paths as
+// JSON pointers; a listed path is skipped with everything below it.
+const std::set<std::string> kNotCompared = {
+    "/stage",               // the subcommand: "spm-lqr run" / "spm-lqr design"
+    "/config",              // design's has ident.model_file and [truth] (the stage inputs)
+    "/version",             // the build, not the run
+    "/files",               // the manifest: run also writes frf_measured.csv (its measurement),
+                            // design has none; the shared files are compared by content below
+    "/ident/source",        // "identified" inside run, "model_file" in design
+    "/ident/era_order",     // identification provenance: spm-ident's results have it (checked below)
+    "/ident/refine_status", // ditto (spm-ident: refine.optimizer_message)
+    "/ident/model_file",    // design only: where G_1 came from
+    "/ident/model_key",     // design only
+};
+
+// Keys skipped wherever they occur: wall-clock times of a solver (differ between any two runs).
+const std::set<std::string> kTimings = {"solve_time_ms"};
+
+/// Every difference between `a` (design) and `b` (run) below `path`, except kNotCompared and kTimings:
+/// keys present on one side only, and leaves that are not exactly equal (doubles by ==).
+void Diff(const nlohmann::json& a, const nlohmann::json& b, const std::string& path, std::vector<std::string>& out) {
+  if (kNotCompared.count(path)) return;
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [key, value] : a.items()) {
+      if (kTimings.count(key)) continue;
+      if (!b.contains(key)) {
+        if (!kNotCompared.count(path + "/" + key)) out.push_back(path + "/" + key + " only in design");
+        continue;
+      }
+      Diff(value, b[key], path + "/" + key, out);
+    }
+    for (const auto& [key, value] : b.items()) {
+      if (!a.contains(key) && !kNotCompared.count(path + "/" + key)) out.push_back(path + "/" + key + " only in run");
+    }
+    return;
+  }
+  if (a.is_array() && b.is_array() && a.size() == b.size()) {
+    for (size_t i = 0; i < a.size(); ++i) Diff(a[i], b[i], path + "/" + std::to_string(i), out);
+    return;
+  }
+  if (a != b) out.push_back(path + ": design " + a.dump() + ", run " + b.dump());
+}
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadText(path)); }
+
+/// Columns of a numeric CSV with a header row.
+std::map<std::string, std::vector<double>> ReadCsv(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    size_t i = 0;
+    for (std::string cell; std::getline(ss, cell, ','); ++i) cols[header.at(i)].push_back(std::stod(cell));
+  }
+  return cols;
+}
+
+Eigen::MatrixXd Matrix(const nlohmann::json& j) {
+  Eigen::MatrixXd m(j.size(), j[0].size());
+  for (size_t r = 0; r < j.size(); ++r)
+    for (size_t c = 0; c < j[r].size(); ++c) m(r, c) = j[r][c].get<double>();
+  return m;
+}
+
+class SpmLqrStages : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(FreshTempDir("lqr_stages"));
+    const fs::path& d = *dir_;
+    const std::string lqr = StageBinary("spm-lqr");
+    commands_ = new std::vector<CommandResult>;
+    auto run = [&](const std::string& command) { commands_->push_back(RunCommand(command, d)); };
+    run(lqr + " run --config " + kStudy + "lqr.toml" + kFast + " --out " + (d / "run").string());
+    run(lqr + " experiment --config " + kStudy + "lqr.toml" + kFast + " --out " + (d / "experiment").string());
+    run(StageBinary("spm-ident") + " --config " + kStudy + "ident.toml --quiet --threads 1 --set frf.file=" +
+        (d / "experiment" / "frf.csv").string() + " --out " + (d / "ident").string());
+    run(lqr + " design --config " + kStudy + "lqr.toml" + kFast + " --set ident.model_file=" +
+        (d / "ident" / "results.json").string() + " --set truth.model_file=" +
+        (d / "experiment" / "results.json").string() + " --out " + (d / "design").string());
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete commands_;
+  }
+  void SetUp() override {
+    for (const auto& c : *commands_) ASSERT_EQ(c.exit_code, 0) << c.err;
+  }
+  static fs::path Out(const std::string& stage) { return *dir_ / stage; }
+  static fs::path* dir_;
+  static std::vector<CommandResult>* commands_;
+};
+fs::path* SpmLqrStages::dir_ = nullptr;
+std::vector<CommandResult>* SpmLqrStages::commands_ = nullptr;
+
+TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberOfRunBitForBit) {
+  const nlohmann::json design = ReadJson(Out("design") / "results.json");
+  const nlohmann::json run = ReadJson(Out("run") / "results.json");
+  std::vector<std::string> diffs;
+  Diff(design, run, "", diffs);
+  std::string text;
+  for (size_t i = 0; i < diffs.size() && i < 20; ++i) text += diffs[i] + "\n";
+  EXPECT_TRUE(diffs.empty()) << diffs.size() << " differences, the first:\n" << text;
+  // The sections that carry the design's numbers are there on both sides (not compared vacuously).
+  for (const char* key : {"model_g1", "place", "observer", "inverse_lqr", "clqr", "settling", "surrogate",
+                          "written_parameters"}) {
+    EXPECT_TRUE(design.contains(key)) << key;
+  }
+  EXPECT_EQ(design["ident"]["source"], "model_file");
+  EXPECT_EQ(run["ident"]["source"], "identified");
+}
+
+TEST_F(SpmLqrStages, EveryFileOfTheDesignStageHasTheContentOfRunsFileOfThatName) {
+  const nlohmann::json design = ReadJson(Out("design") / "results.json");
+  const nlohmann::json run = ReadJson(Out("run") / "results.json");
+  std::map<std::string, std::string> run_sha;
+  for (const auto& f : run["files"]) run_sha[f["name"].get<std::string>()] = f["sha256"].get<std::string>();
+  ASSERT_FALSE(design["files"].empty());
+  for (const auto& f : design["files"]) {
+    const std::string name = f["name"].get<std::string>();
+    ASSERT_TRUE(run_sha.count(name)) << name << " not written by run";
+    EXPECT_EQ(f["sha256"].get<std::string>(), run_sha[name]) << name;
+  }
+  // Only the measurement is run's alone (design has G_1 from a file, no FRF of its own).
+  EXPECT_EQ(run_sha.size(), design["files"].size() + 1);
+  EXPECT_TRUE(run_sha.count("frf_measured.csv"));
+}
+
+TEST_F(SpmLqrStages, TheExperimentsFrfCsvIsTheFrfThatRunMeasured) {
+  const auto frf = ReadCsv(Out("experiment") / "frf.csv");
+  const auto measured = ReadCsv(Out("run") / "frf_measured.csv");
+  ASSERT_EQ(frf.size(), 4u);  // freq_hz, re, im, coherence
+  ASSERT_EQ(frf.at("freq_hz").size(), measured.at("freq_hz").size());
+  ASSERT_EQ(frf.at("freq_hz").size(), 120u);  // ident.points of kFast
+  double max_mag_err_db = 0.0;
+  for (size_t i = 0; i < frf.at("freq_hz").size(); ++i) {
+    EXPECT_EQ(frf.at("freq_hz")[i], measured.at("freq_hz")[i]);
+    const std::complex<double> g(frf.at("re")[i], frf.at("im")[i]);
+    max_mag_err_db = std::max(max_mag_err_db, std::abs(20.0 * std::log10(std::abs(g)) - measured.at("mag_db")[i]));
+    EXPECT_GE(frf.at("coherence")[i], 0.0);
+    EXPECT_LE(frf.at("coherence")[i], 1.0);
+  }
+  EXPECT_LE(max_mag_err_db, kRecomputedTol);
+  // spm-ident read every point, and identified with the order and refinement that run reports.
+  const nlohmann::json ident = ReadJson(Out("ident") / "results.json");
+  const nlohmann::json run = ReadJson(Out("run") / "results.json");
+  EXPECT_EQ(ident["ident"]["data_points"], 120);
+  EXPECT_EQ(ident["ident"]["era_order"], run["ident"]["era_order"]);
+  EXPECT_EQ(ident["refine"]["optimizer_message"], run["ident"]["refine_status"]);
+}
+
+TEST_F(SpmLqrStages, TheTruthModelFileHasThePolesOfRunsTruth) {
+  const nlohmann::json truth = ReadJson(Out("experiment") / "truth_model.json");
+  const nlohmann::json run = ReadJson(Out("run") / "results.json");
+  EXPECT_EQ(truth["ts_s"].get<double>(), 4e-5);
+  EXPECT_EQ(truth["input_delay_samples"].get<int>(), 9);
+  const Eigen::VectorXcd eig = Matrix(truth["a"]).eigenvalues();
+  std::vector<std::complex<double>> poles(eig.data(), eig.data() + eig.size());
+  // run's poles_truth include the 9 delay states (poles at z = 0).
+  for (int k = 0; k < 9; ++k) poles.emplace_back(0.0, 0.0);
+  std::vector<std::complex<double>> run_poles;
+  for (const auto& z : run["ident"]["poles_truth"]) run_poles.emplace_back(z[0].get<double>(), z[1].get<double>());
+  EXPECT_TRUE(CompareComplexSets(poles, run_poles, kRecomputedTol));
+  // The experiment's results.json holds the same model (the design stage reads it there).
+  const nlohmann::json experiment = ReadJson(Out("experiment") / "results.json");
+  EXPECT_EQ(experiment["truth_model"], truth);
+}
+
+}  // namespace
+}  // namespace spm::test
