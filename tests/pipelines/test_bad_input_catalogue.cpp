@@ -383,7 +383,7 @@ const std::vector<BadInput>& Catalogue() {
        2, "surrogate.sample_time_s = 4e-05 s, --set truth.model_file"},
       {"AnExperimentGivenAModel", "gave spm-lqr experiment a G_1 (the design stage's input)",
        "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json",
-       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "empty for spm-lqr experiment, --set ident.model_file"},
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "design's input), --set ident.model_file"},
       {"AnExperimentWithoutCoherence", "asked spm-lqr experiment for one block per frequency (no coherence for frf.csv)",
        "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.num_blocks=1", {}, 2,
        ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks), --set ident.num_blocks"},

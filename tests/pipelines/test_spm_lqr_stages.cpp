@@ -119,6 +119,8 @@ class SpmLqrStages : public ::testing::Test {
     run(lqr + " design --config " + kStudy + "lqr.toml" + kFast + " --set ident.model_file=" +
         (d / "ident" / "results.json").string() + " --set truth.model_file=" +
         (d / "experiment" / "results.json").string() + " --out " + (d / "design").string());
+    run(lqr + " design --config " + kStudy + "lqr.toml" + kFast + " --set ident.model_file=" +
+        (d / "ident" / "results.json").string() + " --out " + (d / "design_no_truth").string());
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -198,14 +200,35 @@ TEST_F(SpmLqrStages, TheTruthModelFileHasThePolesOfRunsTruth) {
   EXPECT_EQ(truth["input_delay_samples"].get<int>(), 9);
   const Eigen::VectorXcd eig = Matrix(truth["a"]).eigenvalues();
   std::vector<std::complex<double>> poles(eig.data(), eig.data() + eig.size());
-  // run's poles_truth include the 9 delay states (poles at z = 0).
-  for (int k = 0; k < 9; ++k) poles.emplace_back(0.0, 0.0);
+  // run's poles_truth are those of A (the delay is input_delay_samples, not states).
   std::vector<std::complex<double>> run_poles;
   for (const auto& z : run["ident"]["poles_truth"]) run_poles.emplace_back(z[0].get<double>(), z[1].get<double>());
   EXPECT_TRUE(CompareComplexSets(poles, run_poles, kRecomputedTol));
   // The experiment's results.json holds the same model (the design stage reads it there).
   const nlohmann::json experiment = ReadJson(Out("experiment") / "results.json");
   EXPECT_EQ(experiment["truth_model"], truth);
+}
+
+TEST_F(SpmLqrStages, WithoutATruthTheExperimentColumnsRunOnTheIdentifiedModelAndTheSimColumnsStay) {
+  const nlohmann::json alone = ReadJson(Out("design_no_truth") / "results.json");
+  const nlohmann::json design = ReadJson(Out("design") / "results.json");
+  // The truth is G_1 itself: its poles are G_2's (G_1 with the delay states), as the design computes them.
+  EXPECT_EQ(alone["ident"]["poles_truth"].size(), design["ident"]["poles_truth"].size());
+  EXPECT_EQ(alone["ident"]["max_rel_frf_error"].get<double>(), 0.0);
+  // No calibration came with it: no surrogate table, and linear_sim_1 is not a fitted value.
+  EXPECT_FALSE(alone.contains("surrogate"));
+  EXPECT_TRUE(alone.contains("written_parameters"));
+  const auto& rows = alone["settling"]["table"];
+  const auto& with_truth = design["settling"]["table"];
+  ASSERT_EQ(rows.size(), with_truth.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i]["kind"], "derived") << rows[i]["label"];
+    // The "sim" rows simulate G_1 only: the same numbers with or without a truth.
+    if (rows[i]["mode"] == "sim") {
+      EXPECT_EQ(rows[i]["settling_time_s"], with_truth[i]["settling_time_s"]) << rows[i]["label"];
+    }
+  }
+  EXPECT_EQ(design["settling"]["table"][0]["kind"], "fitted");  // linear_sim_1, carried calibration
 }
 
 }  // namespace
