@@ -104,40 +104,41 @@ Eigen::MatrixXd Matrix(const nlohmann::json& j) {
   return m;
 }
 
+// The five runs, each made on first use within this process (ctest runs every test in a process
+// of its own, so a test makes only the runs it reads): run, experiment, ident (spm-ident on the
+// experiment's frf.csv), design (on ident's model_g1 and the experiment's truth), design_no_truth.
 class SpmLqrStages : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(FreshTempDir("lqr_stages"));
-    const fs::path& d = *dir_;
-    const std::string lqr = StageBinary("spm-lqr");
-    commands_ = new std::vector<CommandResult>;
-    auto run = [&](const std::string& command) { commands_->push_back(RunCommand(command, d)); };
-    run(lqr + " run --config " + kStudy + "lqr.toml" + kFast + " --out " + (d / "run").string());
-    run(lqr + " experiment --config " + kStudy + "lqr.toml" + kFast + " --out " + (d / "experiment").string());
-    run(StageBinary("spm-ident") + " --config " + kStudy + "ident.toml --quiet --threads 1 --set frf.file=" +
-        (d / "experiment" / "frf.csv").string() + " --out " + (d / "ident").string());
-    run(lqr + " design --config " + kStudy + "lqr.toml" + kFast + " --set ident.model_file=" +
-        (d / "ident" / "results.json").string() + " --set truth.model_file=" +
-        (d / "experiment" / "results.json").string() + " --out " + (d / "design").string());
-    run(lqr + " design --config " + kStudy + "lqr.toml" + kFast + " --set ident.model_file=" +
-        (d / "ident" / "results.json").string() + " --out " + (d / "design_no_truth").string());
-  }
+  static void SetUpTestSuite() { dir_ = new fs::path(FreshTempDir("lqr_stages")); }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
     delete dir_;
-    delete commands_;
   }
-  void SetUp() override {
-    for (const auto& c : *commands_) ASSERT_EQ(c.exit_code, 0) << c.err;
+  /// The folder of run `name`, running it (and the runs it reads) first if this process has not.
+  static fs::path Out(const std::string& name) {
+    const fs::path out = *dir_ / name;
+    if (fs::exists(out / "results.json")) return out;
+    const std::string lqr = StageBinary("spm-lqr") + " ";
+    const std::string config = " --config " + kStudy + "lqr.toml" + kFast;
+    std::string command;
+    if (name == "run" || name == "experiment") {
+      command = lqr + name + config;
+    } else if (name == "ident") {
+      command = StageBinary("spm-ident") + " --config " + kStudy + "ident.toml --quiet --threads 1 --set frf.file=" +
+                (Out("experiment") / "frf.csv").string();
+    } else {
+      command = lqr + "design" + config + " --set ident.model_file=" + (Out("ident") / "results.json").string();
+      if (name == "design") command += " --set truth.model_file=" + (Out("experiment") / "results.json").string();
+    }
+    const CommandResult r = RunCommand(command + " --out " + out.string(), *dir_);
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    return out;
   }
-  static fs::path Out(const std::string& stage) { return *dir_ / stage; }
   static fs::path* dir_;
-  static std::vector<CommandResult>* commands_;
 };
 fs::path* SpmLqrStages::dir_ = nullptr;
-std::vector<CommandResult>* SpmLqrStages::commands_ = nullptr;
 
-TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberOfRunBitForBit) {
+TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberAndEveryFileOfRunBitForBit) {
   const nlohmann::json design = ReadJson(Out("design") / "results.json");
   const nlohmann::json run = ReadJson(Out("run") / "results.json");
   std::vector<std::string> diffs;
@@ -152,11 +153,8 @@ TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberOfRunBitForBit) {
   }
   EXPECT_EQ(design["ident"]["source"], "model_file");
   EXPECT_EQ(run["ident"]["source"], "identified");
-}
 
-TEST_F(SpmLqrStages, EveryFileOfTheDesignStageHasTheContentOfRunsFileOfThatName) {
-  const nlohmann::json design = ReadJson(Out("design") / "results.json");
-  const nlohmann::json run = ReadJson(Out("run") / "results.json");
+  // Every file of the design stage has the content of run's file of that name.
   std::map<std::string, std::string> run_sha;
   for (const auto& f : run["files"]) run_sha[f["name"].get<std::string>()] = f["sha256"].get<std::string>();
   ASSERT_FALSE(design["files"].empty());
@@ -170,7 +168,7 @@ TEST_F(SpmLqrStages, EveryFileOfTheDesignStageHasTheContentOfRunsFileOfThatName)
   EXPECT_TRUE(run_sha.count("frf_measured.csv"));
 }
 
-TEST_F(SpmLqrStages, TheExperimentsFrfCsvIsTheFrfThatRunMeasured) {
+TEST_F(SpmLqrStages, TheExperimentWritesTheFrfThatRunMeasuresAndTheTruthThatRunSimulates) {
   const auto frf = ReadCsv(Out("experiment") / "frf.csv");
   const auto measured = ReadCsv(Out("run") / "frf_measured.csv");
   ASSERT_EQ(frf.size(), 4u);  // freq_hz, re, im, coherence
@@ -191,11 +189,9 @@ TEST_F(SpmLqrStages, TheExperimentsFrfCsvIsTheFrfThatRunMeasured) {
   EXPECT_EQ(ident["ident"]["data_points"], 120);
   EXPECT_EQ(ident["ident"]["era_order"], run["ident"]["era_order"]);
   EXPECT_EQ(ident["refine"]["optimizer_message"], run["ident"]["refine_status"]);
-}
 
-TEST_F(SpmLqrStages, TheTruthModelFileHasThePolesOfRunsTruth) {
+  // truth_model.json has the poles of run's truth.
   const nlohmann::json truth = ReadJson(Out("experiment") / "truth_model.json");
-  const nlohmann::json run = ReadJson(Out("run") / "results.json");
   EXPECT_EQ(truth["ts_s"].get<double>(), 4e-5);
   EXPECT_EQ(truth["input_delay_samples"].get<int>(), 9);
   const Eigen::VectorXcd eig = Matrix(truth["a"]).eigenvalues();
