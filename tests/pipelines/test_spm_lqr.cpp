@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "compare_matrices.h"
+#include "csv_columns.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -49,25 +50,6 @@ std::vector<std::complex<double>> Cs(const nlohmann::json& j) {
   std::vector<std::complex<double>> v;
   for (const auto& z : j) v.emplace_back(z[0].get<double>(), z[1].get<double>());
   return v;
-}
-
-/// Columns of a numeric CSV with a header row.
-std::map<std::string, std::vector<double>> ReadCsv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    for (std::string h; std::getline(ss, h, ',');) header.push_back(h);
-  }
-  std::map<std::string, std::vector<double>> cols;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    size_t i = 0;
-    for (std::string cell; std::getline(ss, cell, ','); ++i) cols[header[i]].push_back(std::stod(cell));
-  }
-  return cols;
 }
 
 class SpmLqr : public ::testing::Test {

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "compare_matrices.h"
+#include "csv_columns.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -79,23 +80,6 @@ void Diff(const nlohmann::json& a, const nlohmann::json& b, const std::string& p
 }
 
 nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadText(path)); }
-
-/// Columns of a numeric CSV with a header row.
-std::map<std::string, std::vector<double>> ReadCsv(const fs::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream hs(line);
-  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
-  std::map<std::string, std::vector<double>> cols;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    size_t i = 0;
-    for (std::string cell; std::getline(ss, cell, ','); ++i) cols[header.at(i)].push_back(std::stod(cell));
-  }
-  return cols;
-}
 
 Eigen::MatrixXd Matrix(const nlohmann::json& j) {
   Eigen::MatrixXd m(j.size(), j[0].size());
