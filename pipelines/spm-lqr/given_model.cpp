@@ -62,7 +62,7 @@ namespace {
 /// The surrogate object of a `spm-lqr experiment` results.json `j` (its parts that WriteSurrogate
 /// extends), none when `j` is not one; InputError naming `where` when it is one but malformed.
 std::optional<pipeline::Json> ExperimentSurrogate(const pipeline::Json& j, const std::string& where) {
-  if (!j.is_object() || j.value("stage", std::string()) != kExperimentStageName) return std::nullopt;
+  if (!j.is_object() || !j.contains("stage") || j["stage"] != kExperimentStageName) return std::nullopt;
   const pipeline::Json& s = j.contains("surrogate") ? j["surrogate"] : pipeline::Json();
   const bool ok = s.is_object() && s.contains("table") && s["table"].is_array() && s.contains("targets") &&
                   s["targets"].is_object() && s.contains("calibration") && s["calibration"].is_object() &&
@@ -96,10 +96,9 @@ GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec,
   const pipeline::Json j = pipeline::Json::parse(in, nullptr, /*allow_exceptions=*/false);
   t.surrogate = ExperimentSurrogate(j, key_where + " (" + path + ")");
   if (t.surrogate) {
-    const pipeline::Json cal_config =
-        j.value("config", pipeline::Json::object()).value("surrogate", pipeline::Json::object())
-            .value("calibration", pipeline::Json::object());
-    t.calibrated = cal_config.value("enabled", true);
+    // That run's surrogate.calibration.enabled (the library default, true, when not recorded).
+    const pipeline::Json::json_pointer enabled("/config/surrogate/calibration/enabled");
+    t.calibrated = !j.contains(enabled) || j[enabled] == true;
   }
   return t;
 }

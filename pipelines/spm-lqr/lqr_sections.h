@@ -1,6 +1,8 @@
 #pragma once
 // The sections of `spm-lqr run` (run_lqr.h), one builder each: it calls the libraries, adds its
-// part of results.json and queues its CSV figures. RunLqr calls them in order.
+// part of results.json and queues its CSV figures. RunLqr calls them in order; `spm-lqr
+// experiment` the first two (calibration, ExperimentOnTruth), `spm-lqr design` the rest
+// (DesignAndTrack, WriteSurrogate).
 #include <optional>
 #include <string>
 

@@ -389,6 +389,13 @@ const std::vector<BadInput>& Catalogue() {
        ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks), --set ident.num_blocks"},
       {"ATruthKeyGivenToRun", "gave spm-lqr run a [truth] key (only spm-lqr design has that section)",
        LQR " --set truth.model_file=truth.json", {}, 2, "unknown key, --set truth.model_file"},
+      {"ADesignOnAnExperimentRunWithoutItsSurrogate", "gave as truth an experiment results.json whose surrogate was cut out",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/experiment/results.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
+        {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
+                                        ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
+       2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
   };
   return rows;
 }
