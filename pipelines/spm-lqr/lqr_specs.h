@@ -49,6 +49,7 @@ struct IdentSpec {
   /// C, 0} of eq. (3) (discrete at surrogate.sample_time_s, SISO, D = 0) with input_delay_samples
   /// 0 or surrogate.delay_samples: n_d is always the surrogate's. The other [ident] keys are then
   /// unused except freq_min_hz/freq_max_hz (grid of the model-versus-truth Bode comparison).
+  /// `spm-lqr design` requires it (spm-ident's results.json), `spm-lqr experiment` refuses it.
   std::string model_file;
   /// Key of the model inside model_file when that is a results.json (spm-lqr and spm-ident write
   /// G_1 as "model_g1"); "" = the file is the model object of the conventions itself.
