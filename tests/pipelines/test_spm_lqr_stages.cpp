@@ -1,5 +1,6 @@
 // spm-lqr as stages (issue 15, part 4): `spm-lqr experiment` -> spm-ident on its frf.csv ->
-// `spm-lqr design` gives every number of the one-shot `spm-lqr run`, bit for bit. Both paths run
+// `spm-lqr design` gives every number of the one-shot `spm-lqr run`, bit for bit; and the design
+// stage takes a model spm-ident identified from a measured FRF (the real z-axis one) as it is. Both paths run
 // here on the afm_clqr study shortened by --set (fewer excitation frequencies, a shorter
 // estimator record, a coarser sweep); the expectation is the other path's output, not a stored
 // number. Also: the experiment's files are what run measured and simulated on (its FRF against
@@ -35,6 +36,14 @@ const std::string kFast =
 // Numbers recomputed here from a file (dB and phase from re/im; eigenvalues of A): the file holds
 // 17 digits, the recomputation rounds in a different order: 1e-9 relative.
 constexpr double kRecomputedTol = 1e-9;
+
+// The input delay spm-ident finds in the real z-axis FRF (studies/afm_z_frf/README.md: 3 samples
+// at 25 kHz); the design stage is told it (surrogate.delay_samples) and the recipe puts that many
+// delay poles on its circle.
+constexpr int kZDelaySamples = 3;
+// Steady state of the integral loop at the end of a setpoint's window (800 samples, the slowest
+// closed-loop pole well inside the unit circle): y = y_ref and u = y_ref / G_1(1) to 1e-6.
+constexpr double kSteadyStateTol = 1e-6;
 
 // The keys of results.json that are not the design's numbers, each with its reason. Paths as
 // JSON pointers; a listed path is skipped with everything below it.
@@ -107,6 +116,17 @@ class SpmLqrStages : public ::testing::Test {
     std::string command;
     if (name == "run" || name == "experiment") {
       command = lqr + name + config;
+    } else if (name == "z_ident") {  // the real z-axis FRF of data/real (studies/afm_z_frf)
+      command = StageBinary("spm-ident") + " --config " + std::string(SPM_SOURCE_DIR) +
+                "/studies/afm_z_frf/ident.toml --quiet --threads 1";
+    } else if (name == "z_design") {  // its model as is; only the recipe's delay keys follow its n_d
+      command = lqr + "design" + config + " --set ident.model_file=" + (Out("z_ident") / "results.json").string() +
+                " --set surrogate.delay_samples=" + std::to_string(kZDelaySamples) +
+                " --set place.num_delay_on_circle=" + std::to_string(kZDelaySamples) +
+                // K_lqr of this model is no LQR gain: the inverse LQR would search to its limits
+                // (about 45 s), and the test reads the linear loop only.
+                " --set inverse_lqr.ipopt_max_iterations=20 --set inverse_lqr.nlopt_max_evaluations=100"
+                " --set clqr.cross_check=false";
     } else if (name == "ident") {
       command = StageBinary("spm-ident") + " --config " + kStudy + "ident.toml --quiet --threads 1 --set frf.file=" +
                 (Out("experiment") / "frf.csv").string();
@@ -209,6 +229,31 @@ TEST_F(SpmLqrStages, WithoutATruthTheExperimentColumnsRunOnTheIdentifiedModelAnd
     }
   }
   EXPECT_EQ(design["settling"]["table"][0]["kind"], "fitted");  // linear_sim_1, carried calibration
+}
+
+TEST_F(SpmLqrStages, TheDesignStageDesignsOnTheModelSpmIdentIdentifiedFromTheRealZAxisFrf) {
+  const nlohmann::json ident = ReadJson(Out("z_ident") / "results.json");
+  const nlohmann::json design = ReadJson(Out("z_design") / "results.json");
+  ASSERT_EQ(ident["ident"]["delay_samples"], kZDelaySamples);
+  // The model is used as identified: the same matrices, the delay spm-ident found.
+  for (const char* m : {"a", "b", "c", "d"}) EXPECT_EQ(design["model_g1"][m], ident["model_g1"][m]) << m;
+  EXPECT_EQ(design["model_g1"]["input_delay_samples"], kZDelaySamples);
+  // Steady state of the linear loop in simulation at the end of each setpoint's window: the
+  // integrator gives y = y_ref, and u = y_ref / G_1(1) with G_1(1) = C (I - A)^-1 B (Eigen here).
+  const Eigen::MatrixXd A = Matrix(ident["model_g1"]["a"]), B = Matrix(ident["model_g1"]["b"]);
+  const Eigen::MatrixXd C = Matrix(ident["model_g1"]["c"]);
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(A.rows(), A.cols());
+  const double dc_gain = (C * (I - A).partialPivLu().solve(B))(0, 0);
+  const auto step = ReadCsv(Out("z_design") / "step_response_linear.csv");
+  const int window = design["settling"]["samples_per_setpoint"].get<int>();
+  const auto& setpoints = design["config"]["clqr"]["setpoints_um"];
+  ASSERT_EQ(step.at("t_s").size(), setpoints.size() * window);
+  for (size_t j = 0; j < setpoints.size(); ++j) {
+    const size_t last = (j + 1) * window - 1;
+    const double y_ref = setpoints[j].get<double>();
+    EXPECT_NEAR(step.at("y_sim_um")[last], y_ref, kSteadyStateTol * std::abs(y_ref)) << "move " << j + 1;
+    EXPECT_NEAR(step.at("u_sim_v")[last], y_ref / dc_gain, kSteadyStateTol * std::abs(y_ref / dc_gain)) << "move " << j + 1;
+  }
 }
 
 }  // namespace
