@@ -65,9 +65,10 @@ TEST(SweptSineExperiment, UsesTheLogOrEvenGridAskedForUpToTheSnapToWholePeriods)
     ASSERT_EQ(est.frf.freq_hz.size(), 11);
     for (int k = 0; k < 11; ++k) {
       const double asked = even ? 100.0 + k * (5000.0 - 100.0) / 10.0 : 100.0 * std::pow(50.0, k / 10.0);
-      // Snapped to P / (N ts) with N = round(P / (f ts)): |f' - f| / f <= 1 / (2 N) - ish, N >= 8 / (f ts).
+      // Snapped to P / (N ts) with N = round(n), n = P / (f ts): |f' - f| / f = |N - n| / N <= 0.5 / (n - 0.5).
       const double n = NoiseFree().num_periods / (asked * kTs);
-      EXPECT_LE(std::abs(est.frf.freq_hz(k) - asked) / asked, 0.5 / (n - 0.5) + 1e-12) << (even ? "even " : "log ") << k;
+      EXPECT_LE(std::abs(est.frf.freq_hz(k) - asked) / asked, 0.5 / (n - 0.5) + 1e-12)
+          << (even ? "even " : "log ") << k;
     }
   }
 }
