@@ -6,7 +6,6 @@
 #include <string>
 
 #include "spm/ident/frf.h"
-#include "spm/ident/swept_sine_experiment.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/sim/errors.h"
 
@@ -73,8 +72,6 @@ struct ExperimentSpec {
     v("points", points, "", "number of excitation frequencies, >= 2");
     v("even_grid", even_grid, "", "evenly spaced frequencies instead of log-spaced");
   }
-  /// The excitation grid of these keys (ident::SweptSineExperiment).
-  ident::ExcitationGrid Grid() const { return {freq_min_hz, freq_max_hz, points, even_grid}; }
   void Validate() const {
     Require(delay_samples >= 0, "ExperimentSpec::delay_samples", delay_samples, "delay_samples >= 0");
     Require(freq_min_hz > 0.0, "ExperimentSpec::freq_min_hz", freq_min_hz, "freq_min_hz > 0");

@@ -61,7 +61,8 @@ Experiment RunExperiment(const ExperimentSpec& spec, const pipeline::ZpkSpec& tr
   const double nyquist_hz = 0.5 / ts_s;
   Require(spec.freq_max_hz < nyquist_hz, "ExperimentSpec::freq_max_hz", spec.freq_max_hz,
           "freq_max_hz < Nyquist = 1 / (2 ts_s)");
-  e.estimate = ident::SweptSineExperiment(e.truth, spec.Grid(), sine, est);
+  const ident::ExcitationGrid grid{spec.freq_min_hz, spec.freq_max_hz, spec.points, spec.even_grid};
+  e.estimate = ident::SweptSineExperiment(e.truth, grid, sine, est);
   return e;
 }
 
