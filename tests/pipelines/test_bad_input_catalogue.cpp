@@ -449,6 +449,44 @@ const std::vector<BadInput>& Catalogue() {
        {ZSCAN_GOOD_G, {"img.csv", "1,2,3\n4,5.5,6\n"}}, 2, "not a 16-bit integer count"},
       {"AZScanLineRateWhosePeriodIsNoWholeNumberOfSamples", "asked for 30 Hz lines at 25 kHz (833.3 samples per line)",
        ZSCAN_G " --set 'scan.line_rate_hz=[30.0]'", {ZSCAN_GOOD_G}, 2, "line period not a whole number of samples"},
+      // ---- spm-lqr as stages (issue 15 part 4: experiment, design) ----
+      {"ADesignWithoutAnIdentifiedModel", "ran spm-lqr design without ident.model_file",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet", {}, 2,
+       "a model file for spm-lqr design"},
+      {"ADesignWithAMissingTruthModelFile", "named a truth.model_file that does not exist",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/nope.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "cannot read model file, --set truth.model_file"},
+      {"ADesignWithAMalformedTruthModelFile", "gave a truth model file cut off in the middle of a matrix",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/truth.json --set 'truth.model_key=\"\"'",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}, {"truth.json", "{\"a\": [[0.9]], \"b\": "}}, 2,
+       "malformed JSON, --set truth.model_file"},
+      {"ADesignWithATruthResultsFileWithoutTheKey", "pointed truth.model_file at a bare model but kept truth.model_key",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/g1.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "results file lacks the model, --set truth.model_file"},
+      {"ADesignWithATruthAtAnotherSampleTime", "gave a truth sampled at 1 kHz to the 25 kHz design",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/truth.json --set 'truth.model_key=\"\"'",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
+        {"truth.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}},
+       2, "surrogate.sample_time_s = 4e-05 s, --set truth.model_file"},
+      {"AnExperimentGivenAModel", "gave spm-lqr experiment a G_1 (the design stage's input)",
+       "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "design's input), --set ident.model_file"},
+      {"AnExperimentWithoutCoherence", "asked spm-lqr experiment for one block per frequency (no coherence for frf.csv)",
+       "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.num_blocks=1", {}, 2,
+       ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks), --set ident.num_blocks"},
+      {"ATruthKeyGivenToRun", "gave spm-lqr run a [truth] key (only spm-lqr design has that section)",
+       LQR " --set truth.model_file=truth.json", {}, 2, "unknown key, --set truth.model_file"},
+      {"ADesignOnAnExperimentRunWithoutItsSurrogate", "gave as truth an experiment results.json whose surrogate was cut out",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/experiment/results.json",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
+        {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
+                                        ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
+       2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
   };
   return rows;
 }

@@ -10,6 +10,12 @@ namespace spm::pipeline {
 
 Json CalibrationTableJson(const plants::CalibrationTable& table, const std::string& options_key) {
   Json rows = Json::array(), targets = Json::object();
+  AppendCalibrationRows(table, options_key, rows, targets);
+  return {{"table", rows}, {"targets", targets}};
+}
+
+void AppendCalibrationRows(const plants::CalibrationTable& table, const std::string& options_key, Json& rows,
+                           Json& targets) {
   for (const plants::CalibrationRow& r : table) {
     targets[r.id] = r.target;
     Json row = {{"id", r.id},
@@ -26,7 +32,6 @@ Json CalibrationTableJson(const plants::CalibrationTable& table, const std::stri
     }
     rows.push_back(row);
   }
-  return {{"table", rows}, {"targets", targets}};
 }
 
 Json WrittenParameterCheck(const std::string& parameter, double written, double calibrated) {

@@ -14,6 +14,12 @@ namespace spm::pipeline {
 /// (just fitted_field when options_key is empty: the rows carry whole config keys).
 Json CalibrationTableJson(const plants::CalibrationTable& table, const std::string& options_key);
 
+/// Appends the rows of `table` to `rows` and their targets to `targets`, as CalibrationTableJson
+/// writes them (for a table built in parts, e.g. spm-lqr design's rows after the calibration's
+/// that an earlier stage wrote).
+void AppendCalibrationRows(const plants::CalibrationTable& table, const std::string& options_key, Json& rows,
+                           Json& targets);
+
 /// A parameter as written by hand into the study beside what this run's calibration returns,
 /// so that a stale hand-pasted value shows in the report (kind "check"):
 /// {"parameter", "written", "calibrated", "rel_diff" = |written - calibrated| / max(|calibrated|, DBL_MIN)}.
