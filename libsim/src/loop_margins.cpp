@@ -170,11 +170,24 @@ LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& fr
   Require(loop.NumInputs() == 1 && loop.NumOutputs() == 1, "LoopMarginsOfModel(loop)",
           std::to_string(loop.NumInputs()) + "x" + std::to_string(loop.NumOutputs()), "SISO loop");
   const Eigen::VectorXd omega = 2.0 * std::numbers::pi * freq_hz;
-  const Eigen::VectorXcd l = FrequencyResponseSiso(loop, omega);
+  const Eigen::VectorXcd l_all = FrequencyResponseSiso(loop, omega);
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < l_all.size(); ++i) {
+    const bool usable = std::isfinite(l_all(i).real()) && std::isfinite(l_all(i).imag()) && std::abs(l_all(i)) > 0.0;
+    if (usable) keep.push_back(i);
+  }
+  Eigen::VectorXd f(static_cast<Eigen::Index>(keep.size()));
+  Eigen::VectorXcd l(static_cast<Eigen::Index>(keep.size()));
+  for (size_t k = 0; k < keep.size(); ++k) {
+    f(static_cast<Eigen::Index>(k)) = freq_hz(keep[k]);
+    l(static_cast<Eigen::Index>(k)) = l_all(keep[k]);
+  }
   const Evaluator eval = [&loop](const Eigen::VectorXd& f_hz) {
     return FrequencyResponseSiso(loop, 2.0 * std::numbers::pi * f_hz);
   };
-  return ComputeLoopMargins(freq_hz, l, eval);
+  LoopMargins m = ComputeLoopMargins(f, l, eval);
+  m.excluded_points = static_cast<int>(freq_hz.size() - f.size());
+  return m;
 }
 
 bool MarginsViolated(const LoopMargins& margins, double peak_sensitivity_limit_db) {

@@ -32,6 +32,7 @@ Json MarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
   j["peak_sensitivity_db"] = m.peak_sensitivity_db;
   j["peak_sensitivity_hz"] = m.peak_sensitivity_hz;
   j["gain_crossovers"] = m.gain_crossovers;
+  j["excluded_points"] = m.excluded_points;
   j["phase_crossovers"] = m.phase_crossovers;
   j["violated"] = sim::MarginsViolated(m, peak_limit_db);
   return j;

@@ -165,6 +165,16 @@ TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberAndEveryFileOfRunBitForBit) {
   for (const auto& f : design["files"]) {
     const std::string name = f["name"].get<std::string>();
     ASSERT_TRUE(run_sha.count(name)) << name << " not written by run";
+    if (name == "controllers.h") {
+      // Its first line names the run ("spm-lqr run" / "spm-lqr design", config, version): every
+      // other line (the coefficients, printed %.17g) is the same.
+      auto body = [](const fs::path& file) {
+        const std::string text = ReadText(file);
+        return text.substr(text.find('\n'));
+      };
+      EXPECT_EQ(body(Out("design") / name), body(Out("run") / name));
+      continue;
+    }
     EXPECT_EQ(f["sha256"].get<std::string>(), run_sha[name]) << name;
   }
   // Only the measurement is run's alone (design has G_1 from a file, no FRF of its own).

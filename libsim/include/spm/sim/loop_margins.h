@@ -26,6 +26,7 @@ struct LoopMargins {
   double peak_sensitivity_hz = 0.0;  ///< where it is (Hz)
   int gain_crossovers = 0;           ///< number of |L| = 1 crossings found
   int phase_crossovers = 0;          ///< number of -180 + 360 k crossings found
+  int excluded_points = 0;           ///< model grid points left out (L zero or not finite there)
 };
 
 /// Margins from points (f_i, L_i), f strictly increasing, > 0, finite, >= 2 points, L finite.
@@ -38,7 +39,10 @@ LoopMargins LoopMarginsFromPoints(const Eigen::VectorXd& freq_hz, const Eigen::V
 
 /// Margins of a SISO open-loop model on the grid freq_hz (as LoopMarginsFromPoints; for a discrete
 /// model at most its Nyquist), each crossing then refined by bisection on the model itself (in
-/// log f, to 1e-12 relative); the peak of |S| is the largest on the grid (not refined).
+/// log f, to 1e-12 relative); the peak of |S| is the largest on the grid (not refined). Grid
+/// points where the model's L is zero or not finite (a zero or pole of L on the unit circle or
+/// the axis, e.g. a repetitive controller's internal model) carry no crossing information and
+/// are left out (LoopMargins::excluded_points counts them); at least 2 must remain.
 /// Throws InputError (non-SISO, invalid model, bad grid).
 LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& freq_hz);
 
