@@ -1,6 +1,7 @@
 // `spm-preview analyze` (see preview_commands.h). Only calls into libdesign/libsim; this file
 // arranges their results into results.json and the CSV figures, one builder per results section
 // or figure.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "spm/design/inversion/preview.h"
 #include "spm/design/inversion/root_locus.h"
 #include "spm/design/inversion/raster_reference.h"
+#include "spm/pipeline/controller_export.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/pipeline/output.h"
@@ -343,16 +345,22 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
   config.AllowFreeform("paper");
   config.AllowFreeform("study");
-  const AnalyzeOptions o = BindAnalyzeOptions(config);
-  const auto axes = BindAxisModels(config);
+  AnalyzeOptions o = BindAnalyzeOptions(config);
+  auto axes = BindAxisModels(config);
+  const bool any_discrete =
+      std::any_of(axes.begin(), axes.end(), [](const AxisModel& m) { return m.g.IsDiscrete(); });
+  if (any_discrete || config.HasSection("resample")) config.Bind("resample", o.resample);
+  if (any_discrete || config.HasSection("export")) config.Bind("export", o.exported);
   config.CheckAllConsumed();
   if (axes.empty()) throw InputError("no model given", "[model.x] or [model.y]", "none");
 
   const design::InverseWeights weights = design::ZouDevasiaWeights(o.weights);
   const design::RasterTrajectory raster = design::RasterScan(o.trajectory);
   RequirePreviewTimesOnGrid(o, raster.x.h_ms, config);
-  for (const AxisModel& model : axes) {
-    if (model.g.IsDiscrete()) RequireReferenceOnModelGrid(model, raster, config);
+  for (AxisModel& model : axes) {
+    if (!model.g.IsDiscrete()) continue;
+    PutOnReferenceGrid(model, raster, o.resample, config);
+    RequireExportPreviewCoversDelay(model, o.exported, config);
   }
 
   pipeline::OutputDir out(options.out_dir);
@@ -365,7 +373,10 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
                               options.quiet);
   long done = 0;
   const std::function<void()> step = [&] { progress.Update(++done); };
-  const AnalyzeContext ctx{config, out, results, step};
+  pipeline::ControllerSet controllers;
+  controllers.stage = "preview";
+  controllers.run = pipeline::RunComment("spm-preview analyze", options.config_path);
+  const AnalyzeContext ctx{config, out, results, step, controllers};
   std::vector<AxisSignals> signals;
   for (const AxisModel& model : axes) {
     if (model.source) results["model_source"][model.axis] = *model.source;
@@ -381,6 +392,7 @@ void RunAnalyze(const pipeline::CommonOptions& options) {
   if (const AxisSignals *x = signals_of("x"), *y = signals_of("y"); x && y) {  // the image needs both scan axes
     results["trajectories"] = TrajectoriesResults(*x, *y, raster, o.cases.cases_ms, out);
   }
+  if (!controllers.preview_inverse.empty()) results["controllers"] = pipeline::WriteControllers(controllers, out);
   out.Commit(results);
   progress.Finish();
 }

@@ -17,6 +17,7 @@
 #include "spm/design/inversion/preview.h"
 #include "spm/design/inversion/raster_reference.h"
 #include "spm/design/inversion/root_locus.h"
+#include "spm/sim/resample.h"
 
 namespace spm::preview_stage {
 
@@ -43,6 +44,8 @@ struct AnalyzeOptions {
   design::OptimalInverseOptions inverse;
   SplitCheckSpec split;
   std::optional<WeightClaimsSpec> claims;  // only with a [weight_claims] section
+  sim::ResampleOptions resample;           // [resample], read when an axis is discrete
+  PreviewExportSpec exported;              // [export], read when an axis is discrete
 };
 
 /// What trajectories.csv takes from one axis (either path): y_d, the outputs of the optimal

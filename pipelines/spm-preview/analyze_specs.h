@@ -64,4 +64,23 @@ struct WeightClaimsSpec {
   }
 };
 
+/// [export]: the finite-preview inverse each discrete axis exports (kind preview_inverse,
+/// docs/CONTROLLERS.md; issue 15, part 6). Read only when an axis is discrete or the section is
+/// given (a continuous-only run exports nothing).
+struct PreviewExportSpec {
+  /// Preview of the exported inverse in samples of the model, >= n_d of each axis (checked by
+  /// the stage); -1 = the rule of thumb of the axis rounded up, ceil(tp_rule_samples) (preview.
+  /// rule_factor / ln|z_dom| + n_d: the dominant anticausal mode decayed by e^-rule_factor).
+  int tp_samples = -1;
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("tp_samples", tp_samples, "samples",
+      "preview of the exported inverse; -1 = ceil(tp_rule_samples) of each axis, else >= its delay");
+  }
+  void Validate() const {
+    Require(tp_samples >= -1, "PreviewExportSpec::tp_samples", tp_samples, "tp_samples >= -1 (-1 = the rule)");
+  }
+};
+
 }  // namespace spm::preview_stage

@@ -8,29 +8,15 @@
 
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/json_io.h"
+#include "spm/pipeline/model_spec.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::preview_stage {
 
-/// [model.<axis>] model_file / model_key: the plant from a model JSON file (issue 15, part 1), with
-/// spm-lqr's convention for the key (`ident.model_file` / `ident.model_key`).
-struct ModelFileSpec {
-  /// The model file, relative to the TOML file's folder (absolute paths kept). Required.
-  std::string model_file;
-  /// Key of the model in model_file when that is a results.json (spm-ident and spm-lqr write
-  /// model_g1, which carries input_delay_samples); "" = the file is the model object itself.
-  std::string model_key = "model_g1";
-
-  template <class V>
-  void VisitFields(V&& v) {
-    v("model_file", model_file, "", "model JSON file of this axis (relative to the TOML's folder); required");
-    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
-  }
-  void Validate() const {
-    Require(!model_file.empty(), "ModelFileSpec::model_file", "\"\"", "a file name (required)");
-  }
-};
+/// [model.<axis>] model_file / model_key: the plant from a model JSON file (issue 15, part 1), the
+/// one spec of pipelines/common (spm/pipeline/model_spec.h).
+using ModelFileSpec = pipeline::ModelFileSpec;
 
 /// One axis's plant in the stage's time unit (ms): continuous (s in rad/ms) or discrete (ts_s
 /// holds the sample time in ms, input_delay_samples the delay n_d of G = G_1 z^-n_d).

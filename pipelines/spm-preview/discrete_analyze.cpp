@@ -15,6 +15,7 @@
 #include "spm/pipeline/value_kind.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/resample.h"
 
 namespace spm::preview_stage {
 
@@ -27,6 +28,9 @@ using pipeline::Json;
 constexpr double kSampleTimeRelTol = 1e-9;
 // The stage's time unit is ms, the model file's s.
 constexpr double kSPerMs = 1e-3;
+// The longest exported preview (samples): the FIR taps are written in full to the file and the
+// C header.
+constexpr double kMaxExportPreviewSamples = 1e6;
 
 /// m = round(T_p / h): the preview in whole samples (T_p and h in ms; the grid was checked by
 /// RequirePreviewTimesOnGrid, so m fits an int).
@@ -134,10 +138,75 @@ design::PreviewCase DiscreteCase(const design::DiscretePreviewEngine& engine, in
   return c;
 }
 
+/// model_source.<axis>.resample: what the conversion of a model to the reference's sample time did
+/// (sim::ResampleZoh) and how good it is.
+Json ResampleJson(const sim::ResampleResult& r, double from_ts_s, double to_ts_s) {
+  Json j = Json::object();
+  j["method"] = "ZOH inverse (d2c by the matrix logarithm), then ZOH at to_ts_s";
+  j["from_ts_s"] = from_ts_s;
+  j["to_ts_s"] = to_ts_s;
+  j["log_residual"] = r.log_residual;
+  j["frf_error_max_rel"] = r.frf_error_max_rel;
+  j["frf_error_rms_rel"] = r.frf_error_rms_rel;
+  j["frf_error_max_at_hz"] = r.frf_error_max_at_hz;
+  j["frf_grid_max_hz"] = r.grid_max_hz;
+  j["frf_grid_points"] = r.grid_points;
+  j["delay_s"] = r.delay.delay_s;
+  j["delay_samples"] = r.delay.delay_samples;
+  j["residual_delay_s"] = r.delay.residual_delay_s;
+  j["delay_handling"] = "n_d ts rounded to the nearest whole sample of to_ts_s; residual_delay_s dropped "
+                        "(part of the FRF error)";
+  return j;
+}
+
+/// m >= n_d: the preview the inverse of an axis delayed by n_d samples needs at least.
+void RequirePreviewCoversDelay(double m, int n_d, const std::string& axis, const std::string& where) {
+  Require(m >= n_d, where, m, fmt::format("a preview of at least the input delay of axis {} (n_d = {} samples)", axis, n_d));
+}
+
+/// The inverse [export] asks for on one axis (kind preview_inverse, docs/CONTROLLERS.md): the
+/// filter of MakeDiscretePreviewFilter at m samples of preview, the delay folded into the taps
+/// (FoldDelayIntoTaps), the causal part's ts in s. Appends it to ctx.controllers and returns
+/// results.preview.<axis>.export. Throws InputError naming export.tp_samples (m < n_d, too long).
+Json ExportPreviewInverse(const design::DiscretePreviewEngine& engine, const design::DiscretePreviewAnalysis& a,
+                          const std::string& axis, const PreviewExportSpec& spec, const AnalyzeContext& ctx) {
+  const int n_d = engine.DelaySamples();
+  const double m_wanted = spec.tp_samples >= 0 ? spec.tp_samples : std::ceil(a.tp_rule_samples);
+  const std::string where = ctx.config.Where("export.tp_samples");
+  RequirePreviewCoversDelay(m_wanted, n_d, axis, where);
+  Require(m_wanted <= kMaxExportPreviewSamples, where, m_wanted,
+          fmt::format("a preview of at most {} samples (axis {}; set export.tp_samples)", kMaxExportPreviewSamples,
+                      axis));
+  const int m = static_cast<int>(m_wanted);
+  const design::DiscretePreviewFir fir =
+      design::FoldDelayIntoTaps(design::MakeDiscretePreviewFilter(engine.Split(), n_d, m));
+  pipeline::PreviewInverseController c;
+  c.info.name = "preview_inverse_" + pipeline::CIdentifier(axis);
+  c.info.description = fmt::format(
+      "finite-preview optimal inverse of axis {} (Zou & Devasia eqs. (19)-(21) in discrete time): preview "
+      "{} samples, the input delay n_d = {} included; r in the model's output unit, u in its input unit",
+      axis, m, n_d);
+  c.info.inputs = {"r_angstrom"};
+  c.info.output = "u_v";
+  c.info.limits.anti_windup = "none: an open-loop feedforward (no limits in the design)";
+  c.fir_taps = fir.taps;
+  c.causal = fir.causal;
+  c.causal.ts_s = engine.SampleTime() * kSPerMs;
+  ctx.controllers.preview_inverse.push_back(c);
+  const design::DiscretePreviewPoint p = engine.Errors(m);
+  return Json{{"controller", c.info.name},
+              {"tp_samples", m},
+              {"tp_ms", p.tp_ms},
+              {"tp_rule", spec.tp_samples >= 0 ? "export.tp_samples" : "ceil(tp_rule_samples)"},
+              {"delay_samples", n_d},
+              {"e_i", p.e_i},
+              {"e_o", p.e_o}};
+}
+
 }  // namespace
 
-void RequireReferenceOnModelGrid(const AxisModel& model, const design::RasterTrajectory& raster,
-                                 const pipeline::Config& config) {
+void PutOnReferenceGrid(AxisModel& model, const design::RasterTrajectory& raster,
+                        const sim::ResampleOptions& resample, const pipeline::Config& config) {
   const double ts_ms = model.g.ts_s;
   const double h_ms = (model.axis == "y" ? raster.y : raster.x).h_ms;
   const std::string where = config.Where("model." + model.axis + ".model_file");
@@ -149,9 +218,25 @@ void RequireReferenceOnModelGrid(const AxisModel& model, const design::RasterTra
     throw e.WithWhere(where + " (" + e.Where() + ")");
   }
   if (std::abs(h_ms - ts_ms) <= kSampleTimeRelTol * ts_ms) return;
-  throw InputError("the reference is not sampled at the discrete model's sample time (set trajectory."
-                   "samples_per_period so that 1 / (scan_rate_hz samples_per_period) = ts_s; no resampling)",
-                   where, fmt::format("ts_s = {:.9g} s, reference h = {:.9g} s", ts_ms * kSPerMs, h_ms * kSPerMs));
+  sim::StateSpace g_s = model.g;  // ResampleZoh in seconds, the model file's unit
+  g_s.ts_s = ts_ms * kSPerMs;
+  sim::ResampleResult r;
+  try {
+    r = sim::ResampleZoh(g_s, h_ms * kSPerMs, resample);
+  } catch (const InputError& e) {
+    throw InputError("the discrete model cannot be converted to the reference's sample time (" + e.What() + ")",
+                     where + " (" + e.Where() + ")", e.Value());
+  }
+  model.g = r.model;
+  model.g.ts_s = h_ms;  // exactly the reference's grid (ms)
+  (*model.source)["resample"] = ResampleJson(r, g_s.ts_s, h_ms * kSPerMs);
+}
+
+void RequireExportPreviewCoversDelay(const AxisModel& model, const PreviewExportSpec& spec,
+                                     const pipeline::Config& config) {
+  if (spec.tp_samples < 0) return;  // the rule includes n_d
+  RequirePreviewCoversDelay(spec.tp_samples, model.g.input_delay_samples, model.axis,
+                            config.Where("export.tp_samples"));
 }
 
 AxisSignals AnalyzeDiscreteAxis(const AxisModel& model, const design::RasterTrajectory& raster,
@@ -179,9 +264,11 @@ AxisSignals AnalyzeDiscreteAxis(const AxisModel& model, const design::RasterTraj
 
   const design::SampledSignal& y_d = axis == "y" ? raster.y : raster.x;
   const design::DiscretePreviewEngine engine(g, split, y_d);
-  Json pv = DiscretePreviewAnalysisJson(
-      design::AnalyzeDiscretePreview(engine, o.preview.rule_factor, o.preview.epsilon), h, o.preview.epsilon);
+  const design::DiscretePreviewAnalysis analysis =
+      design::AnalyzeDiscretePreview(engine, o.preview.rule_factor, o.preview.epsilon);
+  Json pv = DiscretePreviewAnalysisJson(analysis, h, o.preview.epsilon);
   pv["delay_samples"] = inv.delay_samples;
+  pv["export"] = ExportPreviewInverse(engine, analysis, axis, o.exported, ctx);
   ctx.step();
   AddDiscreteSweep(engine, o.preview.tp_ms, axis, pv, ctx.out);
   ctx.step();

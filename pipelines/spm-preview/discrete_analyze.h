@@ -8,26 +8,37 @@
 #include "axis_models.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/json_io.h"
+#include "spm/pipeline/controller_export.h"
 #include "spm/pipeline/output.h"
+#include "spm/sim/resample.h"
 
 namespace spm::preview_stage {
 
-/// Where an axis writes: the config (for error locations), the output folder, results.json and
-/// the progress step.
+/// Where an axis writes: the config (for error locations), the output folder, results.json,
+/// the progress step and the controllers of the run (the discrete path exports its inverse).
 struct AnalyzeContext {
   const pipeline::Config& config;
   pipeline::OutputDir& out;
   pipeline::Json& results;
   const std::function<void()>& step;
+  pipeline::ControllerSet& controllers;
 };
 
-/// The checks of a discrete axis made before any axis runs: G_1 has no pole at z = 0 (its
-/// para-conjugate G^T(1/z) needs A invertible: DiscreteParaConjugate), and the reference (the
-/// axis's raster signal, h = 1 / (scan_rate_hz samples_per_period)) is sampled at the model's ts
-/// (relative 1e-9; a discrete model is inverted on its own grid, no resampling). Throws InputError
-/// naming model.<axis>.model_file (with both sample times).
-void RequireReferenceOnModelGrid(const AxisModel& model, const design::RasterTrajectory& raster,
-                                 const pipeline::Config& config);
+/// The checks and the conversion of a discrete axis made before any axis runs: G_1 has no pole at
+/// z = 0 (its para-conjugate G^T(1/z) needs A invertible: DiscreteParaConjugate), and a model
+/// whose ts differs from the reference's h = 1 / (scan_rate_hz samples_per_period) (relative 1e-9)
+/// is converted to h by sim::ResampleZoh (ZOH inverse by the matrix logarithm, ZOH at h; the delay
+/// n_d ts rounded to whole samples of h, the rest dropped), reported as
+/// model.source["resample"] (sample times, FRF error of the conversion, delay handling).
+/// Throws InputError naming model.<axis>.model_file: a pole at z = 0, or one that cannot be
+/// converted (a real pole at z < 0: no real logarithm); NumericalError (matrix logarithm).
+void PutOnReferenceGrid(AxisModel& model, const design::RasterTrajectory& raster,
+                        const sim::ResampleOptions& resample, const pipeline::Config& config);
+
+/// [export] tp_samples >= n_d of a discrete axis (after PutOnReferenceGrid), checked before any
+/// axis runs (tp_samples = -1, the rule, includes n_d). Throws InputError naming export.tp_samples.
+void RequireExportPreviewCoversDelay(const AxisModel& model, const PreviewExportSpec& spec,
+                                     const pipeline::Config& config);
 
 /// The discrete path of one axis (model.g discrete, ts_s in ms): eq. (28) weights in z
 /// (DiscreteZouDevasiaWeights), G_opt (DesignDiscreteOptimalInverse), the split about the unit

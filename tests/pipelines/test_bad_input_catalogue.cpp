@@ -420,10 +420,11 @@ const std::vector<BadInput>& Catalogue() {
        {{"g.json", ModelJson("[[1.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "1e-06")}}, 2, "|z| = 1.5"},
       {"AModelKeyWithoutAModelFile", "set model.z.model_key but no model_file",
        ANALYZE " --set model.z.model_key=model_g1", {}, 2, "Violated constraint: a file name (required)"},
-      {"ADiscretePreviewModelOffTheReferenceGrid", "gave spm-preview a discrete model at 40 us for a raster sampled at 1 us",
+      {"ADiscretePreviewModelOffTheReferenceGridThatCannotBeConverted",
+       "gave spm-preview a discrete model at 40 us with a real pole at z = -0.5 (no ZOH inverse) for a raster at 1 us",
        ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"'",
-       {{"g.json", ModelJson("[[0.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "4e-05")}}, 2,
-       "the reference is not sampled at the discrete model's sample time"},
+       {{"g.json", ModelJson("[[-0.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "4e-05")}}, 2,
+       "the discrete model cannot be converted to the reference's sample time (pole at z <= 0 on the real axis"},
       {"ADiscretePreviewModelWithAPoleAtZero", "gave spm-preview a discrete model with a pole at z = 0 (an FIR model)",
        ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"'",
        {{"g.json", ModelJson("[[0.0]]", "[[1.0]]", "[[1.0]]", "[[1.0]]", "1e-06")}}, 2,
@@ -487,6 +488,17 @@ const std::vector<BadInput>& Catalogue() {
         {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
                                         ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
        2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
+      // ---- spm-preview: the exported preview inverse (issue 15 part 6) ----
+      {"AnExportedPreviewShorterThanTheModelsDelay", "asked spm-preview to export an inverse with 2 samples of preview "
+       "for a model delayed by 3",
+       ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"' --set export.tp_samples=2",
+       {{"g.json", "{\"a\": [[0.5]], \"b\": [[1.0]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 1e-06, "
+                   "\"input_delay_samples\": 3}"}},
+       2, "a preview of at least the input delay of axis z (n_d = 3 samples), --set export.tp_samples"},
+      {"AnExportPreviewBelowMinusOne", "set spm-preview's export.tp_samples to -2 (-1 is the rule, else samples >= 0)",
+       ANALYZE " --set model.z.model_file={dir}/g.json --set 'model.z.model_key=\"\"' --set export.tp_samples=-2",
+       {{"g.json", ModelJson("[[0.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "1e-06")}}, 2,
+       "tp_samples >= -1 (-1 = the rule), --set export.tp_samples"},
   };
   return rows;
 }

@@ -154,7 +154,7 @@ using OptionsTypes = ::testing::Types<
     lqr_stage::SweepSpec, lqr_stage::OfflineFitSpec, lqr_stage::EstimatorCheckSpec, lqr_stage::TruthSpec,
     ident_stage::FrfSourceSpec,
     ident_stage::ExperimentSpec, ident_stage::FitSpec, ident_stage::RefineSwitch, preview_stage::PreviewCasesSpec,
-    preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, preview_stage::ModelFileSpec,
+    preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, preview_stage::PreviewExportSpec, pipeline::ModelFileSpec,
     rc_stage::TrackingSpec, rc_stage::AnalysisSpec, rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec,
     rc_stage::GivenPlantSpec, rc_stage::TruthModelSpec, rc_stage::MarginsSpec, image_stage::AfmImageStageOptions,
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,

@@ -8,6 +8,7 @@
 #include <vector>
 #include <nlohmann/json.hpp>
 
+#include "csv_columns.h"
 #include "run_command.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/sim/conversions.h"
@@ -52,6 +53,16 @@ constexpr double kPaperPoleTol = 1e-3;
 constexpr double kDiscreteCrossCheckTol = 0.01;
 // The raster's own sample time: 1 / (250 Hz * 4000 samples) = 1 us (kRest [trajectory]).
 constexpr double kRasterSampleTimeS = 1e-6;
+// A model at 2 us converted to 1 us (ZOH inverse by the matrix logarithm, ZOH at 1 us) against
+// the same continuous model sampled at 1 us directly. In exact arithmetic they are equal: every
+// pole has |Im s| ts = 0.06 rad << pi, so the principal logarithm is the ZOH inverse, and the
+// delay of 1 sample at 2 us is 2 whole samples at 1 us. What remains is the rounding of logm and
+// expm of a 7 x 7 matrix (about 1e-12 relative) amplified by the inverse's conditioning (its
+// unstable poles lie about 2e-4 outside the unit circle at 1 us): far below 1e-6.
+constexpr double kResampledTol = 1e-6;
+// Issue 15 part 6: the exported preview inverse, run by the test's own loop, reproduces the
+// stage's u~ to 1e-9 of its peak (the CSV and the controller file keep 17 digits).
+constexpr double kExportedInputTol = 1e-9;
 
 /// The x model realized from its ZPK with the time in seconds (A, B times 1000: s in rad/s),
 /// continuous (ts_s = 0), as a model object of the conventions.
@@ -158,6 +169,94 @@ TEST_F(SpmPreviewModelFile, AZohDiscretizedStmModelGivesTheContinuousPreviewErro
   // poles of G_1, G~_1, Q, zeros of R_o as rho -> inf), as the continuous one (1e-3, report trend).
   EXPECT_LT(j["root_locus"]["z"]["lemma4_start_limit"]["max_distance"].get<double>(), 1e-3);
   EXPECT_LT(j["root_locus"]["z"]["lemma4_end_limit"]["max_distance"].get<double>(), 1e-3);
+}
+
+TEST_F(SpmPreviewModelFile, ADiscreteModelAtTwiceTheReferenceSampleTimeGivesTheErrorsOfTheDirectDiscretization) {
+  sim::StateSpace g_2us = sim::C2dZoh(GxInSeconds(), 2.0 * kRasterSampleTimeS);
+  g_2us.input_delay_samples = 1;
+  sim::StateSpace g_1us = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
+  g_1us.input_delay_samples = 2;
+  Write("g_2us.json", pipeline::ModelToJson(g_2us).dump());
+  Write("g_1us.json", pipeline::ModelToJson(g_1us).dump());
+  const auto r = Analyze(std::string("[model.a]\nmodel_file = \"g_2us.json\"\nmodel_key = \"\"\n") +
+                         "[model.b]\nmodel_file = \"g_1us.json\"\nmodel_key = \"\"\n" + kRest);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = Results();
+  const auto& conv = j["model_source"]["a"]["resample"];
+  EXPECT_EQ(conv["from_ts_s"].get<double>(), 2.0 * kRasterSampleTimeS);
+  EXPECT_EQ(conv["to_ts_s"].get<double>(), kRasterSampleTimeS);
+  EXPECT_EQ(conv["delay_samples"], 2);  // 1 sample of 2 us = 2 samples of 1 us, nothing dropped
+  EXPECT_NEAR(conv["residual_delay_s"].get<double>(), 0.0, 1e-18);
+  // The FRF error compares the two ZOH models themselves up to the 2 us model's Nyquist (250 kHz),
+  // where its sampling zero at z = -1 makes |G_a| small: reported, large in relative terms there,
+  // and no measure of the continuous model recovered (the sweep below is).
+  EXPECT_TRUE(std::isfinite(conv["frf_error_max_rel"].get<double>()));
+  EXPECT_GT(conv["frf_grid_points"].get<int>(), 0);
+  EXPECT_FALSE(j["model_source"]["b"].contains("resample"));  // already on the reference's grid
+  EXPECT_EQ(j["optinv"]["a"]["delay_samples"], 2);
+  EXPECT_EQ(j["optinv"]["a"]["sample_time_ms"].get<double>(), j["optinv"]["b"]["sample_time_ms"].get<double>());
+  const auto& sa = j["preview"]["a"]["sweep"];
+  const auto& sb = j["preview"]["b"]["sweep"];
+  ASSERT_EQ(sa.size(), 4u);
+  ASSERT_EQ(sb.size(), 4u);
+  for (size_t k = 0; k < sa.size(); ++k) {
+    EXPECT_EQ(sa[k]["tp_samples"], sb[k]["tp_samples"]);
+    EXPECT_NEAR(sa[k]["e_i"].get<double>(), sb[k]["e_i"].get<double>(), kResampledTol) << k;
+  }
+}
+
+/// u(k) = sum_i taps[i] r(k + i) + [G_c r](k) of docs/CONTROLLERS.md (kind preview_inverse) on the
+/// periodic reference r (indices mod N), from rest, repeated until one period's inputs change by
+/// less than 1e-13 of their peak (the causal part's transient died out); returns that period.
+Eigen::VectorXd RunPreviewInverse(const std::vector<double>& taps, const sim::StateSpace& gc,
+                                  const std::vector<double>& r) {
+  const size_t n = r.size();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(gc.NumStates());
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+  constexpr int kMaxPeriods = 2000;
+  for (int period = 0; period < kMaxPeriods; ++period) {
+    const Eigen::VectorXd previous = u;
+    for (size_t k = 0; k < n; ++k) {
+      double uk = (gc.C * x)(0) + gc.D(0, 0) * r[k];
+      for (size_t i = 0; i < taps.size(); ++i) uk += taps[i] * r[(k + i) % n];
+      x = gc.A * x + gc.B * r[k];
+      u(static_cast<Eigen::Index>(k)) = uk;
+    }
+    if (period > 0 && (u - previous).cwiseAbs().maxCoeff() < 1e-13 * u.cwiseAbs().maxCoeff()) break;
+  }
+  return u;
+}
+
+TEST_F(SpmPreviewModelFile, TheExportedPreviewInverseRunOnTheReferenceGivesTheStagesFinitePreviewInput) {
+  sim::StateSpace g = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
+  g.input_delay_samples = 2;  // folded into the taps: the causal part runs on r(k) itself
+  Write("g.json", pipeline::ModelToJson(g).dump());
+  const auto r = Analyze(std::string("[model.z]\nmodel_file = \"g.json\"\nmodel_key = \"\"\n") + kRest,
+                         " --set 'preview.cases_ms=[0.26]' --set export.tp_samples=260");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = Results();
+  ASSERT_EQ(j["controllers"].size(), 1u);
+  EXPECT_EQ(j["controllers"][0]["kind"], "preview_inverse");
+  EXPECT_TRUE(std::filesystem::exists(scratch_ / "out" / "controllers.h"));
+  const auto file = nlohmann::json::parse(ReadText(scratch_ / "out" / j["controllers"][0]["file"].get<std::string>()));
+  EXPECT_EQ(file["preview_samples"], 260);  // 0.26 ms of 1 us
+  const std::vector<double> taps = file["fir_taps"].get<std::vector<double>>();
+  ASSERT_EQ(taps.size(), 261u);
+  const sim::StateSpace gc = pipeline::ModelFromJson(file["causal"], "causal");
+  EXPECT_EQ(gc.ts_s, kRasterSampleTimeS);
+  const auto csv = ReadCsv(scratch_ / "out" / "inputs_z.csv");
+  const Eigen::VectorXd u = RunPreviewInverse(taps, gc, csv.at("y_des_angstrom"));
+  const std::vector<double>& u_stage = csv.at("u_tp_0.26ms_v");
+  ASSERT_EQ(u_stage.size(), static_cast<size_t>(u.size()));
+  double peak = 0.0, worst = 0.0;
+  for (size_t k = 0; k < u_stage.size(); ++k) {
+    peak = std::max(peak, std::abs(u_stage[k]));
+    worst = std::max(worst, std::abs(u(static_cast<Eigen::Index>(k)) - u_stage[k]));
+  }
+  EXPECT_LT(worst, kExportedInputTol * peak);
+  // The export's E_i is the [preview] case's at the same preview.
+  EXPECT_EQ(j["preview"]["z"]["export"]["tp_samples"], 260);
+  EXPECT_EQ(j["preview"]["z"]["export"]["e_i"], j["preview"]["z"]["cases"]["0.26ms"]["e_i"]);
 }
 
 }  // namespace

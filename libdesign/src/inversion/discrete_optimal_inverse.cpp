@@ -181,4 +181,32 @@ DiscretePreviewFilter MakeDiscretePreviewFilter(const StableUnstableSplit& split
   return out;
 }
 
+DiscretePreviewFir FoldDelayIntoTaps(const DiscretePreviewFilter& filter) {
+  const sim::StateSpace& gs = filter.causal;
+  Require(gs.NumInputs() == 1 && gs.NumOutputs() == 1, "DiscretePreviewFilter::causal", gs.NumInputs(),
+          "SISO causal part");
+  const int n_d = filter.delay_samples;
+  Require(n_d >= 0 && filter.taps.size() == static_cast<size_t>(filter.preview_samples - n_d + 1),
+          "DiscretePreviewFilter::taps", filter.taps.size(), "preview_samples - delay_samples + 1 taps");
+  DiscretePreviewFir out;
+  out.causal = gs;
+  out.causal.input_delay_samples = 0;
+  out.taps.assign(filter.preview_samples + 1, 0.0);
+  for (size_t j = 0; j < filter.taps.size(); ++j) out.taps[n_d + j] = filter.taps[j];
+  if (n_d == 0) return out;
+  out.taps[n_d] += gs.D(0, 0);
+  Eigen::MatrixXd c_pow = gs.C;  // C A^{n_d-1-i}, from i = n_d - 1 down to 0
+  for (int i = n_d - 1; i >= 0; --i) {
+    const double markov = (c_pow * gs.B)(0, 0);
+    if (i == 0) {
+      out.causal.D(0, 0) = markov;
+    } else {
+      out.taps[i] += markov;
+    }
+    c_pow = c_pow * gs.A;
+  }
+  out.causal.C = c_pow;  // C A^{n_d}
+  return out;
+}
+
 }  // namespace spm::design

@@ -171,6 +171,38 @@ TEST(DiscretePreviewEngine, TheFirTapsAndTheCausalPartGiveTheFinitePreviewInput)
   }
 }
 
+TEST(FoldDelayIntoTaps, TheCausalPartOnTheReferenceItselfGivesTheSameInputAsTheAdvancedOne) {
+  const Fixture f(3);
+  const int m = 12;
+  const DiscretePreviewFilter filter = MakeDiscretePreviewFilter(f.split, 3, m);
+  const DiscretePreviewFir fir = FoldDelayIntoTaps(filter);
+  ASSERT_EQ(fir.taps.size(), static_cast<size_t>(m + 1));
+  // An aperiodic sequence after kRest >= n_d zeros, both forms simulated from rest by their
+  // difference equations: the filter's G_s on y advanced by n_d (its state at k has seen
+  // y_{n_d} .. y_{k+n_d-1}: the state of G_s run on y at k + n_d, as y_0 .. y_{n_d-1} are zero),
+  // the folded G_c on y itself.
+  constexpr int kRest = 8, kLen = 200;
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(kLen + m + 1);
+  for (int k = kRest; k < y.size(); ++k) y(k) = std::sin(0.37 * k) + 0.1 * std::cos(1.9 * k);
+  const sim::StateSpace& gs = filter.causal;
+  const sim::StateSpace& gc = fir.causal;
+  Eigen::VectorXd xs = Eigen::VectorXd::Zero(gs.NumStates()), xc = Eigen::VectorXd::Zero(gc.NumStates());
+  double scale = 0.0, worst = 0.0;
+  for (int k = 0; k < kLen; ++k) {
+    const double ys = (gs.C * xs)(0) + gs.D(0, 0) * y(k + 3);  // [G_s y](k + n_d), run on y_{k + n_d}
+    double u_filter = ys;
+    for (size_t j = 0; j < filter.taps.size(); ++j) u_filter += filter.taps[j] * y(k + 3 + j);
+    double u_fir = (gc.C * xc)(0) + gc.D(0, 0) * y(k);
+    for (size_t i = 0; i < fir.taps.size(); ++i) u_fir += fir.taps[i] * y(k + i);
+    xs = gs.A * xs + gs.B * y(k + 3);
+    xc = gc.A * xc + gc.B * y(k);
+    scale = std::max(scale, std::abs(u_filter));
+    worst = std::max(worst, std::abs(u_fir - u_filter));
+  }
+  // Rounding of a few powers of A_s (|eig| < 1) against a direct run: 1e-12 of the input's peak.
+  EXPECT_LT(worst, 1e-12 * scale);
+}
+
 
 TEST(ComputeDiscreteRootLocus, BranchPointsAreThePolesOfTheInverseMirroredInTheCircle) {
   const WeightOptions o;

@@ -81,4 +81,20 @@ struct DiscretePreviewFilter {
 DiscretePreviewFilter MakeDiscretePreviewFilter(const StableUnstableSplit& split, int delay_samples,
                                                 int preview_samples);
 
+/// The filter above in the form of docs/CONTROLLERS.md (kind preview_inverse): the causal part
+/// driven by y_k itself, every look-ahead in the taps,
+///   u~_k = sum_{i=0}^{n_p} f_i y_{k+i} + [G_c y](k),   n_p = preview_samples.
+/// With G_s = (A, B, C, D), x its state, and n_d >= 1,
+///   [G_s y](k + n_d) = C A^{n_d} x_k + C A^{n_d-1} B y_k + sum_{i=1}^{n_d-1} C A^{n_d-1-i} B y_{k+i} + D y_{k+n_d},
+/// so G_c = (A, B, C A^{n_d}, C A^{n_d-1} B), f_i = C A^{n_d-1-i} B (0 < i < n_d), f_{n_d} = D + h_0 and
+/// f_{n_d+j} = h_j (j >= 1); for n_d = 0, G_c = G_s and f = h. Sizes: taps n_p + 1, G_c as G_s.
+struct DiscretePreviewFir {
+  sim::StateSpace causal;    ///< G_c, driven by y_k, ts_s = h, no input delay
+  std::vector<double> taps;  ///< f_0 .. f_{n_p}
+};
+
+/// The rearrangement above (exact: powers of A_s only). Throws InputError when the filter's sizes
+/// disagree (taps.size() != preview_samples - delay_samples + 1, causal part not SISO).
+DiscretePreviewFir FoldDelayIntoTaps(const DiscretePreviewFilter& filter);
+
 }  // namespace spm::design

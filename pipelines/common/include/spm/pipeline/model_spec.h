@@ -41,6 +41,26 @@ struct ZpkSpec {
   sim::Zpk ToZpk() const { return sim::Zpk{zeros, poles, gain, ts_s}; }
 };
 
+/// A model handed to a stage as a file (issue 15, part 1): a model object of the conventions, or a
+/// results.json and the key of the model in it. spm-preview's [model.<axis>] uses it; spm-lqr's
+/// `ident` and spm-rc's `plant`/`truth` have the same two fields (candidates to share it).
+struct ModelFileSpec {
+  /// The model file, relative to the TOML file's folder (absolute paths kept). Required.
+  std::string model_file;
+  /// Key of the model in model_file when that is a results.json (spm-ident and spm-lqr write
+  /// model_g1, which carries input_delay_samples); "" = the file is the model object itself.
+  std::string model_key = "model_g1";
+
+  template <class V>
+  void VisitFields(V&& v) {
+    v("model_file", model_file, "", "model JSON file (relative to the TOML's folder); required");
+    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
+  }
+  void Validate() const {
+    Require(!model_file.empty(), "ModelFileSpec::model_file", "\"\"", "a file name (required)");
+  }
+};
+
 /// A logarithmic frequency grid.
 struct FrequencyGridSpec {
   double w_min = 0.1;    ///< lowest angular frequency, rad per model time unit, > 0
