@@ -1,6 +1,7 @@
 #include "spm/design/lq/controller_realization.h"
 
 #include "spm/sim/errors.h"
+#include "spm/sim/interconnect.h"
 
 namespace spm::design {
 
@@ -56,6 +57,20 @@ sim::StateSpace LinearTrackingLawToStateSpace(const TrackingController& controll
   law.B.col(0) += n_ff * full.B.col(2);
   law.D.col(0) += n_ff * full.D.col(2);
   return law;
+}
+
+sim::StateSpace MeasurementFeedbackOf(const TrackingController& controller) {
+  const sim::StateSpace full = TrackingLawToStateSpace(controller);
+  constexpr int kY = 1;  // the y column of [r; y; u_ff]
+  sim::StateSpace k = full;
+  k.B = full.B.col(kY);
+  k.C = -full.C;
+  k.D = -full.D.col(kY);
+  return k;
+}
+
+sim::StateSpace LoopAtPlantInput(const TrackingController& controller) {
+  return sim::Series(controller.g1, MeasurementFeedbackOf(controller));
 }
 
 }  // namespace spm::design

@@ -27,4 +27,19 @@ sim::StateSpace TrackingLawToStateSpace(const TrackingController& controller);
 /// zero DC gain).
 sim::StateSpace LinearTrackingLawToStateSpace(const TrackingController& controller);
 
+/// The law's feedback from the measurement, K(z) = -U(z) / Y(z) with r = u_ff = 0: the y column
+/// of TrackingLawToStateSpace negated, {A_c, B_c(:, y), -C_c, -D_c(:, y)} (n_s + n_d + 1 states,
+/// SISO, ts_s of G_1). The observer and its delay register take the commanded u inside the law,
+/// so with the loop broken at the plant input (negative unit feedback u = -K y, S = 1 / (1 + L))
+/// the open loop is L(z) = K(z) G_1(z) z^-n_d; its closed loop has the placed poles of
+/// (Phi_aug - Gamma_aug K_aug), the observer's eig(A - L_1 C) and n_d poles at z = 0 (the
+/// register's estimation error, which is zero after n_d samples). Throws as
+/// TrackingLawToStateSpace.
+sim::StateSpace MeasurementFeedbackOf(const TrackingController& controller);
+
+/// The open loop L = K(z) G_1(z) z^-n_d broken at the plant input (MeasurementFeedbackOf in
+/// series after G_1 with its input delay appended as states: n_s + n_d states of the plant, then
+/// the law's), SISO, no input delay. Throws as TrackingLawToStateSpace.
+sim::StateSpace LoopAtPlantInput(const TrackingController& controller);
+
 }  // namespace spm::design

@@ -1,0 +1,73 @@
+#include "spm/pipeline/loop_margins_json.h"
+
+#include <fmt/format.h>
+
+#include <numbers>
+#include <vector>
+
+#include "spm/pipeline/value_kind.h"
+#include "spm/sim/frequency_response.h"
+#include "spm/sim/interconnect.h"
+
+namespace spm::pipeline {
+
+namespace {
+Json Optional(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+}  // namespace
+
+MeasuredFrfPoints PointsBelowNyquist(const Eigen::VectorXd& freq_hz, const Eigen::VectorXcd& response,
+                                     double sample_time_s, const std::string& where) {
+  const double nyquist_hz = 0.5 / sample_time_s;
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < freq_hz.size(); ++i) {
+    if (freq_hz(i) > 0.0 && freq_hz(i) <= nyquist_hz) keep.push_back(i);
+  }
+  Require(keep.size() >= 2, where, keep.size(), fmt::format("at least 2 FRF points in (0, {} Hz] (Nyquist)", nyquist_hz));
+  MeasuredFrfPoints out;
+  out.freq_hz.resize(static_cast<Eigen::Index>(keep.size()));
+  out.response.resize(out.freq_hz.size());
+  for (size_t k = 0; k < keep.size(); ++k) {
+    out.freq_hz(static_cast<Eigen::Index>(k)) = freq_hz(keep[k]);
+    out.response(static_cast<Eigen::Index>(k)) = response(keep[k]);
+  }
+  return out;
+}
+
+Eigen::VectorXd LoopMarginsGrid(const LoopMarginsOptions& options, double sample_time_s, const std::string& where) {
+  const double nyquist_hz = 0.5 / sample_time_s;
+  Require(options.min_hz < nyquist_hz, where, options.min_hz, fmt::format("min_hz below the Nyquist {} Hz", nyquist_hz));
+  return sim::LogSpace(options.min_hz, nyquist_hz, options.grid_points);
+}
+
+Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
+  Json j = Json::object();
+  j["gain_margin_db"] = Optional(m.gain_margin_db);
+  j["phase_crossover_hz"] = Optional(m.phase_crossover_hz);
+  j["phase_margin_deg"] = Optional(m.phase_margin_deg);
+  j["gain_crossover_hz"] = Optional(m.gain_crossover_hz);
+  j["delay_margin_s"] = Optional(m.delay_margin_s);
+  j["peak_sensitivity_db"] = m.peak_sensitivity_db;
+  j["peak_sensitivity_hz"] = m.peak_sensitivity_hz;
+  j["gain_crossovers"] = m.gain_crossovers;
+  j["phase_crossovers"] = m.phase_crossovers;
+  j["violated"] = sim::MarginsViolated(m, peak_limit_db);
+  return j;
+}
+
+Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
+                    const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db) {
+  const sim::LoopMargins on_model = sim::LoopMarginsOfModel(sim::Series(plant, controller), grid_hz);
+  Json row = Json::object();
+  row["loop"] = name;
+  row["model"] = LoopMarginsJson(on_model, peak_limit_db);
+  if (!measured) return SetKind(row, ValueKind::kDerived);
+  const Eigen::VectorXcd c = sim::FrequencyResponseSiso(controller, 2.0 * std::numbers::pi * measured->freq_hz);
+  const sim::LoopMargins on_points = sim::LoopMarginsFromPoints(measured->freq_hz, measured->response.cwiseProduct(c));
+  row["measured"] = LoopMarginsJson(on_points, peak_limit_db);
+  // Fine on the model, but the margins on the measurement (the truth the model approximates) say otherwise.
+  row["measured_disagrees"] =
+      !sim::MarginsViolated(on_model, peak_limit_db) && sim::MarginsViolated(on_points, peak_limit_db);
+  return SetKind(row, ValueKind::kDerived);
+}
+
+}  // namespace spm::pipeline
