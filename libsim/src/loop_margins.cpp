@@ -183,4 +183,16 @@ bool MarginsViolated(const LoopMargins& margins, double peak_sensitivity_limit_d
          margins.peak_sensitivity_db > peak_sensitivity_limit_db;
 }
 
+double WindingAboutMinusOne(const Eigen::VectorXcd& loop) {
+  Require(loop.size() >= 2, "WindingAboutMinusOne(loop)", loop.size(), "at least 2 points");
+  double turns = 0.0;
+  for (Eigen::Index i = 0; i < loop.size(); ++i) {
+    const Complex d = 1.0 + loop(i);
+    Require(std::isfinite(d.real()) && std::isfinite(d.imag()) && std::abs(d) > 0.0, "WindingAboutMinusOne(loop)", i,
+            "finite points off L = -1 (the index given)");
+    if (i > 0) turns += std::arg(d / (1.0 + loop(i - 1))) / (2.0 * std::numbers::pi);
+  }
+  return turns;
+}
+
 }  // namespace spm::sim

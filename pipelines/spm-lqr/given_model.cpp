@@ -6,7 +6,9 @@
 #include <fstream>
 #include <numbers>
 
+#include "spm/ident/frf_csv.h"
 #include "spm/pipeline/json_io.h"
+#include "spm/pipeline/loop_margins_json.h"
 #include "spm/sim/observability.h"
 
 namespace spm::lqr_stage {
@@ -73,6 +75,20 @@ std::optional<pipeline::Json> ExperimentSurrogate(const pipeline::Json& j, const
 }
 
 }  // namespace
+
+ident::FrfData ReadGivenFrf(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s) {
+  const std::string path = config.ResolvePath(spec.frf_file).string();
+  ident::FrfData frf;
+  try {
+    frf = ident::ReadFrfCsv(path, spec.frf);
+  } catch (const InputError& e) {
+    throw e.WithWhere(config.Where("ident.frf_file") + " (" + e.Where() + ")");
+  }
+  // Checked now, not at the margins after the design (which use the same points).
+  pipeline::PointsBelowNyquist(frf.freq_hz, frf.response, sample_time_s,
+                               config.Where("ident.frf_file") + " (" + path + ")");
+  return frf;
+}
 
 GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec, double sample_time_s) {
   const std::string key_where = config.Where("truth.model_file");

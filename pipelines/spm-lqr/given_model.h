@@ -19,6 +19,7 @@
 #include <utility>
 
 #include "lqr_specs.h"
+#include "spm/ident/frf.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/json_io.h"
 #include "spm/sim/errors.h"
@@ -39,6 +40,13 @@ inline constexpr const char* kExperimentStageName = "spm-lqr experiment";
 /// "<config key ident.model_file> (<file and field>)" and the offending value.
 sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s,
                             int delay_samples, double pbh_tol, double boundary_tol);
+
+/// Reads the measured FRF of `spec.frf_file` (Config::ResolvePath) with ident::ReadFrfCsv and
+/// spec.frf, and checks that at least 2 of its points lie in (0, 0.5 / sample_time_s] (the
+/// margins use those). Preconditions: spec.frf_file non-empty. Throws InputError with where
+/// "<config key ident.frf_file> (<the reader's where, or the path>)" (missing or malformed file,
+/// fewer than 2 points below Nyquist).
+ident::FrfData ReadGivenFrf(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s);
 
 /// The truth of `spm-lqr design` (truth.model_file) and what came with it.
 struct GivenTruth {

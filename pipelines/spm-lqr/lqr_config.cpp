@@ -32,6 +32,7 @@ LqrConfig BindLqrConfig(pipeline::Config& config, bool with_truth) {
   config.Bind("clqr", c.clqr);
   config.Bind("fitted_offline", c.offline_fit);
   if (with_truth) config.Bind("truth", c.truth);
+  config.Bind("margins", c.margins);
   config.CheckAllConsumed();
   for (const auto& label : c.offline_fit.rows) {
     bool known = false;
@@ -46,6 +47,10 @@ LqrConfig BindLqrConfig(pipeline::Config& config, bool with_truth) {
   }
   Require(std::abs(c.recipe.sample_time_s - c.surrogate.sample_time_s) <= 1e-12 * c.surrogate.sample_time_s,
           config.Where("place.sample_time_s"), c.recipe.sample_time_s, "equal to surrogate.sample_time_s");
+  // The margins' grid ends at the design's Nyquist (G_1 is at surrogate.sample_time_s); checked on entry.
+  const double nyquist_hz = 0.5 / c.surrogate.sample_time_s;
+  Require(c.margins.min_hz < nyquist_hz, config.Where("margins.min_hz"), c.margins.min_hz,
+          fmt::format("below the Nyquist {:g} Hz of surrogate.sample_time_s", nyquist_hz));
   return c;
 }
 

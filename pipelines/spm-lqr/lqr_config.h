@@ -10,6 +10,7 @@
 #include "spm/design/lq/setpoint_tracking.h"
 #include "spm/ident/validate.h"
 #include "spm/pipeline/config.h"
+#include "spm/pipeline/loop_margins_json.h"
 #include "spm/plants/npxy100a_stage.h"
 
 namespace spm::lqr_stage {
@@ -29,6 +30,7 @@ struct LqrConfig {
   ClqrSpec clqr;                                     ///< [clqr]
   OfflineFitSpec offline_fit;                        ///< [fitted_offline]
   TruthSpec truth;                                   ///< [truth]: bound for `spm-lqr design` only
+  pipeline::LoopMarginsOptions margins;              ///< [margins]: grid and |S| limit of the loop margins
   /// The settling band of Table I (the library's 1 %, as the sweep and the slew calibration use
   /// it), passed on explicitly wherever the stage simulates or plots settling (not a config key).
   design::TrackingSimOptions tracking_sim;

@@ -55,8 +55,9 @@ Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) 
   return id;
 }
 
-Identified FromGivenModel(const sim::StateSpace& g1) {
+Identified FromGivenModel(const sim::StateSpace& g1, const std::optional<ident::FrfData>& frf) {
   Identified id;
+  if (frf) id.frf = *frf;
   id.g1 = g1;
   id.g2 = sim::AppendDelayStates(g1);
   return id;

@@ -26,9 +26,10 @@ namespace spm::lqr_stage {
 using pipeline::Json;
 
 /// G_1 and G_2 of the design: identified (swept sines on the truth, FRF estimate, then
-/// ident::IdentifyModel) or given (ident.model_file; then frf is empty and era_order 0).
+/// ident::IdentifyModel) or given (ident.model_file; then era_order 0 and frf is what
+/// ident.frf_file holds, or empty).
 struct Identified {
-  ident::FrfData frf;  ///< the measured FRF (empty for a given model)
+  ident::FrfData frf;  ///< the measured FRF G_1 was identified from (empty for a given model without ident.frf_file)
   sim::StateSpace g1;  ///< with input_delay_samples = n_d, D = 0
   sim::StateSpace g2;  ///< delay states appended
   int era_order = 0;
@@ -48,8 +49,9 @@ ident::FrfEstimate ExperimentOnTruth(const sim::StateSpace& truth, const IdentSp
 /// Throws InputError (freq_max_hz at or above Nyquist, options), NumericalError (refinement failed).
 Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec);
 
-/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended.
-Identified FromGivenModel(const sim::StateSpace& g1);
+/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended, frf
+/// the measured FRF it was identified from (ReadGivenFrf of ident.frf_file) or empty.
+Identified FromGivenModel(const sim::StateSpace& g1, const std::optional<ident::FrfData>& frf = std::nullopt);
 
 /// results model_g1, model_g2, ident (source, orders, poles and zeros, the model-versus-truth FRF
 /// error ident.max_rel_frf_error over c.frf_error on a 400-point log grid of [ident]'s band);
@@ -81,6 +83,14 @@ struct LinearFeedback {
 LinearFeedback RunLinearFeedback(const sim::StateSpace& truth, const sim::Actuator& actuator,
                                  const design::TrackingController& controller, const LqrConfig& c, Json& results,
                                  pipeline::OutputDir& out);
+
+/// results margins: the margins (pipeline::LoopMarginsRow) of the loop broken at the plant input,
+/// L = K(z) G_1(z) z^-n_d with K the law's feedback from y (design::MeasurementFeedbackOf), row
+/// `linear`, on G_1 over the [margins] grid and, when id.frf is not empty, on its points below
+/// Nyquist (measured, measured_disagrees; measured_source = id.frf.source). Throws InputError (margins.min_hz not below Nyquist,
+/// fewer than 2 measured points below it).
+Json MarginsSection(const design::TrackingController& controller, const Identified& id, const LqrConfig& c,
+                    const pipeline::Config& config);
 
 /// Inverse LQR (37)-(39) of K_lqr placed on G_1 by the LQR recipe (Fig. 7): results inverse_lqr,
 /// pole_zero_lqr*.csv. Throws as PlaceRecipe.

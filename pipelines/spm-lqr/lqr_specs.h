@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "spm/design/lq/clqr.h"
+#include "spm/ident/frf_csv.h"
 #include "spm/sim/errors.h"
 
 namespace spm::lqr_stage {
@@ -54,6 +55,13 @@ struct IdentSpec {
   /// Key of the model inside model_file when that is a results.json (spm-lqr and spm-ident write
   /// G_1 as "model_g1"); "" = the file is the model object of the conventions itself.
   std::string model_key = "model_g1";
+  /// The measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) that the given
+  /// G_1 was identified from, for the loop margins against the measurement (results margins); ""
+  /// = margins on the model only. With a given G_1 only (`spm-lqr run` without ident.model_file
+  /// takes its own experiment's estimate; `spm-lqr design` on the afm_clqr pipeline: the
+  /// experiment's frf.csv). Relative to the config file's folder.
+  std::string frf_file;
+  ident::FrfReadOptions frf;  ///< [ident.frf]: how frf_file is read (duplicates, limits)
 
   template <class V>
   void VisitFields(V&& v) {
@@ -71,6 +79,8 @@ struct IdentSpec {
     v("refine", refine, "", "refine the ERA model on the measured FRF");
     v("model_file", model_file, "", "G_1 from this model JSON file instead of identifying it (\"\" = identify)");
     v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
+    v("frf_file", frf_file, "", "measured FRF CSV the given G_1 was identified from (margins); \"\" = none");
+    v("frf", frf, "", "reader options of frf_file");
   }
   void Validate() const {
     Require(freq_min_hz > 0.0, "IdentSpec::freq_min_hz", freq_min_hz, "freq_min_hz > 0");

@@ -23,6 +23,11 @@ void RunLqr(const pipeline::CommonOptions& options) {
     given_g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
                            c.observer.riccati.pbh_tol, c.observer.riccati.boundary_tol);
   }
+  // The margins against the measurement: run's own experiment, or with a given G_1 ident.frf_file.
+  Require(given || c.ident.frf_file.empty(), config.Where("ident.frf_file"), c.ident.frf_file,
+          "empty unless ident.model_file is given (spm-lqr run measures the FRF it identifies from)");
+  const std::optional<ident::FrfData> given_frf =
+      c.ident.frf_file.empty() ? std::nullopt : std::optional(ReadGivenFrf(config, c.ident, c.surrogate.sample_time_s));
 
   pipeline::Progress progress("spm-lqr", "afm_clqr pipeline", 7, options.quiet);
   Json results = pipeline::StartResults("spm-lqr run", config.Resolved());
@@ -36,7 +41,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
 
   // 2.-7. Identification (or the given G_1; the truth still plays "experiment"), design and
   // tracking (DesignAndTrack); then the surrogate's target-versus-achieved table.
-  const Identified id = given ? FromGivenModel(*given_g1) : IdentifyOnTruth(truth, c.ident);
+  const Identified id = given ? FromGivenModel(*given_g1, given_frf) : IdentifyOnTruth(truth, c.ident);
   const DesignOutcome design =
       DesignAndTrack(id, truth, c, config, model_where, c.calibration.enabled, progress, results, out);
   WriteSurrogate(SurrogateCalibrationJson(cal, c), design.linear, design.clqr, c, config, results);
@@ -68,6 +73,7 @@ DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth,
   // 4. Linear feedback on the sequence, sim and experiment; the first-step sweep.
   d.controller = design::TrackingController{id.g1, d.observer.L1, design::SplitAugmentedGain(d.place.K)};
   d.linear = RunLinearFeedback(truth, *actuator, d.controller, c, results, out);
+  results["margins"] = MarginsSection(d.controller, id, c, config);
   progress.Update(4);
 
   // 5. Inverse LQR (37)-(39) from K_lqr placed on G_1 with the real pole-zero cancellation (Fig. 7).

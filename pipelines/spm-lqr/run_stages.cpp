@@ -29,6 +29,8 @@ void RunLqrExperiment(const pipeline::CommonOptions& options) {
   const LqrConfig c = BindLqrConfig(config);
   Require(c.ident.model_file.empty(), config.Where("ident.model_file"), c.ident.model_file,
           "empty for spm-lqr experiment (a given G_1 is spm-lqr design's input)");
+  Require(c.ident.frf_file.empty(), config.Where("ident.frf_file"), c.ident.frf_file,
+          "empty for spm-lqr experiment (it measures the FRF; spm-lqr design takes it)");
   Require(c.ident.num_blocks >= 2, config.Where("ident.num_blocks"), c.ident.num_blocks,
           ">= 2 for spm-lqr experiment (frf.csv carries the coherence of the blocks)");
   pipeline::Progress progress("spm-lqr", "experiment", 2, options.quiet);
@@ -67,6 +69,8 @@ void RunLqrDesign(const pipeline::CommonOptions& options) {
   const std::string model_where = config.Where("ident.model_file");
   const sim::StateSpace g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
                                          c.observer.riccati.pbh_tol, c.observer.riccati.boundary_tol);
+  const std::optional<ident::FrfData> given_frf =
+      c.ident.frf_file.empty() ? std::nullopt : std::optional(ReadGivenFrf(config, c.ident, c.surrogate.sample_time_s));
   std::optional<GivenTruth> given_truth;
   if (!c.truth.model_file.empty()) given_truth = ReadGivenTruth(config, c.truth, c.surrogate.sample_time_s);
 
@@ -76,7 +80,7 @@ void RunLqrDesign(const pipeline::CommonOptions& options) {
   progress.Update(1);
 
   // Without a truth the experiment columns run on G_1 itself (behind the actuator limits).
-  const Identified id = FromGivenModel(g1);
+  const Identified id = FromGivenModel(g1, given_frf);
   const sim::StateSpace& truth = given_truth ? given_truth->truth : g1;
   const bool calibrated = given_truth && given_truth->surrogate && given_truth->calibrated;
   const DesignOutcome design = DesignAndTrack(id, truth, c, config, model_where, calibrated, progress, results, out);

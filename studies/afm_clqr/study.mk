@@ -12,7 +12,8 @@
 AFM_CLQR := $(RESULTS)/afm_clqr
 AFM_CLQR_ABS := $(abspath $(AFM_CLQR))
 AFM_CLQR_DESIGN_SET := --set ident.model_file=$(AFM_CLQR_ABS)/ident/results.json \
-  --set truth.model_file=$(AFM_CLQR_ABS)/experiment/results.json
+  --set truth.model_file=$(AFM_CLQR_ABS)/experiment/results.json \
+  --set ident.frf_file=$(AFM_CLQR_ABS)/experiment/frf.csv
 STUDY_TARGETS += $(AFM_CLQR)/results.json $(AFM_CLQR)/first_step_bounded/results.json
 $(AFM_CLQR)/experiment/results.json: studies/afm_clqr/lqr.toml $(BIN)/spm-lqr
 	$(call run_stage,afm_clqr/experiment,spm-lqr experiment,$<)

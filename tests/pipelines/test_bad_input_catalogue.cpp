@@ -487,6 +487,17 @@ const std::vector<BadInput>& Catalogue() {
         {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
                                         ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
        2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
+      {"AMeasuredFrfGivenToARunThatMeasuresItsOwn", "gave spm-lqr run a measured FRF for the margins while it identifies G_1 itself",
+       LQR " --set ident.frf_file=frf.csv", {}, 2, "(spm-lqr run measures the FRF it identifies from), --set ident.frf_file"},
+      {"AMissingMeasuredFrfForTheMargins", "named a measured FRF file that does not exist",
+       LQR_MODEL " --set ident.frf_file={dir}/missing.csv", {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}},
+       2, "cannot open FRF file, --set ident.frf_file"},
+      {"AMeasuredFrfWithNoPointsBelowNyquist", "gave a measured FRF whose points all lie above the design's Nyquist (12.5 kHz)",
+       LQR_MODEL " --set ident.frf_file={dir}/frf.csv",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}, {"frf.csv", "freq_hz,re,im\n20000,1,0\n30000,1,0\n"}},
+       2, "at least 2 FRF points in (0, 12500 Hz] (Nyquist), --set ident.frf_file"},
+      {"AMarginGridStartingAboveNyquist", "started the margins' grid above the design's Nyquist",
+       LQR " --set margins.min_hz=20000", {}, 2, "below the Nyquist 12500 Hz of surrogate.sample_time_s, --set margins.min_hz"},
   };
   return rows;
 }

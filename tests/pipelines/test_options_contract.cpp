@@ -38,6 +38,7 @@
 #include "spm/ident/validate.h"
 #include "spm/pipeline/config.h"
 #include "spm/pipeline/fields.h"
+#include "spm/pipeline/loop_margins_json.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/sim/resample.h"
 #include "spm/plants/npxy100a_stage.h"
@@ -160,7 +161,7 @@ using OptionsTypes = ::testing::Types<
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec, sim::TopographyOptions,
     design::IntegralGainOptions, image_stage::ZScanStageOptions, image_stage::ZScanRatesOptions,
-    image_stage::ZScanBudgetOptions>;
+    image_stage::ZScanBudgetOptions, pipeline::LoopMarginsOptions>;
 
 class TypeNames {
  public:

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -41,6 +42,8 @@ constexpr double kRecomputedTol = 1e-9;
 // at 25 kHz); the design stage is told it (surrogate.delay_samples) and the recipe puts that many
 // delay poles on its circle.
 constexpr int kZDelaySamples = 3;
+// The real z-axis FRF that z_ident identifies from (studies/afm_z_frf/ident.toml's frf.file).
+const std::string kZFrf = std::string(SPM_SOURCE_DIR) + "/data/real/afm_z_axis_frf_long.csv";
 // Steady state of the integral loop at the end of a setpoint's window (800 samples, the slowest
 // closed-loop pole well inside the unit circle): y = y_ref and u = y_ref / G_1(1) to 1e-6.
 constexpr double kSteadyStateTol = 1e-6;
@@ -58,6 +61,7 @@ const std::set<std::string> kNotCompared = {
     "/ident/refine_status", // ditto (spm-ident: refine.optimizer_message)
     "/ident/model_file",    // design only: where G_1 came from
     "/ident/model_key",     // design only
+    "/margins/measured_source",  // run: its own estimate ("estimated ..."); design: the path of frf.csv
 };
 
 // Keys skipped wherever they occur: wall-clock times of a solver (differ between any two runs).
@@ -126,13 +130,18 @@ class SpmLqrStages : public ::testing::Test {
                 // K_lqr of this model is no LQR gain: the inverse LQR would search to its limits
                 // (about 45 s), and the test reads the linear loop only.
                 " --set inverse_lqr.ipopt_max_iterations=20 --set inverse_lqr.nlopt_max_evaluations=100"
-                " --set clqr.cross_check=false";
+                " --set clqr.cross_check=false"
+                // The margins against the measurement the model was identified from (as ident.toml reads it).
+                " --set ident.frf_file=" + kZFrf + " --set ident.frf.duplicates=average";
     } else if (name == "ident") {
       command = StageBinary("spm-ident") + " --config " + kStudy + "ident.toml --quiet --threads 1 --set frf.file=" +
                 (Out("experiment") / "frf.csv").string();
     } else {
       command = lqr + "design" + config + " --set ident.model_file=" + (Out("ident") / "results.json").string();
-      if (name == "design") command += " --set truth.model_file=" + (Out("experiment") / "results.json").string();
+      if (name == "design") {
+        command += " --set truth.model_file=" + (Out("experiment") / "results.json").string() +
+                   " --set ident.frf_file=" + (Out("experiment") / "frf.csv").string();
+      }
     }
     const CommandResult r = RunCommand(command + " --out " + out.string(), *dir_);
     EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
@@ -165,6 +174,11 @@ TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberAndEveryFileOfRunBitForBit) {
   for (const auto& f : design["files"]) {
     const std::string name = f["name"].get<std::string>();
     ASSERT_TRUE(run_sha.count(name)) << name << " not written by run";
+    if (name == "controllers.h") {  // its first line names the run ("spm-lqr design" / "spm-lqr run")
+      const std::string d = ReadText(Out("design") / name), r = ReadText(Out("run") / name);
+      EXPECT_EQ(d.substr(d.find('\n')), r.substr(r.find('\n'))) << name;
+      continue;
+    }
     EXPECT_EQ(f["sha256"].get<std::string>(), run_sha[name]) << name;
   }
   // Only the measurement is run's alone (design has G_1 from a file, no FRF of its own).
@@ -254,6 +268,101 @@ TEST_F(SpmLqrStages, TheDesignStageDesignsOnTheModelSpmIdentIdentifiedFromTheRea
     EXPECT_NEAR(step.at("y_sim_um")[last], y_ref, kSteadyStateTol * std::abs(y_ref)) << "move " << j + 1;
     EXPECT_NEAR(step.at("u_sim_v")[last], y_ref / dc_gain, kSteadyStateTol * std::abs(y_ref / dc_gain)) << "move " << j + 1;
   }
+}
+
+/// C (zI - A)^-1 B(:, input) + D(0, input), times z^-input_delay_samples, of a model object.
+std::complex<double> TransferAt(const nlohmann::json& model, int input, std::complex<double> z) {
+  const Eigen::MatrixXcd A = Matrix(model["a"]).cast<std::complex<double>>();
+  const Eigen::VectorXcd b = Matrix(model["b"]).col(input).cast<std::complex<double>>();
+  const Eigen::RowVectorXcd c = Matrix(model["c"]).row(0).cast<std::complex<double>>();
+  const Eigen::MatrixXcd I = Eigen::MatrixXcd::Identity(A.rows(), A.cols());
+  const std::complex<double> g = (c * (z * I - A).partialPivLu().solve(b))(0) + Matrix(model["d"])(0, input);
+  return g * std::pow(z, -model.value("input_delay_samples", 0));
+}
+
+/// The loop of the margins recomputed from the files: L = K G, K = -(transfer y -> u) of the
+/// exported law linear.json (inputs [r; y]), G the design model G_1 z^-n_d at z = e^{j 2 pi f ts}.
+std::complex<double> LoopFromFiles(const fs::path& out, const nlohmann::json& results, double f_hz) {
+  const nlohmann::json law = ReadJson(out / "linear.json");
+  const std::complex<double> z = std::polar(1.0, 2.0 * std::numbers::pi * f_hz * law["ts_s"].get<double>());
+  return -TransferAt(law, /*y=*/1, z) * TransferAt(results["model_g1"], 0, z);
+}
+
+// The units of the margins (conventions: a number's unit in its key's suffix); counts and flags bare.
+void ExpectMarginKeysWithUnits(const nlohmann::json& margins) {
+  for (const char* key : {"gain_margin_db", "phase_crossover_hz", "phase_margin_deg", "gain_crossover_hz",
+                          "delay_margin_s", "peak_sensitivity_db", "peak_sensitivity_hz"}) {
+    EXPECT_TRUE(margins.contains(key)) << key;
+  }
+  for (const auto& [key, value] : margins.items()) {
+    const bool bare = key == "gain_crossovers" || key == "phase_crossovers" || key == "violated";
+    const bool unit = key.ends_with("_db") || key.ends_with("_hz") || key.ends_with("_deg") || key.ends_with("_s");
+    EXPECT_TRUE(bare || unit) << key;
+  }
+}
+
+// A crossing located on the model to 1e-12 relative in f (loop_margins.h); |L| there is 1 to 1e-9.
+constexpr double kCrossingTol = 1e-9;
+
+TEST_F(SpmLqrStages, TheDesignReportsTheLoopMarginsWithUnitsOnTheModelAndOnTheMeasuredFrf) {
+  const fs::path out = Out("design");
+  const nlohmann::json design = ReadJson(out / "results.json");
+  ASSERT_TRUE(design.contains("margins"));
+  const nlohmann::json& m = design["margins"];
+  EXPECT_EQ(m["peak_sensitivity_limit_db"].get<double>(), 6.0);  // the [margins] default
+  ASSERT_EQ(m["table"].size(), 1u);
+  const nlohmann::json& row = m["table"][0];
+  EXPECT_EQ(row["loop"], "linear");
+  EXPECT_EQ(row["kind"], "derived");
+  ExpectMarginKeysWithUnits(row["model"]);
+  ExpectMarginKeysWithUnits(row["measured"]);
+  EXPECT_TRUE(row["measured_disagrees"].is_boolean());
+  // All 120 excitation frequencies of frf.csv lie below the Nyquist 12.5 kHz (freq_max_hz 12 kHz).
+  EXPECT_EQ(m["measured_points"], 120);
+  // The loop closed at unit feedback has the placed and the observer's poles (separation): its
+  // spectral radius is the largest of those the place and observer sections report (the recipe
+  // keeps one pole at 1 - 1e-12). 1e-9: eigenvalues of the 2 n + 1 state closed loop.
+  double placed = 0.0;
+  for (const auto& z : design["place"]["achieved_poles"]) placed = std::max(placed, std::hypot(z[0].get<double>(), z[1].get<double>()));
+  for (const auto& z : design["observer"]["estimator_poles"]) placed = std::max(placed, std::hypot(z[0].get<double>(), z[1].get<double>()));
+  EXPECT_NEAR(m["model_closed_loop_spectral_radius"].get<double>(), placed, 1e-9);
+  // |L| = 1 at the worst gain crossover, recomputed from the exported law and G_1.
+  const double fc_hz = row["model"]["gain_crossover_hz"].get<double>();
+  EXPECT_NEAR(std::abs(LoopFromFiles(out, design, fc_hz)), 1.0, kCrossingTol);
+  // The peak of |S| on the measured points, recomputed from frf.csv and the exported law.
+  const auto frf = ReadCsv(Out("experiment") / "frf.csv");
+  double peak_db = -1e300, peak_hz = 0.0;
+  for (size_t i = 0; i < frf.at("freq_hz").size(); ++i) {
+    const double f = frf.at("freq_hz")[i];
+    const std::complex<double> l =
+        -TransferAt(ReadJson(out / "linear.json"), 1,
+                    std::polar(1.0, 2.0 * std::numbers::pi * f * design["model_g1"]["ts_s"].get<double>())) *
+        std::complex<double>(frf.at("re")[i], frf.at("im")[i]);
+    const double s_db = -20.0 * std::log10(std::abs(1.0 + l));
+    if (s_db > peak_db) peak_db = s_db, peak_hz = f;
+  }
+  EXPECT_NEAR(row["measured"]["peak_sensitivity_db"].get<double>(), peak_db, kRecomputedTol * std::abs(peak_db));
+  EXPECT_EQ(row["measured"]["peak_sensitivity_hz"].get<double>(), peak_hz);
+}
+
+TEST_F(SpmLqrStages, TheDesignOnTheRealZAxisModelReportsItsMarginsOnTheMeasuredZAxisFrf) {
+  const fs::path out = Out("z_design");
+  const nlohmann::json design = ReadJson(out / "results.json");
+  const nlohmann::json& row = design["margins"]["table"][0];
+  ExpectMarginKeysWithUnits(row["model"]);
+  ExpectMarginKeysWithUnits(row["measured"]);
+  // The measured file's points up to the Nyquist 12.5 kHz (its 230 Hz repeat averaged into one).
+  std::ifstream in(kZFrf);
+  std::set<double> below;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#' || line.rfind("freq_hz", 0) == 0) continue;  // comments, header
+    const double f = std::stod(line.substr(0, line.find(',')));
+    if (f > 0.0 && f <= 12500.0) below.insert(f);
+  }
+  EXPECT_EQ(design["margins"]["measured_points"].get<size_t>(), below.size());
+  ASSERT_FALSE(row["model"]["gain_crossover_hz"].is_null());
+  EXPECT_NEAR(std::abs(LoopFromFiles(out, design, row["model"]["gain_crossover_hz"].get<double>())), 1.0, kCrossingTol);
+  EXPECT_TRUE(row["measured_disagrees"].is_boolean());
 }
 
 }  // namespace

@@ -22,7 +22,7 @@ MeasuredFrfPoints PointsBelowNyquist(const Eigen::VectorXd& freq_hz, const Eigen
   for (Eigen::Index i = 0; i < freq_hz.size(); ++i) {
     if (freq_hz(i) > 0.0 && freq_hz(i) <= nyquist_hz) keep.push_back(i);
   }
-  Require(keep.size() >= 2, where, keep.size(), fmt::format("at least 2 FRF points in (0, {} Hz] (Nyquist)", nyquist_hz));
+  Require(keep.size() >= 2, where, keep.size(), fmt::format("at least 2 FRF points in (0, {:g} Hz] (Nyquist)", nyquist_hz));
   MeasuredFrfPoints out;
   out.freq_hz.resize(static_cast<Eigen::Index>(keep.size()));
   out.response.resize(out.freq_hz.size());
@@ -35,7 +35,7 @@ MeasuredFrfPoints PointsBelowNyquist(const Eigen::VectorXd& freq_hz, const Eigen
 
 Eigen::VectorXd LoopMarginsGrid(const LoopMarginsOptions& options, double sample_time_s, const std::string& where) {
   const double nyquist_hz = 0.5 / sample_time_s;
-  Require(options.min_hz < nyquist_hz, where, options.min_hz, fmt::format("min_hz below the Nyquist {} Hz", nyquist_hz));
+  Require(options.min_hz < nyquist_hz, where, options.min_hz, fmt::format("min_hz below the Nyquist {:g} Hz", nyquist_hz));
   return sim::LogSpace(options.min_hz, nyquist_hz, options.grid_points);
 }
 
@@ -56,17 +56,27 @@ Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
 
 Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
                     const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db) {
-  const sim::LoopMargins on_model = sim::LoopMarginsOfModel(sim::Series(plant, controller), grid_hz);
+  const sim::StateSpace loop = sim::Series(plant, controller);
+  const sim::LoopMargins on_model = sim::LoopMarginsOfModel(loop, grid_hz);
   Json row = Json::object();
   row["loop"] = name;
   row["model"] = LoopMarginsJson(on_model, peak_limit_db);
   if (!measured) return SetKind(row, ValueKind::kDerived);
-  const Eigen::VectorXcd c = sim::FrequencyResponseSiso(controller, 2.0 * std::numbers::pi * measured->freq_hz);
-  const sim::LoopMargins on_points = sim::LoopMarginsFromPoints(measured->freq_hz, measured->response.cwiseProduct(c));
+  const Eigen::VectorXd omega = 2.0 * std::numbers::pi * measured->freq_hz;
+  const Eigen::VectorXcd l_points = measured->response.cwiseProduct(sim::FrequencyResponseSiso(controller, omega));
+  const sim::LoopMargins on_points = sim::LoopMarginsFromPoints(measured->freq_hz, l_points);
   row["measured"] = LoopMarginsJson(on_points, peak_limit_db);
-  // Fine on the model, but the margins on the measurement (the truth the model approximates) say otherwise.
+  // Turns of 1 + L about the origin over the measured band, on the model and on the points.
+  const double model_turns = sim::WindingAboutMinusOne(sim::FrequencyResponseSiso(loop, omega));
+  const double measured_turns = sim::WindingAboutMinusOne(l_points);
+  row["model_winding_turns"] = model_turns;
+  row["measured_winding_turns"] = measured_turns;
+  // The measurement (the truth the model approximates) contradicts the model: the margins are
+  // fine on the model and not on the points, or the points go around -1 a different number of
+  // times (Nyquist: a different number of unstable closed-loop poles).
   row["measured_disagrees"] =
-      !sim::MarginsViolated(on_model, peak_limit_db) && sim::MarginsViolated(on_points, peak_limit_db);
+      (!sim::MarginsViolated(on_model, peak_limit_db) && sim::MarginsViolated(on_points, peak_limit_db)) ||
+      std::abs(model_turns - measured_turns) > 0.5;
   return SetKind(row, ValueKind::kDerived);
 }
 

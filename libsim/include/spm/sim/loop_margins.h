@@ -47,4 +47,13 @@ LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& fr
 /// flag on measured points disagreeing is what a stage reports.
 bool MarginsViolated(const LoopMargins& margins, double peak_sensitivity_limit_db);
 
+/// Net turns of 1 + L_i about the origin along the points (counterclockwise positive): the sum
+/// of arg((1 + L_{i+1}) / (1 + L_i)) / (2 pi), each in (-1/2, 1/2]. For two curves over the same
+/// band that meet at its ends (a model and the measurement it approximates), a difference of a
+/// whole turn is one more or fewer encirclement of -1: by the Nyquist criterion their closed
+/// loops have different numbers of unstable poles. The points must resolve arg (1 + L) (less
+/// than half a turn between neighbours; not checked). Throws InputError (fewer than 2 points, a
+/// point at L = -1 or not finite).
+double WindingAboutMinusOne(const Eigen::VectorXcd& loop);
+
 }  // namespace spm::sim

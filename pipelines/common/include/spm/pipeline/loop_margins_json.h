@@ -59,8 +59,12 @@ Json LoopMarginsJson(const sim::LoopMargins& margins, double peak_limit_db);
 /// One loop L = controller x plant (negative unit feedback, SISO, discrete or continuous alike):
 /// {loop: name, model: margins of sim::Series(plant, controller) on grid_hz (LoopMarginsOfModel),
 /// and with `measured`: measured: margins of the points measured.response(f) x controller(f)
-/// (LoopMarginsFromPoints), measured_disagrees: fine on the model, violated on the points}, kind
-/// derived. Throws what sim:: throws (sizes, sample times).
+/// (LoopMarginsFromPoints); model_winding_turns, measured_winding_turns: turns of 1 + L about
+/// the origin over the measured frequencies on the model and on the points
+/// (sim::WindingAboutMinusOne); measured_disagrees: the margins fine on the model and violated on
+/// the points, or the turns differing by more than half a turn (the measured loop then has
+/// another number of unstable closed-loop poles than the model's, by the Nyquist criterion)},
+/// kind derived. Throws what sim:: throws (sizes, sample times).
 Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
                     const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db);
 
