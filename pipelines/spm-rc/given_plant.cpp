@@ -17,8 +17,9 @@ namespace {
 
 /// A SISO model from a model file of the config: `file_key` names the key (e.g.
 /// "plant.model_file"); every error names it, the file and the model's field.
+/// plant.output_sign multiplies its output (C, D).
 sim::StateSpace ReadSisoModel(const pipeline::Config& cfg, const std::string& file_key, const std::string& file,
-                              const std::string& model_key) {
+                              const std::string& model_key, int output_sign) {
   const std::string path = cfg.ResolvePath(file).string();
   const std::string key_where = cfg.Where(file_key);
   sim::StateSpace g;
@@ -30,12 +31,15 @@ sim::StateSpace ReadSisoModel(const pipeline::Config& cfg, const std::string& fi
   const std::string model = path + (model_key.empty() ? "" : ": " + model_key);
   Require(g.NumInputs() == 1 && g.NumOutputs() == 1, key_where + " (" + model + ": b, c)",
           fmt::format("{} inputs, {} outputs", g.NumInputs(), g.NumOutputs()), "SISO model");
+  g.C *= static_cast<double>(output_sign);
+  g.D *= static_cast<double>(output_sign);
   return g;
 }
 
 /// The given design model at T_s: ResampleZoh (errors naming plant.model_file), delay appended.
 void LoadGivenDesignModel(const StageInputs& in, RcModels& m) {
-  const sim::StateSpace g = ReadSisoModel(in.config, "plant.model_file", in.given.model_file, in.given.model_key);
+  const sim::StateSpace g = ReadSisoModel(in.config, "plant.model_file", in.given.model_file, in.given.model_key,
+                                          in.given.output_sign);
   try {
     m.conversion = sim::ResampleZoh(g, in.plant.sample_time_s, in.given.resample);
   } catch (const InputError& e) {
@@ -51,7 +55,7 @@ void LoadGivenDesignModel(const StageInputs& in, RcModels& m) {
 /// D2cZoh. Throws InputError naming truth.model_file.
 sim::StateSpace LoadTruthModel(const StageInputs& in) {
   const sim::StateSpace g = ReadSisoModel(in.config, "truth.model_file", in.truth_model.model_file,
-                                          in.truth_model.model_key);
+                                          in.truth_model.model_key, in.given.output_sign);
   const std::string where = in.config.Where("truth.model_file");
   if (!g.IsDiscrete()) return g;
   Require(g.input_delay_samples == 0, where, g.input_delay_samples,
@@ -65,7 +69,7 @@ sim::StateSpace LoadTruthModel(const StageInputs& in) {
 
 }  // namespace
 
-RcModels MakeRcModels(const StageInputs& in) {
+RcModels MakeRcModels(StageInputs& in) {
   RcModels m;
   if (in.given.model_file.empty()) {
     m.gc = plants::RcPlantContinuous(in.plant);
@@ -77,6 +81,11 @@ RcModels MakeRcModels(const StageInputs& in) {
   if (!in.truth_model.model_file.empty()) {
     m.gc = LoadTruthModel(in);
     m.has_truth = true;
+  }
+  if (in.pid_design.design == design::PidDesignMethod::kPhaseMargin) {
+    m.pid_given = in.pid;
+    m.pid_design = DesignRcPid(in, m.gp);
+    in.pid = m.pid_design->pid;
   }
   m.T = design::PidLoopStateSpace(m.gp, in.pid);
   try {
@@ -105,6 +114,7 @@ Json GivenPlantResults(const StageInputs& in, const RcModels& m) {
   Json pl = Json::object();
   pl["model_file"] = in.given.model_file;
   pl["model_key"] = in.given.model_key;
+  pl["output_sign"] = in.given.output_sign;
   pl["order"] = m.given_states;
   pl["states_with_delay"] = m.gp.NumStates();
   pl["dc_gain_v_per_v"] = sim::DcGain(m.gp)(0, 0);

@@ -120,6 +120,7 @@ Json PidResults(const StageInputs& in, const RcModels& m) {
       "Kd in s)",
       ts);
   pid["closed_loop_spectral_radius"] = m.assumption2.spectral_radius;
+  if (m.pid_design) pid["design"] = PidDesignResults(in, m);
   return pid;
 }
 

@@ -20,23 +20,6 @@ namespace {
 
 using pipeline::Json;
 
-Json Optional(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
-
-Json MarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
-  Json j = Json::object();
-  j["gain_margin_db"] = Optional(m.gain_margin_db);
-  j["phase_crossover_hz"] = Optional(m.phase_crossover_hz);
-  j["phase_margin_deg"] = Optional(m.phase_margin_deg);
-  j["gain_crossover_hz"] = Optional(m.gain_crossover_hz);
-  j["delay_margin_s"] = Optional(m.delay_margin_s);
-  j["peak_sensitivity_db"] = m.peak_sensitivity_db;
-  j["peak_sensitivity_hz"] = m.peak_sensitivity_hz;
-  j["gain_crossovers"] = m.gain_crossovers;
-  j["phase_crossovers"] = m.phase_crossovers;
-  j["violated"] = sim::MarginsViolated(m, peak_limit_db);
-  return j;
-}
-
 /// The measured FRF points below Nyquist (f > 0), read with libident's CSV reader.
 ident::FrfData MeasuredPoints(const StageInputs& in) {
   const std::string path = in.config.ResolvePath(in.given.frf_file).string();
@@ -58,7 +41,7 @@ ident::FrfData MeasuredPoints(const StageInputs& in) {
   out.response.resize(out.freq_hz.size());
   for (size_t k = 0; k < keep.size(); ++k) {
     out.freq_hz(static_cast<Eigen::Index>(k)) = d.freq_hz(keep[k]);
-    out.response(static_cast<Eigen::Index>(k)) = d.response(keep[k]);
+    out.response(static_cast<Eigen::Index>(k)) = static_cast<double>(in.given.output_sign) * d.response(keep[k]);
   }
   return out;
 }
@@ -71,12 +54,12 @@ Json LoopMarginsRow(const StageInputs& in, const RcModels& m, const std::string&
   const sim::LoopMargins on_model = sim::LoopMarginsOfModel(sim::Series(controller, m.gp), grid_hz);
   Json row = Json::object();
   row["loop"] = name;
-  row["model"] = MarginsJson(on_model, limit_db);
+  row["model"] = LoopMarginsJson(on_model, limit_db);
   if (!measured) return pipeline::SetKind(row, pipeline::ValueKind::kDerived);
   const Eigen::VectorXcd c = sim::FrequencyResponseSiso(controller, 2.0 * std::numbers::pi * measured->freq_hz);
   const Eigen::VectorXcd l = measured->response.cwiseProduct(c);
   const sim::LoopMargins on_points = sim::LoopMarginsFromPoints(measured->freq_hz, l);
-  row["measured"] = MarginsJson(on_points, limit_db);
+  row["measured"] = LoopMarginsJson(on_points, limit_db);
   // Stable on the model (Assumption 2 holds for the PID loop; the RC loop by its margins) but
   // the margins on the measurement say otherwise.
   row["measured_disagrees"] = !sim::MarginsViolated(on_model, limit_db) && sim::MarginsViolated(on_points, limit_db);
@@ -85,11 +68,35 @@ Json LoopMarginsRow(const StageInputs& in, const RcModels& m, const std::string&
 
 }  // namespace
 
-Json MarginsResults(const StageInputs& in, const RcModels& m, int n_analysis) {
+namespace {
+Json Optional(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+}  // namespace
+
+Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
+  Json j = Json::object();
+  j["gain_margin_db"] = Optional(m.gain_margin_db);
+  j["phase_crossover_hz"] = Optional(m.phase_crossover_hz);
+  j["phase_margin_deg"] = Optional(m.phase_margin_deg);
+  j["gain_crossover_hz"] = Optional(m.gain_crossover_hz);
+  j["delay_margin_s"] = Optional(m.delay_margin_s);
+  j["peak_sensitivity_db"] = m.peak_sensitivity_db;
+  j["peak_sensitivity_hz"] = m.peak_sensitivity_hz;
+  j["gain_crossovers"] = m.gain_crossovers;
+  j["phase_crossovers"] = m.phase_crossovers;
+  j["violated"] = sim::MarginsViolated(m, peak_limit_db);
+  return j;
+}
+
+Eigen::VectorXd MarginGridHz(const StageInputs& in) {
   const double nyquist_hz = 0.5 / in.plant.sample_time_s;
   Require(in.margins.min_hz < nyquist_hz, in.config.Where("margins.min_hz"), in.margins.min_hz,
           fmt::format("min_hz below the Nyquist {} Hz", nyquist_hz));
-  const Eigen::VectorXd grid_hz = sim::LogSpace(in.margins.min_hz, nyquist_hz, in.margins.grid_points);
+  return sim::LogSpace(in.margins.min_hz, nyquist_hz, in.margins.grid_points);
+}
+
+Json MarginsResults(const StageInputs& in, const RcModels& m, int n_analysis) {
+  const double nyquist_hz = 0.5 / in.plant.sample_time_s;
+  const Eigen::VectorXd grid_hz = MarginGridHz(in);
   std::optional<ident::FrfData> measured;
   if (!in.given.frf_file.empty()) measured = MeasuredPoints(in);
   const ident::FrfData* points = measured ? &*measured : nullptr;

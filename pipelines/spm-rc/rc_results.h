@@ -3,12 +3,14 @@
 // arranging what libdesign / libplants computed into JSON and, where the section has a figure,
 // adding its CSV to the output folder. RunMain (run_rc.cpp) only calls them in order.
 #include <Eigen/Dense>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rc_stage.h"
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/pipeline/output.h"
+#include "spm/sim/loop_margins.h"
 #include "spm/sim/resample.h"
 
 namespace spm::rc_stage {
@@ -30,12 +32,32 @@ struct RcModels {
   bool has_truth = true;   ///< gc is a truth plant (else the truth runs use the linear G_p)
   sim::ResampleResult conversion;  ///< of the given model (given only)
   int given_states = 0;    ///< states of the given model before its delay was appended
+  /// pid.design = "phase_margin": the design (its gains are then those of StageInputs::pid) and
+  /// the [pid] gains as written, which fix its shape
+  std::optional<design::PidDesign> pid_design;
+  design::PidOptions pid_given;
 };
 /// Builds them: the surrogate, or plant.model_file (sim::ResampleZoh to plant.sample_time_s,
-/// AppendDelayStates) and truth.model_file (continuous, or discrete delay-free through D2cZoh).
-/// Throws InputError naming plant.model_file / truth.model_file (unreadable, malformed, no such
-/// key, not SISO, not convertible) or `pid` when Assumption 2 fails (PID loop not stable).
-RcModels MakeRcModels(const StageInputs& in);
+/// AppendDelayStates) and truth.model_file (continuous, or discrete delay-free through D2cZoh);
+/// with pid.design = "phase_margin" designs the PID on G_p (DesignRcPid) and replaces in.pid by
+/// the designed gains. Throws InputError naming plant.model_file / truth.model_file (unreadable,
+/// malformed, no such key, not SISO, not convertible) or `pid` when Assumption 2 fails (PID loop
+/// not stable); NumericalError naming pid.target_phase_margin_deg when no gain reaches it.
+RcModels MakeRcModels(StageInputs& in);
+
+/// design::DesignPidForPhaseMargin of the [pid] gains on G_p over the margin grid (MarginGridHz).
+/// Throws NumericalError (exit 1) naming pid.target_phase_margin_deg when the target is not
+/// reachable, InputError naming the [pid] key of a refused option.
+design::PidDesign DesignRcPid(const StageInputs& in, const sim::StateSpace& gp);
+/// "design" of "pid" (pid.design = "phase_margin"): the rule, the given and designed gains, the
+/// active constraint, the margins reached and NLopt's report.
+pipeline::Json PidDesignResults(const StageInputs& in, const RcModels& m);
+/// One loop's margins as JSON (optional ones null) with the flag `violated`
+/// (sim::MarginsViolated at peak_limit_db).
+pipeline::Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db);
+/// The log-spaced grid of [margins] (min_hz .. Nyquist, grid_points). Throws InputError naming
+/// margins.min_hz when it is not below the Nyquist.
+Eigen::VectorXd MarginGridHz(const StageInputs& in);
 
 /// Samples per period N of every scan rate of the config (checked whole numbers).
 struct SampleCounts {

@@ -186,6 +186,10 @@ struct GivenPlantSpec {
   /// Measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) the model was
   /// identified from, for the margins against the measurement; "" = margins on the model only.
   std::string frf_file;
+  /// +1, or -1 for a plant whose output counts the other way (an inverting z axis, G(1) < 0):
+  /// the outputs of model_file, truth.model_file and frf_file are multiplied by it, so that the
+  /// PID's gains (>= 0) give negative feedback.
+  int output_sign = 1;
   sim::ResampleOptions resample;  ///< [plant.resample]: the FRF-error grid and d2c tolerances
   ident::FrfReadOptions frf;      ///< [plant.frf]: how frf_file is read (duplicates, limits)
 
@@ -194,10 +198,13 @@ struct GivenPlantSpec {
     v("model_file", model_file, "", "design model file (results.json or model object); \"\" = the surrogate");
     v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
     v("frf_file", frf_file, "", "measured FRF CSV the model was identified from (margins); \"\" = none");
+    v("output_sign", output_sign, "", "+1, or -1 to negate the given model, truth and FRF outputs (inverting axis)");
     v("resample", resample, "", "sample-time conversion of the given model");
     v("frf", frf, "", "reader options of frf_file");
   }
-  void Validate() const {}
+  void Validate() const {
+    Require(output_sign == 1 || output_sign == -1, "GivenPlantSpec::output_sign", output_sign, "output_sign 1 or -1");
+  }
 };
 
 /// [truth] model of the simulated experiments (the hysteresis and creep of [truth.*] act on it).

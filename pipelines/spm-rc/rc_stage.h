@@ -10,6 +10,7 @@
 
 #include "rc_specs.h"
 #include "spm/design/repetitive/pid.h"
+#include "spm/design/repetitive/pid_design.h"
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/plants/picoplus_tube.h"
@@ -30,7 +31,8 @@ struct StageInputs {
   GivenPlantSpec given;  ///< [plant] model_file, model_key, frf_file, [plant.resample]
   TruthModelSpec truth_model;  ///< [truth] model_file, model_key
   MarginsSpec margins;
-  design::PidOptions pid;
+  design::PidOptions pid;  ///< the gains of [pid]; with pid.design = "phase_margin" the designed ones (MakeRcModels)
+  design::PidDesignOptions pid_design;  ///< [pid] design, target_phase_margin_deg, ... (the PID design rule)
   design::RcOptions rc;
   design::RcStabilityOptions stability;
   plants::RcPlantTargets targets;

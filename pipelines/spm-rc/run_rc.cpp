@@ -142,6 +142,7 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
     }
   }
   cfg.Bind("pid", in.pid);
+  cfg.Bind("pid", in.pid_design);
   cfg.Bind("rc", in.rc);
   cfg.Bind("stability", in.stability);
   cfg.Bind("calibration.targets", in.targets);
@@ -173,11 +174,11 @@ std::unique_ptr<sim::Actuator> MakeTruthActuator(const StageInputs& in) {
 }
 
 void RunMain(const pipeline::CommonOptions& options, const std::string& shard_text) {
-  const StageInputs in = LoadInputs(options);
+  StageInputs in = LoadInputs(options);
   const bool sharded = !shard_text.empty();
   const ShardSpec shard = sharded ? ParseShard(shard_text) : ShardSpec{};
   const int threads = options.Threads();
-  const RcModels models = MakeRcModels(in);  // Assumption 2 first
+  const RcModels models = MakeRcModels(in);  // the PID design (pid.design) and Assumption 2 first
   const SampleCounts n = CheckMainInputs(in, sharded);
   const Json margins = sharded ? Json() : MarginsResults(in, models, n.analysis);  // may refuse input
 

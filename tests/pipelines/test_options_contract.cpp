@@ -25,6 +25,7 @@
 #include "spm/design/lq/riccati.h"
 #include "spm/design/lq/setpoint_tracking.h"
 #include "spm/design/repetitive/pid.h"
+#include "spm/design/repetitive/pid_design.h"
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/design/repetitive/rc_sweep.h"
@@ -160,7 +161,7 @@ using OptionsTypes = ::testing::Types<
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec, sim::TopographyOptions,
     design::IntegralGainOptions, image_stage::ZScanStageOptions, image_stage::ZScanRatesOptions,
-    image_stage::ZScanBudgetOptions>;
+    image_stage::ZScanBudgetOptions, design::PidDesignOptions>;
 
 class TypeNames {
  public:
