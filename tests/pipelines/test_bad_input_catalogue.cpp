@@ -487,6 +487,13 @@ const std::vector<BadInput>& Catalogue() {
         {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
                                         ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
        2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
+      // ---- spm-rc pid.design (issue 15 part 3) ----
+      {"ARcOutputSignThatIsNotPlusOrMinusOne", "gave plant.output_sign = 2 (only +1 or -1 negate or keep the output)",
+       RC_GIVEN " --set plant.output_sign=2", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2,
+       "output_sign 1 or -1, --set plant.output_sign"},
+      {"ARcPhaseMarginTargetOutOfRange", "asked pid.design = phase_margin for a 95 deg target (a PID loop gives < 90)",
+       RC_GIVEN " --set pid.design=phase_margin --set pid.target_phase_margin_deg=95.0",
+       {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2, "--set pid.target_phase_margin_deg"},
   };
   return rows;
 }
