@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "spm/ident/frf.h"
+#include "spm/pipeline/loop_margins_json.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/resample.h"
 
@@ -186,6 +187,10 @@ struct GivenPlantSpec {
   /// Measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) the model was
   /// identified from, for the margins against the measurement; "" = margins on the model only.
   std::string frf_file;
+  /// +1, or -1 for a plant whose output counts the other way (an inverting z axis, G(1) < 0):
+  /// the outputs of model_file, truth.model_file and frf_file are multiplied by it, so that the
+  /// PID's gains (>= 0) give negative feedback.
+  int output_sign = 1;
   sim::ResampleOptions resample;  ///< [plant.resample]: the FRF-error grid and d2c tolerances
   ident::FrfReadOptions frf;      ///< [plant.frf]: how frf_file is read (duplicates, limits)
 
@@ -194,10 +199,13 @@ struct GivenPlantSpec {
     v("model_file", model_file, "", "design model file (results.json or model object); \"\" = the surrogate");
     v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
     v("frf_file", frf_file, "", "measured FRF CSV the model was identified from (margins); \"\" = none");
+    v("output_sign", output_sign, "", "+1, or -1 to negate the given model, truth and FRF outputs (inverting axis)");
     v("resample", resample, "", "sample-time conversion of the given model");
     v("frf", frf, "", "reader options of frf_file");
   }
-  void Validate() const {}
+  void Validate() const {
+    Require(output_sign == 1 || output_sign == -1, "GivenPlantSpec::output_sign", output_sign, "output_sign 1 or -1");
+  }
 };
 
 /// [truth] model of the simulated experiments (the hysteresis and creep of [truth.*] act on it).
@@ -216,24 +224,7 @@ struct TruthModelSpec {
   void Validate() const {}
 };
 
-/// [margins]: loop margins of the PID and PID + RC loops (sim::LoopMarginsOfModel / FromPoints).
-struct MarginsSpec {
-  double min_hz = 1.0;                     ///< lowest frequency of the model grid (Hz); > 0
-  int grid_points = 4000;                  ///< log-spaced points min_hz..Nyquist; >= 10
-  double peak_sensitivity_limit_db = 6.0;  ///< |S| peak above which a loop is flagged (dB; 6 dB = |S| 2)
-
-  template <class V>
-  void VisitFields(V&& v) {
-    v("min_hz", min_hz, "Hz", "lowest frequency of the margin grid; > 0, below Nyquist");
-    v("grid_points", grid_points, "", "log-spaced points of the margin grid; >= 10");
-    v("peak_sensitivity_limit_db", peak_sensitivity_limit_db, "dB", "peak of |S| above which a loop is flagged");
-  }
-  void Validate() const {
-    Require(std::isfinite(min_hz) && min_hz > 0.0, "MarginsSpec::min_hz", min_hz, "min_hz > 0");
-    Require(grid_points >= 10, "MarginsSpec::grid_points", grid_points, "grid_points >= 10");
-    Require(std::isfinite(peak_sensitivity_limit_db), "MarginsSpec::peak_sensitivity_limit_db",
-            peak_sensitivity_limit_db, "finite");
-  }
-};
+/// [margins]: loop margins of the PID and PID + RC loops, the same section as spm-lqr's.
+using MarginsSpec = pipeline::LoopMarginsOptions;
 
 }  // namespace spm::rc_stage

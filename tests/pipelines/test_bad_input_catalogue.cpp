@@ -510,6 +510,13 @@ const std::vector<BadInput>& Catalogue() {
        2, "at least 2 FRF points in (0, 12500 Hz] (Nyquist), --set ident.frf_file"},
       {"AMarginGridStartingAboveNyquist", "started the margins' grid above the design's Nyquist",
        LQR " --set margins.min_hz=20000", {}, 2, "below the Nyquist 12500 Hz of surrogate.sample_time_s, --set margins.min_hz"},
+      // ---- spm-rc pid.design (issue 15 part 3) ----
+      {"ARcOutputSignThatIsNotPlusOrMinusOne", "gave plant.output_sign = 2 (only +1 or -1 negate or keep the output)",
+       RC_GIVEN " --set plant.output_sign=2", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2,
+       "output_sign 1 or -1, --set plant.output_sign"},
+      {"ARcPhaseMarginTargetOutOfRange", "asked pid.design = phase_margin for a 95 deg target (a PID loop gives < 90)",
+       RC_GIVEN " --set pid.design=phase_margin --set pid.target_phase_margin_deg=95.0",
+       {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2, "--set pid.target_phase_margin_deg"},
   };
   return rows;
 }

@@ -25,6 +25,7 @@
 #include "spm/design/lq/riccati.h"
 #include "spm/design/lq/setpoint_tracking.h"
 #include "spm/design/repetitive/pid.h"
+#include "spm/design/repetitive/pid_design.h"
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/design/repetitive/rc_sweep.h"
@@ -157,11 +158,11 @@ using OptionsTypes = ::testing::Types<
     ident_stage::ExperimentSpec, ident_stage::FitSpec, ident_stage::RefineSwitch, preview_stage::PreviewCasesSpec,
     preview_stage::SplitCheckSpec, preview_stage::WeightClaimsSpec, preview_stage::PreviewExportSpec, pipeline::ModelFileSpec,
     rc_stage::TrackingSpec, rc_stage::AnalysisSpec, rc_stage::M1SweepSpec, rc_stage::Fig9Spec, rc_stage::SweepSpec,
-    rc_stage::GivenPlantSpec, rc_stage::TruthModelSpec, rc_stage::MarginsSpec, image_stage::AfmImageStageOptions,
+    rc_stage::GivenPlantSpec, rc_stage::TruthModelSpec, image_stage::AfmImageStageOptions,
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec, sim::TopographyOptions,
     design::IntegralGainOptions, image_stage::ZScanStageOptions, image_stage::ZScanRatesOptions,
-    image_stage::ZScanBudgetOptions, pipeline::LoopMarginsOptions>;
+    image_stage::ZScanBudgetOptions, pipeline::LoopMarginsOptions, design::PidDesignOptions>;
 
 class TypeNames {
  public:

@@ -50,6 +50,7 @@ Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
   j["peak_sensitivity_hz"] = m.peak_sensitivity_hz;
   j["gain_crossovers"] = m.gain_crossovers;
   j["phase_crossovers"] = m.phase_crossovers;
+  j["excluded_points"] = m.excluded_points;
   j["violated"] = sim::MarginsViolated(m, peak_limit_db);
   return j;
 }

@@ -2,8 +2,7 @@
 // Loop margins as results.json lays them out (issue 15 part 5): one row per feedback loop, its
 // margins (sim::LoopMargins) on the design model and, when given, on the measured FRF points the
 // model was identified from, with the flag `measured_disagrees`. The numbers are libsim's
-// (loop_margins.h); this lays them out. spm-lqr uses it (pipelines/spm-rc has its own copy in
-// rc_margins_results.cpp, which can move onto this).
+// (loop_margins.h); this lays them out, for spm-lqr and spm-rc alike.
 #include <Eigen/Dense>
 #include <cmath>
 #include <string>
@@ -53,7 +52,7 @@ Eigen::VectorXd LoopMarginsGrid(const LoopMarginsOptions& options, double sample
 
 /// {gain_margin_db, phase_crossover_hz, phase_margin_deg, gain_crossover_hz, delay_margin_s (null
 /// where there is no crossing), peak_sensitivity_db, peak_sensitivity_hz, gain_crossovers,
-/// phase_crossovers, violated (sim::MarginsViolated with peak_limit_db)}.
+/// phase_crossovers, excluded_points, violated (sim::MarginsViolated with peak_limit_db)}.
 Json LoopMarginsJson(const sim::LoopMargins& margins, double peak_limit_db);
 
 /// One loop L = controller x plant (negative unit feedback, SISO, discrete or continuous alike):
