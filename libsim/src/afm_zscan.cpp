@@ -107,44 +107,115 @@ ZScanLine ReadZScanLine(const Eigen::VectorXd& y, int cols, int samples_per_line
   return line;
 }
 
-ZScanResult SimulateZScan(const StateSpace& loop_in, const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing,
-                          int samples_per_line) {
-  Validate(loop_in, "SimulateZScan: loop");
-  Require(loop_in.IsDiscrete() && loop_in.NumInputs() == 1 && loop_in.NumOutputs() == 1, "SimulateZScan: loop",
-          fmt::format("{} inputs, {} outputs", loop_in.NumInputs(), loop_in.NumOutputs()), "discrete SISO loop");
+namespace {
+
+void RequireScanInputs(const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing, int samples_per_line) {
   Require(missing.rows() == height.rows() && missing.cols() == height.cols(), "SimulateZScan: missing",
           fmt::format("{}x{}", missing.rows(), missing.cols()), "mask of the image's size");
-  const Eigen::Index valid = (missing.array() == 0).count();
-  Require(valid > 0, "SimulateZScan: missing", valid, "at least one valid pixel");
+  Require((missing.array() == 0).count() > 0, "SimulateZScan: missing", 0, "at least one valid pixel");
   RequireLineSamples(samples_per_line);
-  const StateSpace loop = loop_in.input_delay_samples > 0 ? AppendDelayStates(loop_in) : loop_in;
+}
+
+// The state of a loop at rest under the constant input u0: (I - A)^{-1} B u0.
+Eigen::VectorXd RestState(const StateSpace& loop, const Eigen::VectorXd& u0) {
+  const int n = loop.NumStates();
+  if (n == 0) return Eigen::VectorXd::Zero(0);
+  return (Eigen::MatrixXd::Identity(n, n) - loop.A).partialPivLu().solve(loop.B * u0);
+}
+
+ZScanResult UnstableResult(int samples_per_line, double spectral_radius) {
+  ZScanResult res;
+  res.samples_per_line = samples_per_line;
+  res.spectral_radius = spectral_radius;
+  res.stable = false;
+  res.e_rms = res.e_max = std::numeric_limits<double>::quiet_NaN();
+  return res;
+}
+
+}  // namespace
+
+ZScanResult ScanWithLineSimulator(const ZScanLineSimulator& simulate_line, const Eigen::MatrixXd& height,
+                                  const Eigen::MatrixXi& missing, int samples_per_line, double spectral_radius) {
+  RequireScanInputs(height, missing, samples_per_line);
   const int rows = static_cast<int>(height.rows()), cols = static_cast<int>(height.cols());
   ZScanResult res;
   res.samples_per_line = samples_per_line;
-  res.spectral_radius = SpectralRadius(loop.A);
-  res.stable = res.spectral_radius < 1.0;
-  res.e_rms = res.e_max = std::numeric_limits<double>::quiet_NaN();
-  if (!res.stable) return res;
-  const int n = loop.NumStates();
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  if (n > 0) {
-    x = (Eigen::MatrixXd::Identity(n, n) - loop.A).partialPivLu().solve(loop.B.col(0) * height(0, 0));
-  }
+  res.spectral_radius = spectral_radius;
+  res.stable = true;
   res.recorded = {Eigen::MatrixXd(rows, cols), Eigen::MatrixXd(rows, cols)};
   for (int l = 0; l < rows; ++l) {
     const Eigen::VectorXd r = ZScanLineReference(height, l, samples_per_line);
-    const LsimResult sim = Lsim(loop, r, x);
-    const ZScanLine line = ReadZScanLine(sim.y.col(0), cols, samples_per_line);
+    const ZScanLine line = ReadZScanLine(simulate_line(l, r), cols, samples_per_line);
     res.recorded.trace.row(l) = line.trace;
     res.recorded.retrace.row(l) = line.retrace;
-    if (n > 0) x = sim.x.row(samples_per_line).transpose();
   }
   res.error = {res.recorded.trace - height, res.recorded.retrace - height};
+  const Eigen::Index valid = (missing.array() == 0).count();
   const Eigen::ArrayXXd w = (missing.array() == 0).cast<double>();
   const double sum_sq = (res.error.trace.array().square() * w).sum() + (res.error.retrace.array().square() * w).sum();
   res.e_rms = std::sqrt(sum_sq / (2.0 * static_cast<double>(valid)));
   res.e_max = std::max((res.error.trace.array().abs() * w).maxCoeff(), (res.error.retrace.array().abs() * w).maxCoeff());
   return res;
+}
+
+ZScanResult SimulateZScan(const StateSpace& loop_in, const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing,
+                          int samples_per_line) {
+  Validate(loop_in, "SimulateZScan: loop");
+  Require(loop_in.IsDiscrete() && loop_in.NumInputs() == 1 && loop_in.NumOutputs() == 1, "SimulateZScan: loop",
+          fmt::format("{} inputs, {} outputs", loop_in.NumInputs(), loop_in.NumOutputs()), "discrete SISO loop");
+  RequireScanInputs(height, missing, samples_per_line);
+  const StateSpace loop = loop_in.input_delay_samples > 0 ? AppendDelayStates(loop_in) : loop_in;
+  const double radius = SpectralRadius(loop.A);
+  if (!(radius < 1.0)) return UnstableResult(samples_per_line, radius);
+  Eigen::VectorXd x = RestState(loop, Eigen::VectorXd::Constant(1, height(0, 0)));
+  auto line = [&](int, const Eigen::VectorXd& r) -> Eigen::VectorXd {
+    const LsimResult sim = Lsim(loop, r, x);
+    if (x.size() > 0) x = sim.x.row(samples_per_line).transpose();
+    return sim.y.col(0);
+  };
+  return ScanWithLineSimulator(line, height, missing, samples_per_line, radius);
+}
+
+ZScanResult SimulateZScanWithFeedforward(const StateSpace& loop_in, const Eigen::MatrixXd& height,
+                                         const Eigen::MatrixXi& missing, int samples_per_line,
+                                         const ZScanFeedforward& feedforward) {
+  Validate(loop_in, "SimulateZScanWithFeedforward: loop");
+  Require(loop_in.IsDiscrete() && loop_in.NumInputs() == 2 && loop_in.NumOutputs() == 1,
+          "SimulateZScanWithFeedforward: loop", fmt::format("{} inputs, {} outputs", loop_in.NumInputs(), loop_in.NumOutputs()),
+          "discrete loop with inputs [r; u_ff] and output y");
+  RequireScanInputs(height, missing, samples_per_line);
+  const StateSpace loop = loop_in.input_delay_samples > 0 ? AppendDelayStates(loop_in) : loop_in;
+  const double radius = SpectralRadius(loop.A);
+  if (!(radius < 1.0)) return UnstableResult(samples_per_line, radius);
+  Eigen::VectorXd x;
+  auto line = [&](int l, const Eigen::VectorXd& r) -> Eigen::VectorXd {
+    const Eigen::VectorXd u_ff = feedforward(l);
+    Require(u_ff.size() == r.size(), "SimulateZScanWithFeedforward: feedforward", u_ff.size(), "N + 1 samples");
+    if (l == 0) x = RestState(loop, (Eigen::VectorXd(2) << r(0), u_ff(0)).finished());
+    Eigen::MatrixXd u(r.size(), 2);
+    u << r, u_ff;
+    const LsimResult sim = Lsim(loop, u, x);
+    if (x.size() > 0) x = sim.x.row(samples_per_line).transpose();
+    return sim.y.col(0);
+  };
+  return ScanWithLineSimulator(line, height, missing, samples_per_line, radius);
+}
+
+StateSpace TrackingLoopWithFeedforward(const StateSpace& plant, const StateSpace& law) {
+  Require(law.IsDiscrete() && law.NumInputs() == 2 && law.NumOutputs() == 1, "TrackingLoopWithFeedforward: law",
+          fmt::format("{} inputs, {} outputs, ts_s {}", law.NumInputs(), law.NumOutputs(), law.ts_s),
+          "discrete law with inputs [r; y] and output u");
+  // u = [K, 1] [r; y; u_ff]: the law with a unit feedthrough from a third input.
+  StateSpace law3 = law;
+  law3.B = Eigen::MatrixXd::Zero(law.NumStates(), 3);
+  law3.B.leftCols(2) = law.B;
+  law3.D = (Eigen::MatrixXd(1, 3) << law.D(0, 0), law.D(0, 1), 1.0).finished();
+  const StateSpace open = Series(law3, plant);
+  const StateSpace to_y_input = StaticGain((Eigen::MatrixXd(3, 1) << 0.0, 1.0, 0.0).finished(), plant.ts_s);
+  StateSpace loop = Feedback(open, to_y_input, -1.0);
+  loop.B = (Eigen::MatrixXd(loop.B.rows(), 2) << loop.B.col(0), loop.B.col(2)).finished();
+  loop.D = (Eigen::MatrixXd(1, 2) << loop.D(0, 0), loop.D(0, 2)).finished();
+  return loop;
 }
 
 }  // namespace spm::sim

@@ -25,7 +25,7 @@ namespace {
 
 using pipeline::Json;
 
-// The one method of this stage so far (the keys of comparison.max_line_rate_hz).
+// The name of the designed feedback controller (method feedback).
 constexpr const char* kFeedback = "feedback";
 // A controller's sample time must equal the model's to this relative tolerance (JSON keeps 17
 // digits; 1e-12 also accepts 4e-5 against 1 / 25000).
@@ -92,6 +92,7 @@ struct FeedbackLaw {
   sim::StateSpace law;
   Json info = Json::object();
   std::optional<pipeline::PidRcController> designed;  ///< exported when designed here
+  std::optional<design::PidOptions> pid;              ///< the law as a PID (method feedback+rc needs one)
 };
 
 void RequireSampleTime(double ts_s, const sim::StateSpace& plant, const std::string& where) {
@@ -121,6 +122,7 @@ FeedbackLaw LawFromFile(const pipeline::Config& config, const ZScanStageOptions&
     pid.sample_time_s = c.content["ts_s"].get<double>();
     RequireSampleTime(pid.sample_time_s, plant, key + " (" + path + ": ts_s)");
     f.law = sim::ErrorFeedbackLaw(design::PidToStateSpace(pid));
+    f.pid = pid;
     f.info.update(Json{{"kp", pid.kp}, {"ki_per_s", pid.ki_per_s}, {"kd_s", pid.kd_s}});
     return f;
   }
@@ -145,6 +147,7 @@ FeedbackLaw DesignedLaw(const ZScanStageOptions& o, const sim::StateSpace& plant
   pid.sample_time_s = plant.ts_s;
   FeedbackLaw f;
   f.law = sim::ErrorFeedbackLaw(design::PidToStateSpace(pid));
+  f.pid = pid;
   auto opt = [](const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); };
   f.info = Json{{"source", "designed"}, {"rule", "K_i = K_max 10^(-gain_margin_db/20), K_max the closed-loop stability limit"},
                 {"kp", 0.0}, {"ki_per_s", d.ki_per_s}, {"kd_s", 0.0}, {"ki_max_per_s", d.ki_max_per_s},
@@ -174,64 +177,114 @@ cv::Mat ToMat(const Eigen::MatrixXd& m) {
 /// "1hz", "2.5hz": a line rate in file names.
 std::string RateName(double f) { return fmt::format("{:g}hz", f); }
 
-/// What the runs collect.
+/// What the runs collect: per method, e_rms and e_max at each line rate (in the order tried).
 struct ZScanRuns {
   Json runs = Json::array();
   Json table = Json::array();
-  pipeline::CsvTable csv{{"line_rate_hz", "e_rms_pct_feedback", "e_max_pct_feedback"}, {{}, {}, {}}};
+  std::vector<std::pair<std::string, std::vector<std::pair<double, double>>>> errors;
 };
 
-/// One line rate: the scan, its PNGs, its rows.
-void RunOneRate(double rate_hz, const sim::StateSpace& loop, const sim::Topography& topo, const ZScanStageOptions& o,
-                const pipeline::Config& config, size_t index, ZScanRuns& runs, pipeline::OutputDir& out) {
-  int n = 0;
-  try {
-    n = sim::LinePeriodSamples(rate_hz, loop.ts_s);
-  } catch (const InputError& e) {
-    throw InputError(e.What(), config.Where(fmt::format("scan.line_rate_hz[{}]", index)), e.Value());
+/// What every method's scan needs.
+struct ZScanSetup {
+  sim::StateSpace plant;
+  FeedbackLaw fb;
+  sim::StateSpace loop;     ///< r -> y, the feedback loop
+  sim::Topography topo;
+  ZScanStageOptions stage;
+};
+
+/// A method's name in file names and CSV columns ("feedback+rc" -> "feedback_rc").
+std::string FileName(ZScanMethod m) {
+  std::string s(NameOf(m));
+  std::replace(s.begin(), s.end(), '+', '_');
+  return s;
+}
+
+/// The scan of one method at N samples per line.
+sim::ZScanResult ScanByMethod(ZScanMethod method, const ZScanSetup& s, int n, Json& extra) {
+  const sim::Topography& t = s.topo;
+  if (method == ZScanMethod::kFeedbackRc) {
+    return design::SimulateRcZScan(s.plant, *s.fb.pid, s.stage.rc, t.height_pct, t.missing, n);
   }
-  const sim::ZScanResult r = sim::SimulateZScan(loop, topo.height_pct, topo.missing, n);
+  if (method == ZScanMethod::kFeedbackPreview) {
+    design::ZScanPreviewInverse info;
+    const sim::ZScanFeedforward ff = design::PreviewFromPreviousLine(s.plant, s.stage.preview, t.height_pct, n, &info);
+    extra = Json{{"preview_samples", s.stage.preview.preview_samples}, {"rho", s.stage.preview.rho},
+                 {"inverse_unstable_poles", info.unstable_poles}, {"split_sylvester_residual", info.split_residual}};
+    return sim::SimulateZScanWithFeedforward(sim::TrackingLoopWithFeedforward(s.plant, s.fb.law), t.height_pct,
+                                             t.missing, n, ff);
+  }
+  return sim::SimulateZScan(s.loop, t.height_pct, t.missing, n);
+}
+
+/// One method at one line rate: the scan, its PNGs, its rows.
+void RunOneRate(ZScanMethod method, double rate_hz, const ZScanSetup& s, pipeline::OutputDir& out, ZScanRuns& runs) {
+  const int n = sim::LinePeriodSamples(rate_hz, s.plant.ts_s);  // checked before any work
+  Json extra = Json::object();
+  const sim::ZScanResult r = ScanByMethod(method, s, n, extra);
+  const std::string name(NameOf(method));
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
-  Json run{{"method", kFeedback}, {"line_rate_hz", rate_hz}, {"samples_per_line", n},
+  Json run{{"method", name}, {"line_rate_hz", rate_hz}, {"samples_per_line", n},
            {"stable", r.stable}, {"closed_loop_spectral_radius", r.spectral_radius},
            {"e_rms_pct", num(r.e_rms)}, {"e_max_pct", num(r.e_max)},
-           {"e_rms_nm", num(r.e_rms / 100.0 * topo.peak_to_valley_nm)}};
+           {"e_rms_nm", num(r.e_rms / 100.0 * s.topo.peak_to_valley_nm)}};
   if (r.stable) {
-    const sim::ImageDistortion d = sim::CompareImages(ToMat(topo.height_pct), ToMat(r.recorded.trace));
-    const std::string base = fmt::format("zscan_{}_{}", kFeedback, RateName(rate_hz));
-    const double w = o.topography.scan_size_um;
-    out.AddFile(base + "_trace.png", HeightPng(ToMat(r.recorded.trace), 0, w, 0, w, o.png_scale));
-    out.AddFile(base + "_error.png", HeightPng(ToMat(r.error.trace), 0, w, 0, w, o.png_scale));
+    const sim::ImageDistortion d = sim::CompareImages(ToMat(s.topo.height_pct), ToMat(r.recorded.trace));
+    const std::string base = fmt::format("zscan_{}_{}", FileName(method), RateName(rate_hz));
+    const double w = s.stage.topography.scan_size_um;
+    out.AddFile(base + "_trace.png", HeightPng(ToMat(r.recorded.trace), 0, w, 0, w, s.stage.png_scale));
+    out.AddFile(base + "_error.png", HeightPng(ToMat(r.error.trace), 0, w, 0, w, s.stage.png_scale));
     run.update(Json{{"trace_rms_pct", d.rms_nm}, {"trace_ssim", d.ssim},
                     {"trace_png", base + "_trace.png"}, {"error_png", base + "_error.png"}});
   }
+  if (!extra.empty()) run["method_details"] = extra;
   runs.runs.push_back(run);
-  runs.table.push_back(Json{{"method", kFeedback}, {"line_rate_hz", rate_hz}, {"e_rms_pct", run["e_rms_pct"]},
+  runs.table.push_back(Json{{"method", name}, {"line_rate_hz", rate_hz}, {"e_rms_pct", run["e_rms_pct"]},
                             {"e_max_pct", run["e_max_pct"]}, {"stable", r.stable}});
-  runs.csv.columns[0].push_back(rate_hz);
-  runs.csv.columns[1].push_back(r.e_rms);
-  runs.csv.columns[2].push_back(r.e_max);
+  if (runs.errors.empty() || runs.errors.back().first != name) runs.errors.push_back({name, {}});
+  runs.errors.back().second.push_back({r.e_rms, r.e_max});
+}
+
+/// zscan_error_vs_line_rate.csv: line_rate_hz, then e_rms_pct_<m>, e_max_pct_<m> per method.
+pipeline::CsvTable ErrorCsv(const ZScanRuns& runs, const std::vector<double>& rates) {
+  pipeline::CsvTable csv{{"line_rate_hz"}, {rates}};
+  for (const auto& [name, errors] : runs.errors) {
+    const std::string col = FileName(*ParseEnum<ZScanMethod>(name));
+    csv.header.push_back("e_rms_pct_" + col);
+    csv.header.push_back("e_max_pct_" + col);
+    csv.columns.push_back({});
+    csv.columns.push_back({});
+    for (const auto& [rms, max] : errors) {
+      csv.columns[csv.columns.size() - 2].push_back(rms);
+      csv.columns.back().push_back(max);
+    }
+  }
+  return csv;
 }
 
 /// comparison: the table, the budget and, per method, the fastest rate within it (stable and
 /// e_rms_pct <= budget); null where none is; the largest rate tried, flagged, where all are.
 Json ComparisonJson(const ZScanRuns& runs, const ZScanBudgetOptions& budget) {
-  std::optional<double> best;
-  bool all = true;
-  for (const auto& row : runs.table) {
-    const bool ok = row["stable"].get<bool>() && row["e_rms_pct"].get<double>() <= budget.error_budget_pct;
-    all = all && ok;
-    if (ok && (!best || row["line_rate_hz"].get<double>() > *best)) best = row["line_rate_hz"].get<double>();
-  }
   Json c = Json::object();
   c["table"] = runs.table;
   c["error_budget_pct"] = budget.error_budget_pct;
   c["error_budget_reason"] = budget.error_budget_reason;
   c["budget_metric"] = "e_rms_pct (stable loops only)";
-  c["max_line_rate_hz"] = Json{{kFeedback, best ? Json(*best) : Json(nullptr)}};
-  c["max_line_rate_flags"] = Json{{kFeedback, all ? "within budget at every rate tried: the largest rate tried, "
-                                                    "the limit lies beyond it"
-                                                  : (best ? "fastest rate within budget" : "no rate within budget")}};
+  c["max_line_rate_hz"] = Json::object();
+  c["max_line_rate_flags"] = Json::object();
+  for (const auto& [name, errors] : runs.errors) {
+    std::optional<double> best;
+    bool all = true;
+    for (const auto& row : runs.table) {
+      if (row["method"] != name) continue;
+      const bool ok = row["stable"].get<bool>() && row["e_rms_pct"].get<double>() <= budget.error_budget_pct;
+      all = all && ok;
+      if (ok && (!best || row["line_rate_hz"].get<double>() > *best)) best = row["line_rate_hz"].get<double>();
+    }
+    c["max_line_rate_hz"][name] = best ? Json(*best) : Json(nullptr);
+    c["max_line_rate_flags"][name] = all ? "within budget at every rate tried: the largest rate tried, the limit lies beyond it"
+                                         : (best ? "fastest rate within budget" : "no rate within budget");
+  }
   c["error_vs_line_rate_csv"] = "zscan_error_vs_line_rate.csv";
   return c;
 }
@@ -265,6 +318,28 @@ sim::Topography PrepareImage(const Eigen::MatrixXd& raw, const ZScanStageOptions
   }
 }
 
+/// Bad input before any work: every line period a whole number of samples; feedback+rc needs a
+/// PID law and its leads within each period (m1 + m2 < N) and Q below Nyquist; feedback+preview
+/// a preview no shorter than the model's input delay.
+void CheckMethodsAndRates(const std::vector<ZScanMethod>& methods, const ZScanRatesOptions& rates,
+                          const ZScanSetup& s, const pipeline::Config& config) {
+  const bool rc = std::find(methods.begin(), methods.end(), ZScanMethod::kFeedbackRc) != methods.end();
+  Require(!rc || s.fb.pid.has_value(), config.Where("zscan.controller_file"), s.stage.controller_file,
+          "a pid_rc controller (method feedback+rc adds RC to a PID)");
+  const bool preview = std::find(methods.begin(), methods.end(), ZScanMethod::kFeedbackPreview) != methods.end();
+  Require(!preview || s.stage.preview.preview_samples >= s.plant.input_delay_samples,
+          config.Where("zscan.preview.preview_samples"), s.stage.preview.preview_samples,
+          fmt::format("preview_samples >= the model's input delay ({} samples)", s.plant.input_delay_samples));
+  for (size_t k = 0; k < rates.line_rate_hz.size(); ++k) {
+    try {
+      const int n = sim::LinePeriodSamples(rates.line_rate_hz[k], s.plant.ts_s);
+      if (rc) s.stage.rc.ValidateFor(n, s.plant.ts_s);
+    } catch (const InputError& e) {
+      throw InputError(e.What(), config.Where(fmt::format("scan.line_rate_hz[{}]", k)), e.Value());
+    }
+  }
+}
+
 }  // namespace
 
 void RunZScan(const pipeline::CommonOptions& options) {
@@ -280,38 +355,46 @@ void RunZScan(const pipeline::CommonOptions& options) {
   config.CheckAllConsumed();
 
   std::string model_path;
-  const sim::StateSpace plant = ReadPlant(config, stage, model_path);
-  const std::string image_path = config.ResolvePath(stage.image).string();
-  const sim::Topography topo = PrepareImage(ReadRawImage(image_path, stage.image_rows, stage.image_cols), stage,
-                                            config, image_path);
-  const FeedbackLaw fb = stage.controller_file.empty() ? DesignedLaw(stage, plant) : LawFromFile(config, stage, plant);
-  const sim::StateSpace loop = sim::TrackingLoop(plant, fb.law);
-  for (size_t k = 0; k < rates.line_rate_hz.size(); ++k) {  // bad rates before any work
-    try {
-      (void)sim::LinePeriodSamples(rates.line_rate_hz[k], plant.ts_s);
-    } catch (const InputError& e) {
-      throw InputError(e.What(), config.Where(fmt::format("scan.line_rate_hz[{}]", k)), e.Value());
-    }
+  ZScanSetup setup;
+  setup.stage = stage;
+  setup.plant = ReadPlant(config, stage, model_path);
+  if (stage.negate_plant) {  // -G: the output map negated, the delay kept
+    setup.plant.C = -setup.plant.C;
+    setup.plant.D = -setup.plant.D;
   }
+  const sim::StateSpace& plant = setup.plant;
+  const std::string image_path = config.ResolvePath(stage.image).string();
+  setup.topo = PrepareImage(ReadRawImage(image_path, stage.image_rows, stage.image_cols), stage, config, image_path);
+  setup.fb = stage.controller_file.empty() ? DesignedLaw(stage, plant) : LawFromFile(config, stage, plant);
+  setup.loop = sim::TrackingLoop(plant, setup.fb.law);
+  std::vector<ZScanMethod> methods;
+  for (const auto& m : rates.methods) methods.push_back(*ParseEnum<ZScanMethod>(m));
+  CheckMethodsAndRates(methods, rates, setup, config);
 
   pipeline::OutputDir out(options.out_dir);
   Json results = pipeline::StartResults("spm-image", config.Resolved());
   const double w = stage.topography.scan_size_um;
+  const sim::Topography& topo = setup.topo;
   out.AddFile("zscan_measured.png", HeightPng(ToMat(topo.height_pct), 0, w, 0, w, stage.png_scale));
   out.AddFile("zscan_missing.png", HeightPng(ToMat(topo.missing.cast<double>()), 0, w, 0, w, stage.png_scale));
   ZScanRuns runs;
-  pipeline::Progress progress("spm-image", "z scan line rates", static_cast<long>(rates.line_rate_hz.size()),
-                              options.quiet);
-  for (size_t k = 0; k < rates.line_rate_hz.size(); ++k) {
-    RunOneRate(rates.line_rate_hz[k], loop, topo, stage, config, k, runs, out);
-    progress.Update(static_cast<long>(k + 1));
+  pipeline::Progress progress("spm-image", "z scan line rates",
+                              static_cast<long>(rates.line_rate_hz.size() * methods.size()), options.quiet);
+  long done = 0;
+  for (const ZScanMethod m : methods) {
+    for (const double rate_hz : rates.line_rate_hz) {
+      RunOneRate(m, rate_hz, setup, out, runs);
+      progress.Update(++done);
+    }
   }
   progress.Finish();
-  out.AddCsv("zscan_error_vs_line_rate.csv", runs.csv);
+  out.AddCsv("zscan_error_vs_line_rate.csv", ErrorCsv(runs, rates.line_rate_hz));
+  const FeedbackLaw& fb = setup.fb;
   Json z = Json::object();
   z["image"] = ImageJson(image_path, stage, topo);
   z["model"] = Json{{"file", model_path}, {"key", stage.model_key}, {"ts_s", plant.ts_s},
-                    {"input_delay_samples", plant.input_delay_samples}, {"states", plant.NumStates()}};
+                    {"input_delay_samples", plant.input_delay_samples}, {"states", plant.NumStates()},
+                    {"negated", stage.negate_plant}};
   z["feedback"] = fb.info;
   z["runs"] = runs.runs;
   results["zscan"] = z;

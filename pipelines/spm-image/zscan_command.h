@@ -5,15 +5,27 @@
 // integral controller designed by a gain-margin rule, design::DesignIntegralGain), simulated
 // over a list of line rates (sim::SimulateZScan); the error in % of the levelled peak-to-valley
 // and the fastest line rate within an error budget.
+#include <array>
 #include <string>
 #include <vector>
 
 #include "spm/design/feedback/integral_gain.h"
+#include "spm/design/feedback/zscan_methods.h"
+#include "spm/design/repetitive/rc_loop.h"
 #include "spm/pipeline/stage.h"
 #include "spm/sim/afm_topography.h"
+#include "spm/sim/enum_names.h"
 #include "spm/sim/errors.h"
 
 namespace spm::image_stage {
+
+/// The methods of the z scan (the keys of comparison.max_line_rate_hz).
+enum class ZScanMethod { kFeedback, kFeedbackPreview, kFeedbackRc };
+constexpr std::array<EnumName<ZScanMethod>, 3> EnumNames(ZScanMethod) {
+  return {{{ZScanMethod::kFeedback, "feedback"},
+           {ZScanMethod::kFeedbackPreview, "feedback+preview"},
+           {ZScanMethod::kFeedbackRc, "feedback+rc"}}};
+}
 
 /// The [zscan] section (nested: [zscan.topography] = sim::TopographyOptions, [zscan.feedback] =
 /// design::IntegralGainOptions). Paths are relative to the TOML file's folder.
@@ -40,8 +52,15 @@ struct ZScanStageOptions {
   std::string controller_file = "";
   /// Integer magnification of the PNGs (nearest neighbour), [1, 16].
   int png_scale = 2;
+  /// true: the loop runs on -G (a model whose DC gain is negative, i.e. whose phase starts at
+  /// 180 deg: the controller's output is applied with inverted sign, as the amplifier would).
+  bool negate_plant = false;
   sim::TopographyOptions topography;
   design::IntegralGainOptions feedback;
+  /// Method feedback+rc: the RC of rc_loop.h on the PID feedback, N = samples per line.
+  design::RcOptions rc;
+  /// Method feedback+preview: the preview inverse of the plant model.
+  design::ZScanPreviewOptions preview;
 
   void Validate() const {
     Require(!image.empty(), "ZScanStageOptions::image", image, "a file path");
@@ -65,8 +84,11 @@ struct ZScanStageOptions {
     v("model_key", model_key, "", "key of the model in a results.json (empty: the file is a model object)");
     v("controller_file", controller_file, "", "feedback controller file (pid_rc or state_space); empty = designed");
     v("png_scale", png_scale, "", "integer magnification of the PNGs, [1, 16]");
+    v("negate_plant", negate_plant, "", "true: the loop runs on -G (a model with negative DC gain)");
     v("topography", topography, "", "image preparation");
     v("feedback", feedback, "", "integral gain rule when no controller file is given");
+    v("rc", rc, "", "repetitive control of method feedback+rc (N = samples per line)");
+    v("preview", preview, "", "preview inverse of method feedback+preview");
   }
 };
 
@@ -75,8 +97,16 @@ struct ZScanRatesOptions {
   /// Line rates (trace + retrace per line period), Hz; each > 0, distinct, 1 / (f T_s) a whole
   /// number of samples of the model (else bad input, not rounded).
   std::vector<double> line_rate_hz = {1.0, 5.0, 25.0};
+  /// Methods simulated, each at every line rate: "feedback", "feedback+preview", "feedback+rc".
+  std::vector<std::string> methods = {"feedback"};
 
   void Validate() const {
+    Require(!methods.empty(), "ZScanRatesOptions::methods", 0, "at least one method");
+    for (size_t k = 0; k < methods.size(); ++k) {
+      Require(ParseEnum<ZScanMethod>(methods[k]).has_value(), "ZScanRatesOptions::methods", methods[k],
+              "one of " + EnumNameList<ZScanMethod>());
+      for (size_t i = 0; i < k; ++i) Require(methods[i] != methods[k], "ZScanRatesOptions::methods", methods[k], "distinct");
+    }
     Require(!line_rate_hz.empty(), "ZScanRatesOptions::line_rate_hz", 0, "at least one line rate");
     for (size_t k = 0; k < line_rate_hz.size(); ++k) {
       Require(line_rate_hz[k] > 0.0, "ZScanRatesOptions::line_rate_hz", line_rate_hz[k], "line rates > 0");
@@ -89,6 +119,7 @@ struct ZScanRatesOptions {
   template <class V>
   void VisitFields(V&& v) {
     v("line_rate_hz", line_rate_hz, "Hz", "line rates; each period a whole number of model samples");
+    v("methods", methods, "", "methods simulated: feedback, feedback+preview, feedback+rc");
   }
 };
 

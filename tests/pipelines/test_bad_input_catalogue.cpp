@@ -430,7 +430,8 @@ const std::vector<BadInput>& Catalogue() {
        "A is singular (a pole at z = 0): G^T(1/z) has no state-space form, --set model.z.model_file"},
       // ---- spm-image zscan (issue 15 part 7) ----
 #define ZSCAN "{bin}/spm-image zscan --config {src}/studies/afm_z_grating/zscan.toml --quiet --set 'scan.line_rate_hz=[25.0]'"
-#define ZSCAN_G ZSCAN " --set zscan.model_file={dir}/g.json --set 'zscan.model_key=\"\"' --set 'zscan.crop=[0,0,16,16]'"
+#define ZSCAN_G ZSCAN " --set zscan.model_file={dir}/g.json --set 'zscan.model_key=\"\"' --set 'zscan.crop=[0,0,16,16]'" \
+  " --set zscan.negate_plant=false"
 #define ZSCAN_GOOD_G {"g.json", "{\"a\": [[0.5]], \"b\": [[0.5]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 4e-05}"}
       {"AZScanModelFileThatDoesNotExist", "gave spm-image zscan a model file that is not there",
        ZSCAN " --set zscan.model_file={dir}/nope.json", {}, 2, "cannot read model file"},
@@ -487,6 +488,18 @@ const std::vector<BadInput>& Catalogue() {
         {"experiment/results.json", "{\"stage\": \"spm-lqr experiment\", \"truth_model\": " +
                                         ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]") + "}"}},
        2, "the surrogate object of a spm-lqr experiment run (table, targets, calibration.solver), --set truth.model_file"},
+      // ---- spm-image zscan methods feedback+preview and feedback+rc (issue 15 part 7) ----
+      {"AZScanMethodThatDoesNotExist", "asked spm-image zscan for a method it does not have",
+       ZSCAN_G " --set 'scan.methods=[\"feedback+magic\"]'", {ZSCAN_GOOD_G}, 2,
+       "one of feedback, feedback+preview or feedback+rc"},
+      {"AZScanRcLeadsLongerThanTheLine", "gave feedback+rc leads m1 + m2 beyond the 500 samples of a 50 Hz line",
+       ZSCAN_G " --set 'scan.line_rate_hz=[50.0]' --set zscan.rc.m1=400 --set zscan.rc.m2=200", {ZSCAN_GOOD_G}, 2,
+       "m1 + m2 < N"},
+      {"AZScanPreviewShorterThanTheModelsDelay", "gave feedback+preview 1 sample of preview on a model with 3 of delay",
+       ZSCAN_G " --set zscan.preview.preview_samples=1",
+       {{"g.json", "{\"a\": [[0.5]], \"b\": [[0.5]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 4e-05, "
+                   "\"input_delay_samples\": 3}"}}, 2,
+       "preview_samples >= the model's input delay (3 samples), --set zscan.preview.preview_samples"},
   };
   return rows;
 }

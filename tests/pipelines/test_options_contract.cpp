@@ -160,7 +160,7 @@ using OptionsTypes = ::testing::Types<
     image_stage::ImageStageOptions, report::ColumnSpec, report::TrendSpec, report::TableSpec, report::SeriesSpec,
     report::PanelSpec, report::FigureSpec, report::SettingsSpec, report::ReportSpec, sim::TopographyOptions,
     design::IntegralGainOptions, image_stage::ZScanStageOptions, image_stage::ZScanRatesOptions,
-    image_stage::ZScanBudgetOptions>;
+    image_stage::ZScanBudgetOptions, design::ZScanPreviewOptions>;
 
 class TypeNames {
  public:

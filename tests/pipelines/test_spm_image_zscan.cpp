@@ -5,7 +5,9 @@
 // (~1 ms), so the scan holds the 5 % budget; at 1250 Hz a line has 20 samples for 62 pixels
 // (trace and retrace), below the 3-sample delay plus lag per wall, so it does not. The files
 // listed in results.json exist, the exported controller read back gives the same errors, and
-// a line rate whose period is no whole number of samples is bad input.
+// a line rate whose period is no whole number of samples is bad input. On an image whose lines
+// repeat exactly (a raised cosine along the line, written by the test), the two methods that
+// learn from the previous line hold the budget at a line rate where feedback alone does not.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -73,6 +75,42 @@ TEST_F(SpmImageZScan, ASlowLineRateHoldsTheBudgetAndAVeryFastOneDoesNot) {
   for (int k = 0; k < 2; ++k) {
     EXPECT_NEAR(j2["comparison"]["table"][k]["e_rms_pct"].get<double>(), table[k]["e_rms_pct"].get<double>(),
                 1e-9 * table[k]["e_rms_pct"].get<double>());
+  }
+}
+
+TEST_F(SpmImageZScan, RcAndPreviewHoldTheBudgetOnRepeatingLinesWhereFeedbackAloneDoesNot) {
+  // 64 lines of 32 pixels, each 1000 + 1000 cos(2 pi j / 31) counts (no saturated pixel). Line 0
+  // has no previous line (feedback alone): the other 63 carry the methods' rms below budget.
+  {
+    std::ofstream img(scratch_ / "lines.csv");
+    for (int l = 0; l < 64; ++l) {
+      for (int j = 0; j < 32; ++j) img << (j ? "," : "") << std::lround(1000.0 + 1000.0 * std::cos(2.0 * M_PI * j / 31.0));
+      img << "\n";
+    }
+  }
+  const auto out = scratch_ / "out";
+  const auto r = Run("--out " + out.string() + " --quiet --set zscan.image=lines.csv --set zscan.image_rows=64 "
+                     "--set zscan.image_cols=32 --set 'zscan.crop=[]' --set 'scan.line_rate_hz=[50.0]' "
+                     "--set 'scan.methods=[\"feedback\", \"feedback+preview\", \"feedback+rc\"]' "
+                     "--set zscan.rc.krc=0.4 --set zscan.rc.q_cutoff_hz=250 --set zscan.preview.rho=1e-8 "
+                     "--set zscan.preview.preview_samples=40");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::ordered_json::parse(ReadText(out / "results.json"));
+  const auto& table = j["comparison"]["table"];
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_EQ(table[0]["method"], "feedback");
+  EXPECT_EQ(table[1]["method"], "feedback+preview");
+  EXPECT_EQ(table[2]["method"], "feedback+rc");
+  const double fb = table[0]["e_rms_pct"].get<double>();
+  EXPECT_GT(fb, kBudgetPct);
+  EXPECT_LT(table[1]["e_rms_pct"].get<double>(), kBudgetPct);
+  ASSERT_TRUE(table[2]["stable"].get<bool>());
+  EXPECT_LT(table[2]["e_rms_pct"].get<double>(), kBudgetPct);
+  EXPECT_EQ(j["comparison"]["max_line_rate_hz"]["feedback"], nullptr);
+  ASSERT_TRUE(j["comparison"]["max_line_rate_hz"]["feedback+rc"].is_number());
+  EXPECT_EQ(j["comparison"]["max_line_rate_hz"]["feedback+rc"].get<double>(), 50.0);
+  for (const std::string f : {"zscan_feedback_rc_50hz_trace.png", "zscan_feedback_preview_50hz_error.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
 }
 

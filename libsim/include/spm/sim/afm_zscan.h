@@ -16,6 +16,7 @@
 // Units: the image's (height in % of its peak-to-valley in the stage); a linear loop without
 // limits makes the error in % independent of any height scale.
 #include <Eigen/Dense>
+#include <functional>
 
 #include "spm/sim/state_space.h"
 
@@ -85,5 +86,35 @@ struct ZScanResult {
 /// continuous loop, mismatched sizes, no valid pixel, and the errors of ZScanLineReference.
 ZScanResult SimulateZScan(const StateSpace& loop, const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing,
                           int samples_per_line);
+
+/// One line of a loop that is not a plain LTI r -> y (repetitive control, feedforward from the
+/// previous line): y over the line's N + 1 samples from its reference r (ZScanLineReference of
+/// `line`), called for line = 0, 1, ..., rows - 1 in this order, the loop's state carried from
+/// one call to the next (sample N of line l is sample 0 of line l + 1, as in SimulateZScan).
+using ZScanLineSimulator = std::function<Eigen::VectorXd(int line, const Eigen::VectorXd& r)>;
+
+/// The scan of SimulateZScan by a line simulator: images (ReadZScanLine of each line's y),
+/// error = recorded - height and the statistics over the valid pixels. The loop is taken as
+/// stable (the caller decides; spectral_radius is echoed). Throws InputError for mismatched
+/// sizes, no valid pixel, fewer than 2 columns, N < 4 or a line output of the wrong size.
+ZScanResult ScanWithLineSimulator(const ZScanLineSimulator& simulate_line, const Eigen::MatrixXd& height,
+                                  const Eigen::MatrixXi& missing, int samples_per_line, double spectral_radius);
+
+/// The feedforward of line l (N + 1 samples added to the plant input), called once per line in
+/// order before the line is simulated.
+using ZScanFeedforward = std::function<Eigen::VectorXd(int line)>;
+
+/// SimulateZScan for a loop with inputs [r; u_ff] (TrackingLoopWithFeedforward): line by line
+/// Lsim over [r, u_ff] of the line, the state carried; the first line started in the steady
+/// state of the constant inputs [r(0); u_ff(0)] of line 0. Not simulated when the spectral
+/// radius is >= 1. Throws InputError for a loop that is not discrete with 2 inputs and 1 output,
+/// a feedforward of the wrong size, and the errors of SimulateZScan.
+ZScanResult SimulateZScanWithFeedforward(const StateSpace& loop, const Eigen::MatrixXd& height,
+                                         const Eigen::MatrixXi& missing, int samples_per_line,
+                                         const ZScanFeedforward& feedforward);
+
+/// The loop of TrackingLoop with the feedforward u_ff added to the law's output:
+/// u = K [r; y] + u_ff, inputs [r; u_ff], output y. Throws as TrackingLoop.
+StateSpace TrackingLoopWithFeedforward(const StateSpace& plant, const StateSpace& law);
 
 }  // namespace spm::sim
