@@ -224,7 +224,7 @@ void RunOneRate(ZScanMethod method, double rate_hz, const ZScanSetup& s, pipelin
   const sim::ZScanResult r = ScanByMethod(method, s, n, extra);
   const std::string name(NameOf(method));
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
-  Json run{{"method", name}, {"line_rate_hz", rate_hz}, {"samples_per_line", n},
+  Json run{{"label", fmt::format("{}, {:g} Hz", name, rate_hz)}, {"method", name}, {"line_rate_hz", rate_hz}, {"samples_per_line", n},
            {"stable", r.stable}, {"closed_loop_spectral_radius", r.spectral_radius},
            {"e_rms_pct", num(r.e_rms)}, {"e_max_pct", num(r.e_max)},
            {"e_rms_nm", num(r.e_rms / 100.0 * s.topo.peak_to_valley_nm)}};
