@@ -36,6 +36,12 @@ constexpr std::array<EnumName<ZScanMethod>, 3> EnumNames(ZScanMethod) {
 /// pid_rc, when no controller file is given) with controllers.h; zscan_measured.png (the prepared
 /// image), zscan_<method>_<rate>hz_trace.png and _error.png per run, zscan_missing.png (the
 /// filled pixels), zscan_error_vs_line_rate.csv (line_rate_hz, e_rms_pct_<m>, e_max_pct_<m>).
+/// <method> in file and column names has '+' spelled '_' (feedback_rc). Per run in zscan.runs:
+/// label ("feedback+rc, 50 Hz"), method, line_rate_hz, samples_per_line, stable,
+/// closed_loop_spectral_radius (feedback+rc: ExactStability of the whole RC loop), e_rms_pct,
+/// e_max_pct, e_rms_nm, trace_rms_pct, trace_ssim, the PNGs, and for feedback+preview
+/// method_details (preview_samples, rho, inverse_unstable_poles, split_sylvester_residual).
+/// zscan.model.negated says whether the loop ran on -G (negate_plant).
 struct ZScanStageOptions {
   /// Raw image: CSV without header, image_rows lines of image_cols integers (signed 16-bit counts).
   std::string image = "../../data/real/afm_grating_256.csv";

@@ -99,5 +99,45 @@ TEST(SimulateZScan, ReportsAnUnstableLoopWithoutSimulatingIt) {
   EXPECT_TRUE(std::isnan(r.e_rms));
 }
 
+TEST(TrackingLoopWithFeedforward, AddsTheInputDisturbanceChannelGOverOnePlusCG) {
+  const double a = 0.9, b = 0.05, K = 1500.0;
+  StateSpace g{Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b), Eigen::MatrixXd::Ones(1, 1),
+               Eigen::MatrixXd::Zero(1, 1), kTs, 0};
+  StateSpace c{Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Constant(1, 1, kTs), Eigen::MatrixXd::Constant(1, 1, K),
+               Eigen::MatrixXd::Constant(1, 1, K * kTs), kTs, 0};
+  const StateSpace loop = TrackingLoopWithFeedforward(g, ErrorFeedbackLaw(c));
+  ASSERT_EQ(loop.NumInputs(), 2);
+  // u_ff -> y is G / (1 + C G) = b (z - 1) / ((z - 1)(z - a) + K T b z): at z = 2, closed form.
+  const std::complex<double> z = 2.0;
+  const std::complex<double> expected = b * (z - 1.0) / ((z - 1.0) * (z - a) + K * kTs * b * z);
+  const Eigen::MatrixXcd resolvent = (z * Eigen::MatrixXcd::Identity(2, 2) - loop.A.cast<std::complex<double>>()).inverse();
+  const std::complex<double> got = (loop.C.cast<std::complex<double>>() * resolvent *
+                                    loop.B.col(1).cast<std::complex<double>>())(0, 0) + loop.D(0, 1);
+  EXPECT_NEAR(std::abs(got - expected), 0.0, 1e-12);
+  // The r channel is TrackingLoop's.
+  const StateSpace plain = TrackingLoop(g, ErrorFeedbackLaw(c));
+  const std::complex<double> r_plain = (plain.C.cast<std::complex<double>>() * (z * Eigen::MatrixXcd::Identity(2, 2) -
+                                        plain.A.cast<std::complex<double>>()).inverse() * plain.B.cast<std::complex<double>>())(0, 0) + plain.D(0, 0);
+  const std::complex<double> r_ff = (loop.C.cast<std::complex<double>>() * resolvent *
+                                     loop.B.col(0).cast<std::complex<double>>())(0, 0) + loop.D(0, 0);
+  EXPECT_NEAR(std::abs(r_ff - r_plain), 0.0, 1e-12);
+}
+
+TEST(SimulateZScanWithFeedforward, WithZeroFeedforwardRecordsWhatSimulateZScanRecords) {
+  const double a = 0.9, b = 0.05, K = 1500.0;
+  StateSpace g{Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b), Eigen::MatrixXd::Ones(1, 1),
+               Eigen::MatrixXd::Zero(1, 1), kTs, 2};
+  StateSpace c{Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Constant(1, 1, kTs), Eigen::MatrixXd::Constant(1, 1, K),
+               Eigen::MatrixXd::Constant(1, 1, K * kTs), kTs, 0};
+  const Eigen::MatrixXd h = Ramp(5, 11, 2.0);
+  const Eigen::MatrixXi missing = Eigen::MatrixXi::Zero(5, 11);
+  const ZScanResult plain = SimulateZScan(TrackingLoop(g, ErrorFeedbackLaw(c)), h, missing, 40);
+  const ZScanResult ff = SimulateZScanWithFeedforward(TrackingLoopWithFeedforward(g, ErrorFeedbackLaw(c)), h, missing, 40,
+                                                      [](int) { return Eigen::VectorXd::Zero(41).eval(); });
+  ASSERT_TRUE(plain.stable && ff.stable);
+  EXPECT_NEAR((ff.recorded.trace - plain.recorded.trace).cwiseAbs().maxCoeff(), 0.0, kRoundTol);
+  EXPECT_NEAR((ff.recorded.retrace - plain.recorded.retrace).cwiseAbs().maxCoeff(), 0.0, kRoundTol);
+}
+
 }  // namespace
 }  // namespace spm::sim
