@@ -295,7 +295,7 @@ void ExpectMarginKeysWithUnits(const nlohmann::json& margins) {
     EXPECT_TRUE(margins.contains(key)) << key;
   }
   for (const auto& [key, value] : margins.items()) {
-    const bool bare = key == "gain_crossovers" || key == "phase_crossovers" || key == "violated";
+    const bool bare = key == "gain_crossovers" || key == "phase_crossovers" || key == "excluded_points" || key == "violated";
     const bool unit = key.ends_with("_db") || key.ends_with("_hz") || key.ends_with("_deg") || key.ends_with("_s");
     EXPECT_TRUE(bare || unit) << key;
   }

@@ -140,8 +140,10 @@ TEST(SpmRcGivenPlant, ThePidDesignedOnTheRealZAxisModelMeetsItsMarginsAndReports
     EXPECT_TRUE(row["measured"]["gain_margin_db"].is_number()) << row.dump();
     EXPECT_TRUE(row["measured_disagrees"].is_boolean());
   }
+  // The same loop realized in the other order (the margins table's plant x controller, the
+  // design's controller x plant): equal to rounding (1e-9 dB; seen 5e-12).
   EXPECT_NEAR(r["margins"]["table"][0]["model"]["gain_margin_db"].get<double>(),
-              d["margins"]["gain_margin_db"].get<double>(), 1e-12);
+              d["margins"]["gain_margin_db"].get<double>(), 1e-9);
 }
 
 }  // namespace
