@@ -54,7 +54,11 @@ void WriteIdentResults(const IdentOutcome& o, pipeline::Json& results, pipeline:
   ident["data_points"] = static_cast<int>(o.data.freq_hz.size());
   ident["data_source"] = o.data.source;
   results["ident"] = ident;
-  results["model_g1"] = pipeline::ModelToJson(o.g1);
+  // G_1 carries its input delay n_d (the model a design stage reads, conventions: G = G_1 z^-n_d);
+  // G_2 holds the same delay as states.
+  sim::StateSpace g1 = o.g1;
+  g1.input_delay_samples = o.delay.delay_samples;
+  results["model_g1"] = pipeline::ModelToJson(g1);
   results["model_g2"] = pipeline::ModelToJson(o.g2);
   results["fit"] = FitJson(o.report.fit, o.fit);
   results["fit_era"] = FitJson(o.report_era.fit, o.fit);
