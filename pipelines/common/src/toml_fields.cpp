@@ -69,30 +69,9 @@ const toml::array& AsArray(const toml::node& node, const std::string& where, con
   throw InputError(fmt::format("wrong type, expected {}", expected), where, TomlNodeText(node));
 }
 
-}  // namespace
-
-void ReadTomlField(const toml::node& node, const FieldRef& f, const std::string& where) {
+// The array kinds of ReadTomlField: double, int, string, [re, im] lists and the number pair.
+void ReadTomlArrayField(const toml::node& node, const FieldRef& f, const std::string& where) {
   switch (f.kind) {
-    case FieldKind::kDouble:
-      *static_cast<double*>(f.ptr) = AsDouble(node, where, "a number");
-      break;
-    case FieldKind::kInt:
-      *static_cast<int*>(f.ptr) = AsInt(node, where);
-      break;
-    case FieldKind::kBool:
-      if (auto v = node.value_exact<bool>()) {
-        *static_cast<bool*>(f.ptr) = *v;
-      } else {
-        throw InputError("wrong type, expected true or false", where, TomlNodeText(node));
-      }
-      break;
-    case FieldKind::kString:
-      if (auto v = node.value_exact<std::string>()) {
-        *static_cast<std::string*>(f.ptr) = *v;
-      } else {
-        throw InputError("wrong type, expected a string", where, TomlNodeText(node));
-      }
-      break;
     case FieldKind::kDoubleList: {
       auto& out = *static_cast<std::vector<double>*>(f.ptr);
       out.clear();
@@ -139,6 +118,56 @@ void ReadTomlField(const toml::node& node, const FieldRef& f, const std::string&
       out = {AsDouble(*a.get(0), where, "a number"), AsDouble(*a.get(1), where, "a number")};
       break;
     }
+    default:
+      break;
+  }
+}
+
+// NaN is never valid configuration (TOML allows the nan literal); +-inf is kept where an option
+// means it (e.g. snr_db = inf: noise-free) and rejected by the options' Validate().
+void RejectNan(const toml::node& node, const FieldRef& f, const std::string& where) {
+  auto check = [&](double x) {
+    if (std::isnan(x)) throw InputError("NaN is not a valid value", where, TomlNodeText(node));
+  };
+  if (f.kind == FieldKind::kDouble) check(*static_cast<double*>(f.ptr));
+  if (f.kind == FieldKind::kDoubleList) for (double x : *static_cast<std::vector<double>*>(f.ptr)) check(x);
+  if (f.kind == FieldKind::kDoublePair) for (double x : *static_cast<std::array<double, 2>*>(f.ptr)) check(x);
+  if (f.kind == FieldKind::kComplexList) {
+    for (auto z : *static_cast<std::vector<std::complex<double>>*>(f.ptr)) { check(z.real()); check(z.imag()); }
+  }
+}
+
+}  // namespace
+
+void ReadTomlField(const toml::node& node, const FieldRef& f, const std::string& where) {
+  switch (f.kind) {
+    case FieldKind::kDouble:
+      *static_cast<double*>(f.ptr) = AsDouble(node, where, "a number");
+      break;
+    case FieldKind::kInt:
+      *static_cast<int*>(f.ptr) = AsInt(node, where);
+      break;
+    case FieldKind::kBool:
+      if (auto v = node.value_exact<bool>()) {
+        *static_cast<bool*>(f.ptr) = *v;
+      } else {
+        throw InputError("wrong type, expected true or false", where, TomlNodeText(node));
+      }
+      break;
+    case FieldKind::kString:
+      if (auto v = node.value_exact<std::string>()) {
+        *static_cast<std::string*>(f.ptr) = *v;
+      } else {
+        throw InputError("wrong type, expected a string", where, TomlNodeText(node));
+      }
+      break;
+    case FieldKind::kDoubleList:
+    case FieldKind::kIntList:
+    case FieldKind::kStringList:
+    case FieldKind::kComplexList:
+    case FieldKind::kDoublePair:
+      ReadTomlArrayField(node, f, where);
+      break;
     case FieldKind::kEnum: {
       const auto v = node.value_exact<std::string>();
       if (!v) {
@@ -162,17 +191,7 @@ void ReadTomlField(const toml::node& node, const FieldRef& f, const std::string&
       break;
     }
   }
-  // NaN is never valid configuration (TOML allows the nan literal); +-inf is kept where an
-  // option means it (e.g. snr_db = inf: noise-free) and rejected by the options' Validate().
-  auto check = [&](double x) {
-    if (std::isnan(x)) throw InputError("NaN is not a valid value", where, TomlNodeText(node));
-  };
-  if (f.kind == FieldKind::kDouble) check(*static_cast<double*>(f.ptr));
-  if (f.kind == FieldKind::kDoubleList) for (double x : *static_cast<std::vector<double>*>(f.ptr)) check(x);
-  if (f.kind == FieldKind::kDoublePair) for (double x : *static_cast<std::array<double, 2>*>(f.ptr)) check(x);
-  if (f.kind == FieldKind::kComplexList) {
-    for (auto z : *static_cast<std::vector<std::complex<double>>*>(f.ptr)) { check(z.real()); check(z.imag()); }
-  }
+  RejectNan(node, f, where);
 }
 
 
