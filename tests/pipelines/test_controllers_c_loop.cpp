@@ -202,12 +202,13 @@ TEST_F(ControllersCLoop, TheTrackingLawFedTheFeedforwardTablesReproducesTheStage
 const std::string kRcToml = std::string(SPM_SOURCE_DIR) + "/studies/afm_rc/rc.toml";
 const std::string kRcLoopSource = std::string(SPM_SOURCE_DIR) + "/tests/pipelines/c_loop/rc_loop.c";
 // The kSmall run of test_spm_rc.cpp (one scan rate, 25 Hz: N = 400 at T_s = 1e-4 s, 4 periods),
-// linear tracking only.
+// linear tracking only, and m2 = 2 (the study has m2 = 0) so that the lead m2 of c(k) = k_rc
+// s(k - D + m2) is exercised too.
 const std::string kRcSmall =
     " --set 'tracking.scan_hz=[25.0]' --set tracking.periods=4 --set tracking.trajectory_periods=2"
     " --set m1_sweep.periods=4 --set m1_sweep.m1_max=8 --set analysis.grid_points=2000"
     " --set 'sweep.m1=[0,6]' --set 'sweep.m2=[0]' --set 'sweep.krc=[0.4]' --set 'sweep.q_cutoff_hz=[250.0,500.0]'"
-    " --set 'sweep.scan_hz=[25.0]' --set sweep.periods=4 --set tracking.truth=false";
+    " --set 'sweep.scan_hz=[25.0]' --set sweep.periods=4 --set tracking.truth=false --set rc.m2=2";
 // Issue 15 part 6: the exported double controller matches the stage's prediction to 1e-9 of the
 // peak of y.
 constexpr double kRcDoubleRelTol = 1e-9;
