@@ -1,5 +1,6 @@
 // Config loading, --set overrides and option binding (conventions.md "Executables").
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,21 @@ TEST_F(ConfigTest, SetOverridesAFileValueAndIsNamedInErrors) {
   EXPECT_EQ(o.tp_ms.size(), 3u);
   EXPECT_EQ(o.name, "plain_string");
   EXPECT_EQ(config.Where("trajectory.scan_rate_hz"), "--set trajectory.scan_rate_hz");
+}
+
+// Found by the config fuzz target (tests/fuzz/corpus/config/regression-crash-554c0f...): a --set
+// string that is not UTF-8 (a shell passes bytes) used to end as an internal error when the
+// resolved config was serialized; it is bad input, with a printable value.
+TEST_F(ConfigTest, ASetValueThatIsNotUtf8IsBadInput) {
+  try {
+    (void)Config::Load(WriteToml("[trajectory]\n"), {"trajectory.name=a\x84z"});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.What(), "override is not valid UTF-8");
+    EXPECT_EQ(e.Where(), "--set");
+    EXPECT_NO_THROW((void)nlohmann::json(e.Value()).dump());
+  }
+  EXPECT_NO_THROW((void)Config::Load(WriteToml("[trajectory]\n"), {"trajectory.name=\u00b5m"}).Resolved().dump());
 }
 
 TEST_F(ConfigTest, AnUnknownSetKeyIsAnError) {

@@ -3,6 +3,7 @@
 #include "spm/pipeline/toml_fields.h"
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <sstream>
@@ -52,7 +53,19 @@ Config::~Config() = default;
 
 namespace {
 
+// An override must be UTF-8 (TOML files are checked by toml++; a --set from a shell is not): the
+// resolved config is written into results.json, whose serializer would fail on it. nlohmann's
+// strict serializer is the check.
+void RequireUtf8(const std::string& text) {
+  try {
+    (void)nlohmann::json(text).dump();
+  } catch (const nlohmann::json::type_error&) {
+    throw InputError("override is not valid UTF-8", "--set", nlohmann::json(text).dump(-1, ' ', true, nlohmann::json::error_handler_t::replace));
+  }
+}
+
 void ApplyOverride(toml::table& root, const std::string& text, std::set<std::string>& overridden) {
+  RequireUtf8(text);
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) {
     throw InputError("malformed override, expected KEY=VALUE", "--set", text);
