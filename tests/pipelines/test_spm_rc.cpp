@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "json_matrix.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -36,14 +37,7 @@ class SpmRc : public ::testing::Test {
   std::filesystem::path scratch_;
 };
 
-Eigen::MatrixXd M(const nlohmann::json& j) {
-  const auto rows = static_cast<Eigen::Index>(j.size());
-  const auto cols = rows ? static_cast<Eigen::Index>(j[0].size()) : 0;
-  Eigen::MatrixXd m(rows, cols);
-  for (Eigen::Index i = 0; i < rows; ++i)
-    for (Eigen::Index k = 0; k < cols; ++k) m(i, k) = j[i][k].get<double>();
-  return m;
-}
+Eigen::MatrixXd M(const nlohmann::json& j) { return spm::test::MatrixFromJson(j); }
 
 // Phase of T(e^{jw}) = G_o / (1 + G_o), G_o = G_c G_p, G_c of eq. (14) with T_s explicit:
 // Kp + Ki Ts z/(z-1) + Kd (z-1)/(Ts z); G_p = C (zI - A)^-1 B + D by a dense LU solve.

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "json_matrix.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -26,14 +27,7 @@ constexpr double kMinGmDb = 6.0;
 // log10 of the gain factor; this scan's bisection and the 1e-3 deg design tolerance dominate.
 constexpr double kMarginTol = 2e-3;
 
-Eigen::MatrixXd M(const nlohmann::json& j) {
-  const auto rows = static_cast<Eigen::Index>(j.size());
-  const auto cols = rows ? static_cast<Eigen::Index>(j[0].size()) : 0;
-  Eigen::MatrixXd m(rows, cols);
-  for (Eigen::Index i = 0; i < rows; ++i)
-    for (Eigen::Index k = 0; k < cols; ++k) m(i, k) = j[i][k].get<double>();
-  return m;
-}
+Eigen::MatrixXd M(const nlohmann::json& j) { return spm::test::MatrixFromJson(j); }
 
 // L(e^{jwT}) = G_c G_p, G_c = Kp + Ki Ts z/(z-1) + Kd (z-1)/(Ts z), G_p = C (zI - A)^-1 B + D.
 struct Loop {
