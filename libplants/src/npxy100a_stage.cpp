@@ -274,12 +274,12 @@ SurrogateCalibration CalibrateSurrogate(const StageSurrogateParams& initial, con
   return cal;
 }
 
-double CalibrateSlewLimit(const sim::StateSpace& plant, const design::TrackingController& controller, double u_max_v,
+double CalibrateSlewLimit(const design::TrackingPlant& plant, const design::TrackingController& controller, double u_max_v,
                           double threshold, int samples, double breakdown_factor) {
   Require(threshold > 0.0, "CalibrateSlewLimit(threshold)", threshold, "> 0");
   const design::ClosedLoopRun linear =
       design::SimulateSetpoints(plant, nullptr, controller, {design::StepSegment(controller, threshold, samples)});
-  const double reference = linear.settling_time_s[0].value_or(samples * plant.ts_s);
+  const double reference = linear.settling_time_s[0].value_or(samples * controller.g1.ts_s);
   auto broken = [&](double slew) {
     const auto chain = sim::MakeSaturationSlewChain(u_max_v, slew);
     const design::ClosedLoopRun run =

@@ -7,8 +7,11 @@
 #include <numbers>
 
 #include "spm/ident/frf_csv.h"
+#include "spm/pipeline/fields.h"
 #include "spm/pipeline/json_io.h"
+#include "spm/pipeline/model_file.h"
 #include "spm/pipeline/loop_margins_json.h"
+#include "spm/sim/discretize.h"
 #include "spm/sim/observability.h"
 
 namespace spm::lqr_stage {
@@ -29,34 +32,25 @@ std::string DescribeMode(sim::Complex z, double ts_s) {
 
 }  // namespace
 
-sim::StateSpace ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s,
-                            int delay_samples, double pbh_tol, double boundary_tol) {
-  const std::string key_where = config.Where("ident.model_file");
-  const std::string path = config.ResolvePath(spec.model_file).string();
-  sim::StateSpace g1;
-  try {
-    g1 = pipeline::ReadModelFile(path, spec.model_key);
-  } catch (const InputError& e) {
-    throw e.WithWhere(key_where + " (" + e.Where() + ")");
-  }
-  const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
-  auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
-  Require(std::abs(g1.ts_s - sample_time_s) <= kSampleTimeRelTol * sample_time_s, where("ts_s"), g1.ts_s,
-          fmt::format("discrete model at surrogate.sample_time_s = {:g} s", sample_time_s));
-  Require(g1.NumInputs() == 1 && g1.NumOutputs() == 1, where("b, c"),
-          fmt::format("{} inputs, {} outputs", g1.NumInputs(), g1.NumOutputs()), "SISO model");
-  Require(g1.NumStates() >= 1, where("a"), g1.NumStates(), "at least one state");
-  Require(g1.D(0, 0) == 0.0, where("d"), g1.D(0, 0), "D = 0 (G_1 = {A, B, C, 0}, eq. (3))");
-  Require(g1.input_delay_samples == 0 || g1.input_delay_samples == delay_samples, where("input_delay_samples"),
+GivenG1 ReadGivenG1(const pipeline::Config& config, const IdentSpec& spec, double sample_time_s, int delay_samples,
+                    double pbh_tol, double boundary_tol) {
+  const pipeline::GivenModel given = pipeline::ReadSisoModelFile(config, "ident.model_file", spec.given);
+  Require(given.model.NumStates() >= 1, given.Where("a"), given.model.NumStates(), "at least one state");
+  GivenG1 r;
+  r.conversion = pipeline::ResampleGivenModel(given, sample_time_s, "surrogate.sample_time_s", spec.resample);
+  sim::StateSpace& g1 = r.g1;
+  g1 = r.conversion.model;
+  Require(g1.D(0, 0) == 0.0, given.Where("d"), g1.D(0, 0), "D = 0 (G_1 = {A, B, C, 0}, eq. (3))");
+  Require(g1.input_delay_samples == 0 || g1.input_delay_samples == delay_samples, given.Where("input_delay_samples"),
           g1.input_delay_samples, "0 or surrogate.delay_samples = " + std::to_string(delay_samples));
   g1.input_delay_samples = delay_samples;
   for (const auto& mode : sim::UnobservableModes(g1.A, g1.C, pbh_tol)) {
     // Modes on or outside the unit circle: the observer DARE reports them (no stabilizing solution).
     if (std::abs(mode.lambda) >= 1.0 - boundary_tol) continue;
-    throw InputError("(A, C) not observable (PBH test): the observer cannot estimate this mode", where("a, c"),
+    throw InputError("(A, C) not observable (PBH test): the observer cannot estimate this mode", given.Where("a, c"),
                      DescribeMode(mode.lambda, g1.ts_s));
   }
-  return g1;
+  return r;
 }
 
 namespace {
@@ -90,33 +84,52 @@ ident::FrfData ReadGivenFrf(const pipeline::Config& config, const IdentSpec& spe
   return frf;
 }
 
-GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec, double sample_time_s) {
-  const std::string key_where = config.Where("truth.model_file");
-  const std::string path = config.ResolvePath(spec.model_file).string();
+GivenTruth ReadGivenTruth(const pipeline::Config& config, const TruthSpec& spec, double sample_time_s,
+                          int delay_samples) {
+  const pipeline::GivenModel given = pipeline::ReadSisoModelFile(config, "truth.model_file", spec.file);
+  const sim::StateSpace& g = given.model;
+  Require(g.NumStates() >= 1, given.Where("a"), g.NumStates(), "at least one state");
   GivenTruth t;
-  try {
-    t.truth = pipeline::ReadModelFile(path, spec.model_key);
-  } catch (const InputError& e) {
-    throw e.WithWhere(key_where + " (" + e.Where() + ")");
+  if (g.IsDiscrete()) {
+    Require(std::abs(g.ts_s - sample_time_s) <= kSampleTimeRelTol * sample_time_s, given.Where("ts_s"), g.ts_s,
+            fmt::format("a continuous model, or a discrete one at surrogate.sample_time_s = {:g} s", sample_time_s));
+    t.truth = g;
+    t.plant = design::TrackingPlant(g);
+  } else {
+    Require(g.D(0, 0) == 0.0, given.Where("d"), g.D(0, 0), "D = 0 for a continuous truth (the loop samples y before u)");
+    t.continuous = true;
+    t.plant = design::TrackingPlant(g, delay_samples, spec.cvode);
+    t.truth = sim::C2dZoh(g, sample_time_s);
+    t.truth.input_delay_samples = delay_samples;
   }
-  const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
-  auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
-  Require(std::abs(t.truth.ts_s - sample_time_s) <= kSampleTimeRelTol * sample_time_s, where("ts_s"), t.truth.ts_s,
-          fmt::format("discrete model at surrogate.sample_time_s = {:g} s", sample_time_s));
-  Require(t.truth.NumInputs() == 1 && t.truth.NumOutputs() == 1, where("b, c"),
-          fmt::format("{} inputs, {} outputs", t.truth.NumInputs(), t.truth.NumOutputs()), "SISO model");
-  Require(t.truth.NumStates() >= 1, where("a"), t.truth.NumStates(), "at least one state");
-  if (spec.model_key.empty()) return t;
+  if (spec.file.model_key.empty()) return t;
   // ReadModelFile has parsed and verified this results.json already.
-  std::ifstream in(path);
+  std::ifstream in(given.path);
   const pipeline::Json j = pipeline::Json::parse(in, nullptr, /*allow_exceptions=*/false);
-  t.surrogate = ExperimentSurrogate(j, key_where + " (" + path + ")");
+  t.surrogate = ExperimentSurrogate(j, given.key_where + " (" + given.path + ")");
   if (t.surrogate) {
     // That run's surrogate.calibration.enabled (the library default, true, when not recorded).
     const pipeline::Json::json_pointer enabled("/config/surrogate/calibration/enabled");
     t.calibrated = !j.contains(enabled) || j[enabled] == true;
   }
   return t;
+}
+
+pipeline::Json GivenTruthJson(const GivenTruth& truth, const TruthSpec& spec, const pipeline::Config& config) {
+  pipeline::Json j = {{"model_file", config.ResolvePath(spec.file.model_file).string()},
+                      {"model_key", spec.file.model_key},
+                      {"kind", truth.continuous ? "continuous" : "discrete"},
+                      {"delay_samples", truth.truth.input_delay_samples}};
+  if (!truth.continuous) {
+    j["simulation"] = "sample by sample at surrogate.sample_time_s, the file's own input delay";
+    return j;
+  }
+  j["simulation"] =
+      "CVODE (sim::ContinuousSimulator) between the samples, the command held (ZOH) through the actuator's "
+      "continuous saturation and slew limit, behind surrogate.delay_samples whole samples of input delay";
+  j["delay_rule"] = "a continuous model carries no delay: the design's n_d (surrogate.delay_samples) is applied";
+  j["cvode"] = pipeline::OptionsToJson(spec.cvode);
+  return j;
 }
 
 }  // namespace spm::lqr_stage

@@ -3,6 +3,7 @@
 
 #include "lqr_json.h"
 #include "lqr_sections.h"
+#include "spm/pipeline/model_file.h"
 #include "spm/ident/frf_estimate.h"
 #include "spm/ident/identify.h"
 #include "spm/ident/swept_sine_experiment.h"
@@ -55,11 +56,12 @@ Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec) 
   return id;
 }
 
-Identified FromGivenModel(const sim::StateSpace& g1, const std::optional<ident::FrfData>& frf) {
+Identified FromGivenModel(const GivenG1& given, const std::optional<ident::FrfData>& frf) {
   Identified id;
   if (frf) id.frf = *frf;
-  id.g1 = g1;
-  id.g2 = sim::AppendDelayStates(g1);
+  id.g1 = given.g1;
+  id.g2 = sim::AppendDelayStates(given.g1);
+  id.conversion = given.conversion;
   return id;
 }
 
@@ -91,8 +93,9 @@ void WriteIdentification(const Identified& id, const sim::StateSpace& truth, con
   results["ident"]["max_rel_frf_error"] = cmp.max_rel_error;
   results["ident"]["frf_error_band_hz"] = {c.frf_error.min_freq_hz, c.frf_error.max_freq_hz};
   if (given) {
-    results["ident"]["model_file"] = config.ResolvePath(c.ident.model_file).string();
-    results["ident"]["model_key"] = c.ident.model_key;
+    results["ident"]["model_file"] = config.ResolvePath(c.ident.given.model_file).string();
+    results["ident"]["model_key"] = c.ident.given.model_key;
+    results["ident"]["conversion"] = pipeline::ConversionToJson(id.conversion, "surrogate.sample_time_s");
   } else {  // the measured FRF of the experiment (none for a given model)
     out.AddCsv("frf_measured.csv", NamedCsv({{"freq_hz", ToColumn(id.frf.freq_hz)},
                                              {"mag_db", db(id.frf.response)},

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "given_model.h"
 #include "lqr_config.h"
 #include "spm/design/lq/clqr_moves.h"
 #include "spm/design/lq/inverse_lqr.h"
@@ -20,6 +21,7 @@
 #include "spm/pipeline/progress.h"
 #include "spm/plants/npxy100a_stage.h"
 #include "spm/sim/actuators.h"
+#include "spm/sim/resample.h"
 
 namespace spm::lqr_stage {
 
@@ -34,6 +36,7 @@ struct Identified {
   sim::StateSpace g2;  ///< delay states appended
   int era_order = 0;
   std::string refine_status = "not_run";
+  sim::ResampleResult conversion;  ///< given G_1: how it came to the design's sample time (results ident.conversion)
 };
 
 /// The simulated swept-sine experiment on `truth` (ident::SweptSineExperiment on the log grid of
@@ -49,12 +52,13 @@ ident::FrfEstimate ExperimentOnTruth(const sim::StateSpace& truth, const IdentSp
 /// Throws InputError (freq_max_hz at or above Nyquist, options), NumericalError (refinement failed).
 Identified IdentifyOnTruth(const sim::StateSpace& truth, const IdentSpec& spec);
 
-/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended, frf
-/// the measured FRF it was identified from (ReadGivenFrf of ident.frf_file) or empty.
-Identified FromGivenModel(const sim::StateSpace& g1, const std::optional<ident::FrfData>& frf = std::nullopt);
+/// The given G_1 (ReadGivenG1, with n_d set) in place of the identification: G_2 appended, its
+/// conversion kept, frf the measured FRF it was identified from (ReadGivenFrf of ident.frf_file) or empty.
+Identified FromGivenModel(const GivenG1& given, const std::optional<ident::FrfData>& frf = std::nullopt);
 
 /// results model_g1, model_g2, ident (source, orders, poles and zeros, the model-versus-truth FRF
-/// error ident.max_rel_frf_error over c.frf_error on a 400-point log grid of [ident]'s band);
+/// error ident.max_rel_frf_error over c.frf_error on a 400-point log grid of [ident]'s band; for
+/// a given G_1 its file and ident.conversion, pipeline::ConversionToJson);
 /// bode_ident_vs_truth.csv, frf_measured.csv (identified only). `model_where`: "" = identified.
 void WriteIdentification(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
                          const pipeline::Config& config, const std::string& model_where, Json& results,
@@ -80,7 +84,7 @@ struct LinearFeedback {
 };
 
 /// LinearFeedback of `controller`; step_response_linear.csv, slew_sweep.csv, results slew_threshold_um.
-LinearFeedback RunLinearFeedback(const sim::StateSpace& truth, const sim::Actuator& actuator,
+LinearFeedback RunLinearFeedback(const design::TrackingPlant& truth, const sim::Actuator& actuator,
                                  const design::TrackingController& controller, const LqrConfig& c, Json& results,
                                  pipeline::OutputDir& out);
 
@@ -105,7 +109,7 @@ struct ClqrTracking {
   design::ClosedLoopRun sim, experiment;
   std::vector<design::SetpointSegment> segments;  ///< the tracked moves (for the controller export)
 };
-ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& actuator,
+ClqrTracking RunClqrTracking(const design::TrackingPlant& truth, const sim::Actuator& actuator,
                              const design::TrackingController& controller, const design::InverseLqrResult& inv,
                              const LqrConfig& c, const pipeline::Config& config, Json& results,
                              pipeline::OutputDir& out);
@@ -141,8 +145,12 @@ struct DesignOutcome {
 /// Steps 2-7 of run_lqr.h on G_1 (`id`) with `truth` as the experiment's plant: identification
 /// results, placement, observer, linear feedback and sweep, inverse LQR, constrained LQR and
 /// tracking, settling.table (SettlingJson with `calibrated`), written into `results` and `out` in
-/// that order; progress steps 2-6. Throws what the sections throw.
-DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
+/// that order; progress steps 2-6. `truth` (discrete, its own delay) is compared with G_1 and
+/// drives the estimator check; the experiment columns (linear feedback, sweep, slew calibration,
+/// constrained-LQR tracking) run on `experiment` (`truth` itself, or a continuous truth through
+/// CVODE whose ZOH sampling `truth` is). Throws what the sections throw.
+DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const design::TrackingPlant& experiment,
+                             const LqrConfig& c,
                              const pipeline::Config& config, const std::string& model_where, bool calibrated,
                              pipeline::Progress& progress, Json& results, pipeline::OutputDir& out);
 

@@ -7,7 +7,10 @@
 
 #include "spm/design/lq/clqr.h"
 #include "spm/ident/frf_csv.h"
+#include "spm/pipeline/model_spec.h"
+#include "spm/sim/cvode_simulator.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/resample.h"
 
 namespace spm::lqr_stage {
 
@@ -45,16 +48,17 @@ struct IdentSpec {
   int order = 12;                 ///< n_s of ERA (paper: 12), >= 1
   int hankel_size = 200;          ///< block rows = block columns of the Hankel matrix, >= order
   bool refine = true;             ///< refine ERA's model by least squares on the measured FRF
-  /// G_1 from this model JSON file instead of the experiment and ERA ("" = identify). A path
-  /// relative to the config file's folder (also when given by --set). The file holds G_1 = {A, B,
-  /// C, 0} of eq. (3) (discrete at surrogate.sample_time_s, SISO, D = 0) with input_delay_samples
-  /// 0 or surrogate.delay_samples: n_d is always the surrogate's. The other [ident] keys are then
-  /// unused except freq_min_hz/freq_max_hz (grid of the model-versus-truth Bode comparison).
-  /// `spm-lqr design` requires it (spm-ident's results.json), `spm-lqr experiment` refuses it.
-  std::string model_file;
-  /// Key of the model inside model_file when that is a results.json (spm-lqr and spm-ident write
-  /// G_1 as "model_g1"); "" = the file is the model object of the conventions itself.
-  std::string model_key = "model_g1";
+  /// G_1 from this model file instead of the experiment and ERA (model_file "" = identify); keys
+  /// model_file, model_key of [ident] (spm-lqr and spm-ident write G_1 as "model_g1"; "" = the
+  /// file is the model object). A path relative to the config file's folder (also when given by
+  /// --set). The file holds G_1 = {A, B, C, 0} of eq. (3), SISO, D = 0: discrete at
+  /// surrogate.sample_time_s, or at another sample time or continuous, then converted to it by
+  /// sim::ResampleZoh ([ident.resample]; results ident.conversion), its delay rounded to whole
+  /// samples; that delay must be 0 or surrogate.delay_samples: n_d is always the surrogate's. The
+  /// other [ident] keys are then unused except freq_min_hz/freq_max_hz (grid of the
+  /// model-versus-truth Bode comparison). `spm-lqr design` requires it (spm-ident's
+  /// results.json), `spm-lqr experiment` refuses it.
+  pipeline::ModelFileSpec given;
   /// The measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) that the given
   /// G_1 was identified from, for the loop margins against the measurement (results margins); ""
   /// = margins on the model only. With a given G_1 only (`spm-lqr run` without ident.model_file
@@ -62,6 +66,7 @@ struct IdentSpec {
   /// experiment's frf.csv). Relative to the config file's folder.
   std::string frf_file;
   ident::FrfReadOptions frf;  ///< [ident.frf]: how frf_file is read (duplicates, limits)
+  sim::ResampleOptions resample;  ///< [ident.resample]: the FRF-error grid and d2c tolerances of a conversion
 
   template <class V>
   void VisitFields(V&& v) {
@@ -77,10 +82,10 @@ struct IdentSpec {
     v("order", order, "", "ERA model order n_s, >= 1");
     v("hankel_size", hankel_size, "", "block rows and columns of the ERA Hankel matrix, >= order");
     v("refine", refine, "", "refine the ERA model on the measured FRF");
-    v("model_file", model_file, "", "G_1 from this model JSON file instead of identifying it (\"\" = identify)");
-    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
+    given.VisitFileFields(v, "G_1 from this model JSON file instead of identifying it (\"\" = identify)");
     v("frf_file", frf_file, "", "measured FRF CSV the given G_1 was identified from (margins); \"\" = none");
     v("frf", frf, "", "reader options of frf_file");
+    v("resample", resample, "", "sample-time conversion of a given G_1 at another rate");
   }
   void Validate() const {
     Require(freq_min_hz > 0.0, "IdentSpec::freq_min_hz", freq_min_hz, "freq_min_hz > 0");
@@ -95,20 +100,23 @@ struct IdentSpec {
 /// [truth] (`spm-lqr design` only): the plant of the "experiment" columns, given by a model file
 /// in place of the surrogate calibration that `spm-lqr run` and `spm-lqr experiment` do.
 struct TruthSpec {
-  /// The truth model file ("" = none: the experiment columns run on G_1 itself behind the
-  /// actuator limits). A path relative to the config file's folder (also when given by --set).
-  /// Discrete at surrogate.sample_time_s, SISO, with its own input delay. When it is the
-  /// results.json of `spm-lqr experiment`, that run's surrogate calibration (results surrogate)
-  /// is carried into the design's surrogate table.
-  std::string model_file;
-  /// Key of the model inside model_file when that is a results.json (`spm-lqr experiment` writes
-  /// "truth_model"); "" = the file is the model object of the conventions (truth_model.json).
-  std::string model_key = "truth_model";
+  /// The truth model file (model_file "" = none: the experiment columns run on G_1 itself behind
+  /// the actuator limits); keys model_file, model_key of [truth]. A path relative to the config
+  /// file's folder (also when given by --set). SISO, D = 0, either discrete at
+  /// surrogate.sample_time_s with its own input delay, or continuous (s in rad/s): then the
+  /// experiment columns integrate it by CVODE ([truth.cvode]) behind the actuator limits and
+  /// surrogate.delay_samples whole samples of input delay (design::TrackingPlant), and the
+  /// model-versus-truth comparison and the estimator check use its ZOH sampling with that delay.
+  /// When it is the results.json of `spm-lqr experiment` (model_key "truth_model", the default;
+  /// "" = the file is the model object, truth_model.json), that run's surrogate calibration
+  /// (results surrogate) is carried into the design's surrogate table.
+  pipeline::ModelFileSpec file{"", "truth_model"};
+  sim::ContinuousSimulatorOptions cvode;  ///< [truth.cvode]: CVODE tolerances of a continuous truth
 
   template <class V>
   void VisitFields(V&& v) {
-    v("model_file", model_file, "", "truth model file of the experiment columns (\"\" = G_1 behind the actuator)");
-    v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
+    file.VisitFileFields(v, "truth model file of the experiment columns (\"\" = G_1 behind the actuator)");
+    v("cvode", cvode, "", "CVODE tolerances of a continuous truth");
   }
   void Validate() const {}  // any path and key: the file is checked when it is read (ReadGivenTruth)
 };

@@ -85,7 +85,7 @@ Json CrossCheckJson(const design::ClqrMove& move, const design::ClqrOptions& opt
 
 }  // namespace
 
-LinearFeedback RunLinearFeedback(const sim::StateSpace& truth, const sim::Actuator& actuator,
+LinearFeedback RunLinearFeedback(const design::TrackingPlant& truth, const sim::Actuator& actuator,
                                  const design::TrackingController& controller, const LqrConfig& c, Json& results,
                                  pipeline::OutputDir& out) {
   LinearFeedback lin;
@@ -117,7 +117,7 @@ LinearFeedback RunLinearFeedback(const sim::StateSpace& truth, const sim::Actuat
   return lin;
 }
 
-ClqrTracking RunClqrTracking(const sim::StateSpace& truth, const sim::Actuator& actuator,
+ClqrTracking RunClqrTracking(const design::TrackingPlant& truth, const sim::Actuator& actuator,
                              const design::TrackingController& controller, const design::InverseLqrResult& inv,
                              const LqrConfig& c, const pipeline::Config& config, Json& results,
                              pipeline::OutputDir& out) {

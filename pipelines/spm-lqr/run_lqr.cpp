@@ -16,9 +16,9 @@ void RunLqr(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
   const LqrConfig c = BindLqrConfig(config);
   // A given G_1 (ident.model_file) is read and checked on entry, before the calibration runs.
-  const bool given = !c.ident.model_file.empty();
+  const bool given = c.ident.given.Given();
   const std::string model_where = given ? config.Where("ident.model_file") : "";
-  std::optional<sim::StateSpace> given_g1;
+  std::optional<GivenG1> given_g1;
   if (given) {
     given_g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
                            c.observer.riccati.pbh_tol, c.observer.riccati.boundary_tol);
@@ -43,7 +43,7 @@ void RunLqr(const pipeline::CommonOptions& options) {
   // tracking (DesignAndTrack); then the surrogate's target-versus-achieved table.
   const Identified id = given ? FromGivenModel(*given_g1, given_frf) : IdentifyOnTruth(truth, c.ident);
   const DesignOutcome design =
-      DesignAndTrack(id, truth, c, config, model_where, c.calibration.enabled, progress, results, out);
+      DesignAndTrack(id, truth, truth, c, config, model_where, c.calibration.enabled, progress, results, out);
   WriteSurrogate(SurrogateCalibrationJson(cal, c), design.linear, design.clqr, c, config, results);
   results["controllers"] =
       WriteLqrControllers(design.controller, design.clqr.segments, c, "spm-lqr run", options.config_path, out);
@@ -52,7 +52,8 @@ void RunLqr(const pipeline::CommonOptions& options) {
   progress.Finish();
 }
 
-DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const LqrConfig& c,
+DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth, const design::TrackingPlant& experiment,
+                             const LqrConfig& c,
                              const pipeline::Config& config, const std::string& model_where, bool calibrated,
                              pipeline::Progress& progress, Json& results, pipeline::OutputDir& out) {
   const auto actuator = sim::MakeSaturationSlewChain(c.actuator.u_max_v, c.actuator.slew_max_v_per_sample);
@@ -72,7 +73,7 @@ DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth,
 
   // 4. Linear feedback on the sequence, sim and experiment; the first-step sweep.
   d.controller = design::TrackingController{id.g1, d.observer.L1, design::SplitAugmentedGain(d.place.K)};
-  d.linear = RunLinearFeedback(truth, *actuator, d.controller, c, results, out);
+  d.linear = RunLinearFeedback(experiment, *actuator, d.controller, c, results, out);
   results["margins"] = MarginsSection(d.controller, id, c, config);
   progress.Update(4);
 
@@ -81,7 +82,7 @@ DesignOutcome DesignAndTrack(const Identified& id, const sim::StateSpace& truth,
   progress.Update(5);
 
   // 6. Constrained LQR per move and trajectory tracking (34)-(35), switching after N.
-  d.clqr = RunClqrTracking(truth, *actuator, d.controller, d.inverse_lqr, c, config, results, out);
+  d.clqr = RunClqrTracking(experiment, *actuator, d.controller, d.inverse_lqr, c, config, results, out);
   progress.Update(6);
 
   // 7. Table I mirror.

@@ -27,7 +27,7 @@ pipeline::CsvTable FrfCsv(const ident::FrfData& frf) {
 void RunLqrExperiment(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
   const LqrConfig c = BindLqrConfig(config);
-  Require(c.ident.model_file.empty(), config.Where("ident.model_file"), c.ident.model_file,
+  Require(!c.ident.given.Given(), config.Where("ident.model_file"), c.ident.given.model_file,
           "empty for spm-lqr experiment (a given G_1 is spm-lqr design's input)");
   Require(c.ident.frf_file.empty(), config.Where("ident.frf_file"), c.ident.frf_file,
           "empty for spm-lqr experiment (it measures the FRF; spm-lqr design takes it)");
@@ -64,15 +64,17 @@ void RunLqrExperiment(const pipeline::CommonOptions& options) {
 void RunLqrDesign(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
   const LqrConfig c = BindLqrConfig(config, /*with_truth=*/true);
-  Require(!c.ident.model_file.empty(), config.Where("ident.model_file"), "\"\"",
+  Require(c.ident.given.Given(), config.Where("ident.model_file"), "\"\"",
           "a model file for spm-lqr design (the spm-ident results.json, key model_g1)");
   const std::string model_where = config.Where("ident.model_file");
-  const sim::StateSpace g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
+  const GivenG1 g1 = ReadGivenG1(config, c.ident, c.surrogate.sample_time_s, c.surrogate.delay_samples,
                                          c.observer.riccati.pbh_tol, c.observer.riccati.boundary_tol);
   const std::optional<ident::FrfData> given_frf =
       c.ident.frf_file.empty() ? std::nullopt : std::optional(ReadGivenFrf(config, c.ident, c.surrogate.sample_time_s));
   std::optional<GivenTruth> given_truth;
-  if (!c.truth.model_file.empty()) given_truth = ReadGivenTruth(config, c.truth, c.surrogate.sample_time_s);
+  if (c.truth.file.Given()) {
+    given_truth = ReadGivenTruth(config, c.truth, c.surrogate.sample_time_s, c.surrogate.delay_samples);
+  }
 
   pipeline::Progress progress("spm-lqr", "design", 7, options.quiet);
   Json results = pipeline::StartResults("spm-lqr design", config.Resolved());
@@ -81,9 +83,12 @@ void RunLqrDesign(const pipeline::CommonOptions& options) {
 
   // Without a truth the experiment columns run on G_1 itself (behind the actuator limits).
   const Identified id = FromGivenModel(g1, given_frf);
-  const sim::StateSpace& truth = given_truth ? given_truth->truth : g1;
+  const sim::StateSpace& truth = given_truth ? given_truth->truth : id.g1;
+  const design::TrackingPlant experiment = given_truth ? given_truth->plant : design::TrackingPlant(id.g1);
+  if (given_truth) results["truth"] = GivenTruthJson(*given_truth, c.truth, config);
   const bool calibrated = given_truth && given_truth->surrogate && given_truth->calibrated;
-  const DesignOutcome design = DesignAndTrack(id, truth, c, config, model_where, calibrated, progress, results, out);
+  const DesignOutcome design =
+      DesignAndTrack(id, truth, experiment, c, config, model_where, calibrated, progress, results, out);
   WriteSurrogate(given_truth ? given_truth->surrogate : std::nullopt, design.linear, design.clqr, c, config, results);
   results["controllers"] =
       WriteLqrControllers(design.controller, design.clqr.segments, c, "spm-lqr design", options.config_path, out);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "spm/pipeline/model_file.h"
 #include "spm/pipeline/model_spec.h"
 #include "spm/sim/conversions.h"
 
@@ -35,19 +36,12 @@ std::string DescribePole(sim::Complex p, bool discrete) {
 
 /// The model of `spec` checked (SISO, a state, stable) and in ms (see BindAxisModels).
 AxisModel ReadAxisModelFile(const std::string& axis, const ModelFileSpec& spec, const pipeline::Config& config) {
-  const std::string key_where = config.Where("model." + axis + ".model_file");
-  const std::string path = config.ResolvePath(spec.model_file).string();
+  const pipeline::GivenModel given = pipeline::ReadSisoModelFile(config, "model." + axis + ".model_file", spec);
+  const std::string& path = given.path;
   AxisModel m;
   m.axis = axis;
-  try {
-    m.g = pipeline::ReadModelFile(path, spec.model_key);
-  } catch (const InputError& e) {
-    throw e.WithWhere(key_where + " (" + e.Where() + ")");
-  }
-  const std::string model = path + (spec.model_key.empty() ? "" : ": " + spec.model_key);
-  auto where = [&](const char* field) { return key_where + " (" + model + ": " + field + ")"; };
-  Require(m.g.NumInputs() == 1 && m.g.NumOutputs() == 1, where("b, c"),
-          fmt::format("{} inputs, {} outputs", m.g.NumInputs(), m.g.NumOutputs()), "SISO model");
+  m.g = given.model;
+  auto where = [&](const char* field) { return given.Where(field); };
   Require(m.g.NumStates() >= 1, where("a"), m.g.NumStates(), "at least one state");
   const double ts_s = m.g.ts_s;
   for (const sim::Complex& p : sim::Poles(m.g)) {

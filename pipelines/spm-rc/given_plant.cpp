@@ -4,6 +4,7 @@
 
 #include "rc_results.h"
 #include "spm/pipeline/json_io.h"
+#include "spm/pipeline/model_file.h"
 #include "spm/plants/picoplus_tube.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
@@ -15,37 +16,20 @@ using pipeline::Json;
 
 namespace {
 
-/// A SISO model from a model file of the config: `file_key` names the key (e.g.
-/// "plant.model_file"); every error names it, the file and the model's field.
-/// plant.output_sign multiplies its output (C, D).
-sim::StateSpace ReadSisoModel(const pipeline::Config& cfg, const std::string& file_key, const std::string& file,
-                              const std::string& model_key, int output_sign) {
-  const std::string path = cfg.ResolvePath(file).string();
-  const std::string key_where = cfg.Where(file_key);
-  sim::StateSpace g;
-  try {
-    g = pipeline::ReadModelFile(path, model_key);
-  } catch (const InputError& e) {
-    throw e.WithWhere(key_where + " (" + e.Where() + ")");
-  }
-  const std::string model = path + (model_key.empty() ? "" : ": " + model_key);
-  Require(g.NumInputs() == 1 && g.NumOutputs() == 1, key_where + " (" + model + ": b, c)",
-          fmt::format("{} inputs, {} outputs", g.NumInputs(), g.NumOutputs()), "SISO model");
-  g.C *= static_cast<double>(output_sign);
-  g.D *= static_cast<double>(output_sign);
+/// A SISO model from the model file of `file_key` (pipeline::ReadSisoModelFile: every error names
+/// the key, the file and the model's field); plant.output_sign multiplies its output (C, D).
+pipeline::GivenModel ReadSignedModel(const StageInputs& in, const std::string& file_key,
+                                     const pipeline::ModelFileSpec& spec) {
+  pipeline::GivenModel g = pipeline::ReadSisoModelFile(in.config, file_key, spec);
+  g.model.C *= static_cast<double>(in.given.output_sign);
+  g.model.D *= static_cast<double>(in.given.output_sign);
   return g;
 }
 
 /// The given design model at T_s: ResampleZoh (errors naming plant.model_file), delay appended.
 void LoadGivenDesignModel(const StageInputs& in, RcModels& m) {
-  const sim::StateSpace g = ReadSisoModel(in.config, "plant.model_file", in.given.model_file, in.given.model_key,
-                                          in.given.output_sign);
-  try {
-    m.conversion = sim::ResampleZoh(g, in.plant.sample_time_s, in.given.resample);
-  } catch (const InputError& e) {
-    throw InputError(e.What() + " (converting to plant.sample_time_s)",
-                     in.config.Where("plant.model_file") + " (" + e.Where() + ")", e.Value());
-  }
+  const pipeline::GivenModel g = ReadSignedModel(in, "plant.model_file", in.given.file);
+  m.conversion = pipeline::ResampleGivenModel(g, in.plant.sample_time_s, "plant.sample_time_s", in.given.resample);
   m.given = true;
   m.given_states = m.conversion.model.NumStates();
   m.gp = sim::AppendDelayStates(m.conversion.model);
@@ -54,8 +38,7 @@ void LoadGivenDesignModel(const StageInputs& in, RcModels& m) {
 /// The truth plant of truth.model_file, continuous (CVODE); a discrete one without delay through
 /// D2cZoh. Throws InputError naming truth.model_file.
 sim::StateSpace LoadTruthModel(const StageInputs& in) {
-  const sim::StateSpace g = ReadSisoModel(in.config, "truth.model_file", in.truth_model.model_file,
-                                          in.truth_model.model_key, in.given.output_sign);
+  const sim::StateSpace g = ReadSignedModel(in, "truth.model_file", in.truth_model.file).model;
   const std::string where = in.config.Where("truth.model_file");
   if (!g.IsDiscrete()) return g;
   Require(g.input_delay_samples == 0, where, g.input_delay_samples,
@@ -71,14 +54,14 @@ sim::StateSpace LoadTruthModel(const StageInputs& in) {
 
 RcModels MakeRcModels(StageInputs& in) {
   RcModels m;
-  if (in.given.model_file.empty()) {
+  if (in.given.file.model_file.empty()) {
     m.gc = plants::RcPlantContinuous(in.plant);
     m.gp = plants::RcPlantDiscrete(in.plant);
   } else {
     LoadGivenDesignModel(in, m);
     m.has_truth = false;
   }
-  if (!in.truth_model.model_file.empty()) {
+  if (!in.truth_model.file.model_file.empty()) {
     m.gc = LoadTruthModel(in);
     m.has_truth = true;
   }
@@ -97,31 +80,17 @@ RcModels MakeRcModels(StageInputs& in) {
 }
 
 Json GivenPlantResults(const StageInputs& in, const RcModels& m) {
-  const sim::ResampleResult& c = m.conversion;
-  Json conv = Json::object();
-  conv["converted"] = c.converted;
-  conv["method"] = c.converted ? "d2c by the matrix logarithm (ZOH inverse), c2d by ZOH" : "none (same sample time)";
-  conv["log_residual"] = c.log_residual;
-  conv["frf_error_max_rel"] = c.frf_error_max_rel;
-  conv["frf_error_rms_rel"] = c.frf_error_rms_rel;
-  conv["frf_error_max_at_hz"] = c.frf_error_max_at_hz;
-  conv["frf_error_grid"] = fmt::format("{} uniform points f_k = k f_max / {}, f_max = {} Hz (the lower Nyquist)",
-                                       c.grid_points, c.grid_points, c.grid_max_hz);
-  conv["delay_s"] = c.delay.delay_s;
-  conv["delay_samples"] = c.delay.delay_samples;
-  conv["residual_delay_s"] = c.delay.residual_delay_s;
-  conv["delay_rule"] = "rounded to the nearest whole sample of plant.sample_time_s; the residual is dropped";
   Json pl = Json::object();
-  pl["model_file"] = in.given.model_file;
-  pl["model_key"] = in.given.model_key;
+  pl["model_file"] = in.given.file.model_file;
+  pl["model_key"] = in.given.file.model_key;
   pl["output_sign"] = in.given.output_sign;
   pl["order"] = m.given_states;
   pl["states_with_delay"] = m.gp.NumStates();
   pl["dc_gain_v_per_v"] = sim::DcGain(m.gp)(0, 0);
   pl["sensor_um_per_v"] = in.plant.sensor_um_per_v;
   pl["sample_time_s"] = in.plant.sample_time_s;
-  pl["conversion"] = conv;
-  pl["truth"] = m.has_truth ? in.truth_model.model_file
+  pl["conversion"] = pipeline::ConversionToJson(m.conversion, "plant.sample_time_s");
+  pl["truth"] = m.has_truth ? in.truth_model.file.model_file
                             : std::string("none: the truth runs use the linear design model (no truth.model_file)");
   return pl;
 }

@@ -104,7 +104,7 @@ Json PlantResults(const StageInputs& in, const RcModels& m) {
   pl["sensor_um_per_v"] = in.plant.sensor_um_per_v;
   pl["continuous_poles_rad_per_s"] = pipeline::ComplexListToJson(sim::Poles(m.gc));
   pl["continuous_model"] = pipeline::ModelToJson(m.gc);
-  if (!in.truth_model.model_file.empty()) pl["truth_model_file"] = in.truth_model.model_file;
+  if (!in.truth_model.file.model_file.empty()) pl["truth_model_file"] = in.truth_model.file.model_file;
   return pl;
 }
 

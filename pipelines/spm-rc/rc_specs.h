@@ -8,6 +8,7 @@
 
 #include "spm/ident/frf.h"
 #include "spm/pipeline/loop_margins_json.h"
+#include "spm/pipeline/model_spec.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/resample.h"
 
@@ -181,9 +182,8 @@ struct GivenPlantSpec {
   /// The design model G_p from this model file instead of the surrogate ("" = the surrogate of
   /// [plant]): a results.json (spm-ident's, key model_key) or a bare model object (model_key = ""),
   /// continuous (s) or discrete; converted to plant.sample_time_s when it differs (sim::ResampleZoh).
-  /// Relative to the config file's folder.
-  std::string model_file;
-  std::string model_key = "model_g1";  ///< key of the model in model_file; "" = the file is the model
+  /// Keys model_file, model_key of [plant].
+  pipeline::ModelFileSpec file;
   /// Measured FRF (spm-ident's CSV format: freq_hz, re, im / mag, phase, ...) the model was
   /// identified from, for the margins against the measurement; "" = margins on the model only.
   std::string frf_file;
@@ -196,8 +196,7 @@ struct GivenPlantSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("model_file", model_file, "", "design model file (results.json or model object); \"\" = the surrogate");
-    v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
+    file.VisitFileFields(v, "design model file (results.json or model object); \"\" = the surrogate");
     v("frf_file", frf_file, "", "measured FRF CSV the model was identified from (margins); \"\" = none");
     v("output_sign", output_sign, "", "+1, or -1 to negate the given model, truth and FRF outputs (inverting axis)");
     v("resample", resample, "", "sample-time conversion of the given model");
@@ -212,14 +211,12 @@ struct GivenPlantSpec {
 struct TruthModelSpec {
   /// Continuous model file (or a discrete one without delay, converted by sim::D2cZoh) of the
   /// truth plant for CVODE; "" = the surrogate G(s), or with plant.model_file the linear design
-  /// model (no hysteresis, creep).
-  std::string model_file;
-  std::string model_key = "";  ///< key of the model in model_file; "" = the file is the model
+  /// model (no hysteresis, creep). model_key "" = the file is the model object.
+  pipeline::ModelFileSpec file{"", ""};
 
   template <class V>
   void VisitFields(V&& v) {
-    v("model_file", model_file, "", "truth plant model file for CVODE; \"\" = surrogate / design model");
-    v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
+    file.VisitFileFields(v, "truth plant model file for CVODE; \"\" = surrogate / design model");
   }
   void Validate() const {}
 };

@@ -133,7 +133,7 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.AllowFreeform("study");
   cfg.Bind("plant", in.plant);
   cfg.Bind("plant", in.given);
-  if (!in.given.model_file.empty()) {
+  if (!in.given.file.model_file.empty()) {
     // A model file replaces the surrogate's G(s): its keys together with the file are ambiguous.
     for (const char* key : {"dc_gain", "delay_s", "pade_order", "pole_freq_hz", "pole_zeta", "zero_freq_hz",
                             "zero_zeta"}) {

@@ -307,9 +307,11 @@ const std::vector<BadInput>& Catalogue() {
       {"AGivenModelWithANumberBeyondADouble", "gave a model file with a number that overflows a double", LQR_MODEL,
        {{"g1.json", "{\"a\": [[4e80601815]], \"b\": [[1]], \"c\": [[1]], \"d\": [[0]], \"ts_s\": 4e-05}"}}, 2,
        "malformed JSON, "},
-      {"AGivenModelAtAnotherSampleTime", "gave a model sampled at 1 kHz to the 25 kHz stage", LQR_MODEL,
-       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}}, 2,
-       "surrogate.sample_time_s = 4e-05 s, --set ident.model_file"},
+      {"AGivenModelThatCannotBeConverted", "gave a G_1 at 1 kHz with a real pole at z = -0.5 (no ZOH inverse to "
+       "convert it to the 25 kHz stage)", LQR_MODEL,
+       {{"g1.json", ModelJson("[[-0.5]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}}, 2,
+       "no ZOH inverse (matrix logarithm not real) (converting to surrogate.sample_time_s), --set ident.model_file "
+       "(D2cZoh(discrete).a)"},
       {"AGivenModelWithTwoOutputs", "gave a model with two outputs to the single-axis stage", LQR_MODEL,
        {{"g1.json", ModelJson("[[0.9, 0.0], [0.0, 0.5]]", "[[1.0], [1.0]]", "[[1.0, 0.0], [0.0, 1.0]]", "[[0.0], [0.0]]")}},
        2, "SISO model"},
@@ -474,6 +476,13 @@ const std::vector<BadInput>& Catalogue() {
        {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
         {"truth.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]", "[[0.0]]", "0.001")}},
        2, "surrogate.sample_time_s = 4e-05 s, --set truth.model_file"},
+      {"ADesignWithAContinuousTruthWithFeedthrough", "gave a continuous truth with D = 0.5 (the loop samples y "
+       "before it applies u)",
+       "{bin}/spm-lqr design --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json "
+       "--set 'ident.model_key=\"\"' --set truth.model_file={dir}/truth.json --set 'truth.model_key=\"\"'",
+       {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")},
+        {"truth.json", ModelJson("[[-100.0]]", "[[100.0]]", "[[1.0]]", "[[0.5]]", "0")}},
+       2, "D = 0 for a continuous truth (the loop samples y before u), --set truth.model_file"},
       {"AnExperimentGivenAModel", "gave spm-lqr experiment a G_1 (the design stage's input)",
        "{bin}/spm-lqr experiment --config {src}/studies/afm_clqr/lqr.toml --quiet --set ident.model_file={dir}/g1.json",
        {{"g1.json", ModelJson("[[0.9]]", "[[1.0]]", "[[1.0]]")}}, 2, "design's input), --set ident.model_file"},

@@ -16,6 +16,7 @@
 
 #include "compare_matrices.h"
 #include "csv_columns.h"
+#include "json_matrix.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -35,22 +36,9 @@ constexpr double kAgreementTol = 1e-6;
 constexpr double kEstimatorTol = 1e-12;
 constexpr double kTs = 4e-5;
 
-Eigen::MatrixXd M(const nlohmann::json& j) {
-  Eigen::MatrixXd m(j.size(), j[0].size());
-  for (size_t r = 0; r < j.size(); ++r)
-    for (size_t c = 0; c < j[r].size(); ++c) m(r, c) = j[r][c].get<double>();
-  return m;
-}
-Eigen::VectorXd V(const nlohmann::json& j) {
-  Eigen::VectorXd v(j.size());
-  for (size_t i = 0; i < j.size(); ++i) v(i) = j[i].get<double>();
-  return v;
-}
-std::vector<std::complex<double>> Cs(const nlohmann::json& j) {
-  std::vector<std::complex<double>> v;
-  for (const auto& z : j) v.emplace_back(z[0].get<double>(), z[1].get<double>());
-  return v;
-}
+Eigen::MatrixXd M(const nlohmann::json& j) { return MatrixFromJson(j); }
+Eigen::VectorXd V(const nlohmann::json& j) { return VectorFromJson(j); }
+std::vector<std::complex<double>> Cs(const nlohmann::json& j) { return ComplexListFromJson(j); }
 
 class SpmLqr : public ::testing::Test {
  protected:

@@ -23,6 +23,7 @@
 
 #include "compare_matrices.h"
 #include "csv_columns.h"
+#include "json_matrix.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -61,6 +62,8 @@ const std::set<std::string> kNotCompared = {
     "/ident/refine_status", // ditto (spm-ident: refine.optimizer_message)
     "/ident/model_file",    // design only: where G_1 came from
     "/ident/model_key",     // design only
+    "/ident/conversion",    // design only: how the given G_1 came to the design's sample time
+    "/truth",               // design only: the given truth (truth.model_file) and how it was simulated
     "/margins/measured_source",  // run: its own estimate ("estimated ..."); design: the path of frf.csv
 };
 
@@ -94,12 +97,7 @@ void Diff(const nlohmann::json& a, const nlohmann::json& b, const std::string& p
 
 nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadText(path)); }
 
-Eigen::MatrixXd Matrix(const nlohmann::json& j) {
-  Eigen::MatrixXd m(j.size(), j[0].size());
-  for (size_t r = 0; r < j.size(); ++r)
-    for (size_t c = 0; c < j[r].size(); ++c) m(r, c) = j[r][c].get<double>();
-  return m;
-}
+Eigen::MatrixXd Matrix(const nlohmann::json& j) { return MatrixFromJson(j); }
 
 // The five runs, each made on first use within this process (ctest runs every test in a process
 // of its own, so a test makes only the runs it reads): run, experiment, ident (spm-ident on the

@@ -60,65 +60,127 @@ SetpointSegment TrajectorySegment(const SetpointTrajectory& trajectory, int samp
   return s;
 }
 
-ClosedLoopRun SimulateSetpoints(const sim::StateSpace& plant, const sim::Actuator* actuator,
-                                const TrackingController& controller,
-                                const std::vector<SetpointSegment>& segments,
-                                const TrackingSimOptions& options) {
-  options.Validate();
-  sim::Validate(plant, "SimulateSetpoints(plant)");
-  Require(plant.IsDiscrete() && plant.NumInputs() == 1 && plant.NumOutputs() == 1,
-          "SimulateSetpoints(plant)", plant.ts_s, "discrete SISO model");
-  Require(plant.D.norm() == 0.0, "SimulateSetpoints(plant).D", plant.D.norm(), "D = 0");
-  Require(std::abs(plant.ts_s - controller.g1.ts_s) <= 1e-12 * plant.ts_s, "SimulateSetpoints(G_1).ts_s",
-          controller.g1.ts_s, "sample time of the plant");
-  Require(!segments.empty(), "SimulateSetpoints(segments)", 0, "at least one setpoint");
-  const sim::StateSpace g = sim::AppendDelayStates(plant);
-  const double ts = plant.ts_s;
+namespace {
+
+/// The reference fed to the integrator and the feedforward of every sample of the sequence.
+struct SampledSequence {
+  VectorXd r, uff;
+};
+
+SampledSequence Flatten(const std::vector<SetpointSegment>& segments) {
   int total = 0;
   for (const auto& s : segments) {
     Require(s.samples > 0, "SetpointSegment::samples", s.samples, "samples > 0");
     Require(s.Y.size() == s.U_ff.size(), "SetpointSegment::U_ff", s.U_ff.size(), "as long as Y");
     total += s.samples;
   }
-  DelayStructuredEstimator estimator(controller.g1, controller.L1);
-  std::unique_ptr<sim::Actuator> act = actuator ? actuator->Clone() : nullptr;
-  if (act) act->Reset(0.0);
-  ClosedLoopRun run;
-  run.t_s = VectorXd::LinSpaced(total, 0.0, (total - 1) * ts);
-  run.y.resize(total);
-  run.y_ref.resize(total);
-  run.u_v.resize(total);
-  run.v_v.resize(total);
-  VectorXd xi = VectorXd::Zero(g.NumStates()), next(g.NumStates());
-  double xi_i = 0.0, u_prev = 0.0, y_prev_ref = 0.0;
-  const VectorXd H = g.C.row(0).transpose(), Gamma = g.B.col(0);
+  SampledSequence q{VectorXd(total), VectorXd(total)};
   int k = 0;
   for (const auto& s : segments) {
-    run.segment_start.push_back(k);
+    for (int j = 0; j < s.samples; ++j, ++k) {
+      const bool buffered = j < s.Y.size();
+      q.r(k) = buffered ? s.Y(j) : s.y_ref;
+      q.uff(k) = buffered ? s.U_ff(j) : s.u_ff_ss;
+    }
+  }
+  return q;
+}
+
+/// The controller's law (35) with the delay-structured estimator (19)-(20) and the integrator:
+/// Step(k, y[k]) returns u[k] and advances the controller state. Samples in order from 0.
+class SetpointLaw {
+ public:
+  SetpointLaw(const TrackingController& controller, const SampledSequence& sequence)
+      : controller_(controller), sequence_(sequence), estimator_(controller.g1, controller.L1) {}
+  double Step(Eigen::Index k, double y) {
+    const double u = sequence_.uff(k) - controller_.gain.K.dot(estimator_.State()) - controller_.gain.k_i * xi_i_;
+    estimator_.Step(u, y);
+    xi_i_ += y - sequence_.r(k);
+    return u;
+  }
+
+ private:
+  const TrackingController& controller_;
+  const SampledSequence& sequence_;
+  DelayStructuredEstimator estimator_;
+  double xi_i_ = 0.0;
+};
+
+void CheckTrackingPlant(const TrackingPlant& plant, const TrackingController& controller) {
+  sim::Validate(plant.model, "SimulateSetpoints(plant)");
+  Require(plant.model.NumInputs() == 1 && plant.model.NumOutputs() == 1, "SimulateSetpoints(plant)",
+          plant.model.NumInputs(), "SISO model");
+  Require(plant.model.D.norm() == 0.0, "SimulateSetpoints(plant).D", plant.model.D.norm(), "D = 0");
+  if (plant.model.IsDiscrete()) {
+    Require(std::abs(plant.model.ts_s - controller.g1.ts_s) <= 1e-12 * plant.model.ts_s,
+            "SimulateSetpoints(G_1).ts_s", controller.g1.ts_s, "sample time of the plant");
+  } else {
+    Require(plant.delay_samples >= 0, "TrackingPlant::delay_samples", plant.delay_samples, "delay_samples >= 0");
+    Require(controller.g1.IsDiscrete(), "SimulateSetpoints(G_1).ts_s", controller.g1.ts_s, "discrete G_1");
+    plant.cvode.Validate();
+  }
+}
+
+/// The discrete plant, sample by sample: fills y, u_v, v_v of `run`.
+void RunDiscretePlant(const sim::StateSpace& plant, const sim::Actuator* actuator, SetpointLaw& law,
+                      ClosedLoopRun& run) {
+  const sim::StateSpace g = sim::AppendDelayStates(plant);
+  const double ts = plant.ts_s;
+  std::unique_ptr<sim::Actuator> act = actuator ? actuator->Clone() : nullptr;
+  if (act) act->Reset(0.0);
+  VectorXd xi = VectorXd::Zero(g.NumStates()), next(g.NumStates());
+  const VectorXd H = g.C.row(0).transpose(), Gamma = g.B.col(0);
+  for (Eigen::Index k = 0; k < run.y.size(); ++k) {
+    const double y = H.dot(xi);
+    const double u = law.Step(k, y);
+    const double v = act ? act->Step(u, ts) : u;
+    run.y(k) = y;
+    run.u_v(k) = u;
+    run.v_v(k) = v;
+    next.noalias() = g.A * xi;
+    next += Gamma * v;
+    xi.swap(next);
+  }
+}
+
+/// The continuous plant through CVODE (sim::ContinuousSimulator::SimulateFeedback) behind
+/// plant.delay_samples whole samples: fills y, u_v, v_v of `run`. Throws NumericalError on a
+/// CVODE failure.
+void RunContinuousPlant(const TrackingPlant& plant, const sim::Actuator* actuator, double ts_s, SetpointLaw& law,
+                        ClosedLoopRun& run) {
+  const Eigen::Index total = run.y.size(), nd = plant.delay_samples;
+  sim::ContinuousSimulator simulator(plant.model, actuator, plant.cvode);
+  auto feedback = [&](Eigen::Index k, const VectorXd& y, VectorXd& u) {
+    if (k < total) {
+      run.y(k) = y(0);
+      run.u_v(k) = law.Step(k, y(0));
+    }
+    u(0) = k >= nd ? run.u_v(k - nd) : 0.0;  // the delay is whole samples of the held command
+  };
+  const sim::ContinuousSimulationResult result = simulator.SimulateFeedback(feedback, total + nd, ts_s);
+  if (!result.Ok()) {
+    throw NumericalError("CVODE failed on the truth plant", "SimulateSetpoints(plant)", result.solver_flag_name);
+  }
+  run.v_v = result.v.col(0).segment(nd, total);
+}
+
+/// Per segment of a run with y, u_v filled: start, input peaks, settling and overshoot.
+void SegmentMetrics(const std::vector<SetpointSegment>& segments, const TrackingSimOptions& options,
+                    ClosedLoopRun& run) {
+  double u_prev = 0.0, y_prev_ref = 0.0;
+  int k = 0;
+  for (const auto& s : segments) {
+    const int start = k;
+    run.segment_start.push_back(start);
     double max_u = 0.0, max_du = 0.0;
     for (int j = 0; j < s.samples; ++j, ++k) {
-      const double y = H.dot(xi);
-      const bool buffered = j < s.Y.size();
-      const double r = buffered ? s.Y(j) : s.y_ref;
-      const double uff = buffered ? s.U_ff(j) : s.u_ff_ss;
-      const double u = uff - controller.gain.K.dot(estimator.State()) - controller.gain.k_i * xi_i;
-      const double v = act ? act->Step(u, ts) : u;
-      run.y(k) = y;
-      run.y_ref(k) = r;
-      run.u_v(k) = u;
-      run.v_v(k) = v;
+      const double u = run.u_v(k);
       max_u = std::max(max_u, std::abs(u));
       max_du = std::max(max_du, std::abs(u - u_prev));
       u_prev = u;
-      estimator.Step(u, y);
-      xi_i += y - r;
-      next.noalias() = g.A * xi;
-      next += Gamma * v;
-      xi.swap(next);
     }
     run.max_abs_u_v.push_back(max_u);
     run.max_abs_du_v.push_back(max_du);
-    const int start = run.segment_start.back();
     sim::StepMetricsOptions mo;
     mo.band = options.band;
     mo.interpolate = options.interpolate;
@@ -137,10 +199,37 @@ ClosedLoopRun SimulateSetpoints(const sim::StateSpace& plant, const sim::Actuato
     run.overshoot_pct.push_back(overshoot_pct);
     y_prev_ref = s.y_ref;
   }
+}
+
+}  // namespace
+
+ClosedLoopRun SimulateSetpoints(const TrackingPlant& plant, const sim::Actuator* actuator,
+                                const TrackingController& controller,
+                                const std::vector<SetpointSegment>& segments,
+                                const TrackingSimOptions& options) {
+  options.Validate();
+  CheckTrackingPlant(plant, controller);
+  Require(!segments.empty(), "SimulateSetpoints(segments)", 0, "at least one setpoint");
+  const SampledSequence sequence = Flatten(segments);
+  const Eigen::Index total = sequence.r.size();
+  const double ts = plant.model.IsDiscrete() ? plant.model.ts_s : controller.g1.ts_s;
+  ClosedLoopRun run;
+  run.t_s = VectorXd::LinSpaced(total, 0.0, (total - 1) * ts);
+  run.y.resize(total);
+  run.y_ref = sequence.r;
+  run.u_v.resize(total);
+  run.v_v.resize(total);
+  SetpointLaw law(controller, sequence);
+  if (plant.model.IsDiscrete()) {
+    RunDiscretePlant(plant.model, actuator, law, run);
+  } else {
+    RunContinuousPlant(plant, actuator, ts, law, run);
+  }
+  SegmentMetrics(segments, options, run);
   return run;
 }
 
-StepSweepResult SweepFirstStep(const sim::StateSpace& plant, const sim::Actuator* actuator,
+StepSweepResult SweepFirstStep(const TrackingPlant& plant, const sim::Actuator* actuator,
                                const TrackingController& controller, const std::vector<double>& steps,
                                int samples, double breakdown_factor, const TrackingSimOptions& options) {
   Require(!steps.empty(), "SweepFirstStep(steps)", 0, "at least one step size");

@@ -159,9 +159,10 @@ struct SurrogateCalibration {
 /// Slew limit (du)_max (V per sample) at the edge of breakdown of the first step of `threshold`:
 /// bisection in log between the linear design's commanded slew peak (never limited) and 1e-3 of
 /// it; broken = settles later than breakdown_factor times the unlimited response, or never
-/// (SimulateSetpoints of the controller on the plant behind MakeActuatorChain(u_max_v, .)).
-/// Returns the smallest limit found not to break down (to 1e-4 relative).
-double CalibrateSlewLimit(const sim::StateSpace& plant, const design::TrackingController& controller, double u_max_v,
+/// (SimulateSetpoints of the controller on the plant behind MakeActuatorChain(u_max_v, .); a
+/// continuous plant through CVODE, design::TrackingPlant). Returns the smallest limit found not
+/// to break down (to 1e-4 relative).
+double CalibrateSlewLimit(const design::TrackingPlant& plant, const design::TrackingController& controller, double u_max_v,
                           double threshold, int samples, double breakdown_factor);
 
 /// Calibrates the free parameters (NLopt LN_BOBYQA, bounds as given) to match

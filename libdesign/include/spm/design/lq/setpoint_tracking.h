@@ -12,6 +12,7 @@
 #include "spm/design/lq/integral_augment.h"
 #include "spm/design/lq/braker_pao_recipe.h"
 #include "spm/sim/actuators.h"
+#include "spm/sim/cvode_simulator.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::design {
@@ -78,14 +79,34 @@ struct TrackingSimOptions {
   }
 };
 
-/// Closed loop: plant (discrete SISO, D = 0, its input delay appended as states) from rest at 0,
-/// actuator (nullptr: v = u) reset to 0; per sample k
+/// The plant a tracking run closes the loop around: a discrete model (its own input delay,
+/// simulated sample by sample), or a continuous one (time in seconds) integrated between the
+/// controller's samples by CVODE (sim::ContinuousSimulator, the actuator inside its right-hand
+/// side) behind `delay_samples` whole samples of input delay. A StateSpace converts implicitly
+/// (discrete or continuous without delay), so every discrete caller reads as before.
+struct TrackingPlant {
+  sim::StateSpace model;                  ///< SISO, D = 0; discrete (input_delay_samples) or continuous (ts_s = 0)
+  int delay_samples = 0;                  ///< continuous model only: input delay in controller samples, >= 0
+  sim::ContinuousSimulatorOptions cvode;  ///< continuous model only: CVODE tolerances
+  TrackingPlant() = default;
+  TrackingPlant(const sim::StateSpace& m) : model(m) {}  // NOLINT(google-explicit-constructor): see above
+  TrackingPlant(const sim::StateSpace& continuous, int delay, const sim::ContinuousSimulatorOptions& options)
+      : model(continuous), delay_samples(delay), cvode(options) {}
+};
+
+/// Closed loop: plant from rest at 0, actuator (nullptr: v = u) at rest at 0; per sample k
 ///   y = H xi, u = U_ff(k) - K xi_hat - k_i xi_i (35), v = actuator(u),
-///   estimator (19)-(20) with (u, y), xi_i += y - y_ref(k), xi = Phi xi + Gamma v.
+///   estimator (19)-(20) with (u, y), xi_i += y - y_ref(k), xi = Phi xi + Gamma v
+/// for a discrete plant (D = 0, its input delay appended as states). A continuous plant gets
+/// u[k - delay_samples] (0 before) held over [t_k, t_k+1] through the actuator (its continuous
+/// mode: a slew limit ramps within the interval instead of stepping; saturation of a held command
+/// is the same), y[k] = C x(t_k), and v_v(k) = the actuator output at the edge t_{k+n_d} where
+/// u[k] reaches it (as the discrete run records it); the run lasts total + delay_samples samples.
 /// Settling of segment j: StepMetrics from the previous setpoint (0 for the first) to y_ref_j,
-/// time from the segment start. Throws InputError (sizes, sample times of plant and G_1 differ,
-/// empty sequence).
-ClosedLoopRun SimulateSetpoints(const sim::StateSpace& plant, const sim::Actuator* actuator,
+/// time from the segment start. Throws InputError (sizes, not SISO, D != 0, sample times of a
+/// discrete plant and G_1 differ, empty sequence, CVODE options) and NumericalError "CVODE failed
+/// on the truth plant" (value: CVODE's flag name).
+ClosedLoopRun SimulateSetpoints(const TrackingPlant& plant, const sim::Actuator* actuator,
                                 const TrackingController& controller,
                                 const std::vector<SetpointSegment>& segments,
                                 const TrackingSimOptions& options = {});
@@ -100,7 +121,7 @@ struct StepSweepResult {
   std::vector<double> max_abs_du_v;                ///< commanded slew peak per size
   std::optional<double> threshold;                 ///< nullopt: no breakdown in the sweep
 };
-StepSweepResult SweepFirstStep(const sim::StateSpace& plant, const sim::Actuator* actuator,
+StepSweepResult SweepFirstStep(const TrackingPlant& plant, const sim::Actuator* actuator,
                                const TrackingController& controller, const std::vector<double>& steps,
                                int samples, double breakdown_factor = 2.0,
                                const TrackingSimOptions& options = {});

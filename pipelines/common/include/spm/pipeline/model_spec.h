@@ -42,10 +42,13 @@ struct ZpkSpec {
 };
 
 /// A model handed to a stage as a file (issue 15, part 1): a model object of the conventions, or a
-/// results.json and the key of the model in it. spm-preview's [model.<axis>] uses it; spm-lqr's
-/// `ident` and spm-rc's `plant`/`truth` have the same two fields (candidates to share it).
+/// results.json and the key of the model in it. spm-preview's [model.<axis>] is one (required);
+/// spm-lqr's [ident] / [truth] and spm-rc's [plant] / [truth] embed one with its two keys flat in
+/// their section (VisitFileFields; optional there: "" = no file). Read by
+/// pipeline::ReadSisoModelFile (spm/pipeline/model_file.h).
 struct ModelFileSpec {
-  /// The model file, relative to the TOML file's folder (absolute paths kept). Required.
+  /// The model file, relative to the TOML file's folder (absolute paths kept; also when given by
+  /// --set). Required where the spec stands alone; "" = none where a section embeds it.
   std::string model_file;
   /// Key of the model in model_file when that is a results.json (spm-ident and spm-lqr write
   /// model_g1, which carries input_delay_samples); "" = the file is the model object itself.
@@ -53,12 +56,18 @@ struct ModelFileSpec {
 
   template <class V>
   void VisitFields(V&& v) {
-    v("model_file", model_file, "", "model JSON file (relative to the TOML's folder); required");
+    VisitFileFields(v, "model JSON file (relative to the TOML's folder); required");
+  }
+  /// The two keys, flat in the visitor's section; `file_comment` says what the file is there.
+  template <class V>
+  void VisitFileFields(V&& v, const char* file_comment) {
+    v("model_file", model_file, "", file_comment);
     v("model_key", model_key, "", "key of the model in model_file (a results.json); \"\" = the file is the model");
   }
   void Validate() const {
     Require(!model_file.empty(), "ModelFileSpec::model_file", "\"\"", "a file name (required)");
   }
+  bool Given() const { return !model_file.empty(); }
 };
 
 /// A logarithmic frequency grid.
