@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "c_loop.h"
+#include "csv_columns.h"
 #include "run_command.h"
 
 namespace spm::test {
@@ -32,51 +34,14 @@ constexpr double kDoubleTol = 1e-9;
 // afm_clqr design); 1e-4 leaves a factor of 250 and still says the float variant is usable.
 constexpr double kFloatRelBound = 1e-4;
 
-/// Columns of a numeric CSV with a header row.
-std::map<std::string, std::vector<double>> ReadCsv(const fs::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream hs(line);
-  for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
-  std::map<std::string, std::vector<double>> cols;
-  while (std::getline(in, line)) {
-    std::stringstream ls(line);
-    std::string cell;
-    for (size_t i = 0; i < header.size() && std::getline(ls, cell, ','); ++i) cols[header[i]].push_back(std::stod(cell));
-  }
-  return cols;
-}
-
-/// The first of `names` found on PATH, or "".
-std::string FindProgram(const std::vector<std::string>& names, const fs::path& scratch) {
-  for (const auto& n : names) {
-    if (RunCommand("command -v " + n, scratch).exit_code == 0) return n;
-  }
-  return "";
-}
-
 /// Compiles `source` with `compiler` and `flags` (-Wall -Werror) against the controllers.h of
-/// scratch/out, feeds it `input` (one sample per line) and returns its (y, u) per sample; empty on
-/// failure.
+/// scratch/out (CompileAndRunC), feeds it `input` (one sample per line) and returns its (y, u) per
+/// sample; empty on failure.
 std::vector<std::pair<double, double>> RunCLoop(const std::string& source, const fs::path& scratch,
                                                 const std::string& compiler, const std::string& flags,
                                                 const std::string& input, const std::string& tag) {
-  const fs::path exe = scratch / ("loop_" + tag);
-  const fs::path in = scratch / ("input_" + tag + ".txt");
-  std::ofstream(in) << input;
-  const CommandResult build = RunCommand(compiler + " " + flags + " -Wall -Werror -I" + (scratch / "out").string() +
-                                             " " + source + " -o " + exe.string(), scratch);
-  EXPECT_EQ(build.exit_code, 0) << compiler << " " << flags << ":\n" << build.err;
-  if (build.exit_code != 0) return {};
-  // A subshell: RunCommand appends </dev/null, which the inner redirection overrides.
-  std::ostringstream command;
-  command << "(" << exe.string() << " < " << in.string() << ")";
-  const CommandResult run = RunCommand(command.str(), scratch);
-  EXPECT_EQ(run.exit_code, 0) << run.err;
   std::vector<std::pair<double, double>> yu;
-  std::istringstream os(run.out);
+  std::istringstream os(CompileAndRunC(source, scratch / "out", scratch, compiler, flags, input, tag));
   for (double y, u; os >> y >> u;) yu.emplace_back(y, u);
   return yu;
 }

@@ -2,12 +2,18 @@
 // any axis name, continuous files in seconds converted to the study's ms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <tuple>
 #include <complex>
 #include <fstream>
 #include <vector>
 #include <nlohmann/json.hpp>
 
+#include "c_loop.h"
 #include "csv_columns.h"
 #include "run_command.h"
 #include "spm/pipeline/json_io.h"
@@ -63,6 +69,11 @@ constexpr double kResampledTol = 1e-6;
 // Issue 15 part 6: the exported preview inverse, run by the test's own loop, reproduces the
 // stage's u~ to 1e-9 of its peak (the CSV and the controller file keep 17 digits).
 constexpr double kExportedInputTol = 1e-9;
+// The C loop of the exported header (c_loop/preview_loop.c) in float: 24 bits (6e-8 relative per
+// operation) over 261 taps and the 7-state causal part whose poles sit near z = 1 at 1 us (seen:
+// 3.5e-6 of the peak); 1e-3 leaves a factor of 300 and still says the float variant is usable.
+constexpr double kFloatRelBound = 1e-3;
+const std::string kPreviewLoopSource = std::string(SPM_SOURCE_DIR) + "/tests/pipelines/c_loop/preview_loop.c";
 
 /// The x model realized from its ZPK with the time in seconds (A, B times 1000: s in rad/s),
 /// continuous (ts_s = 0), as a model object of the conventions.
@@ -78,6 +89,20 @@ sim::StateSpace GxInSeconds() {
 
 nlohmann::ordered_json ModelXInSeconds() { return pipeline::ModelToJson(GxInSeconds()); }
 
+/// max_k |a_k - b_k| over the shorter of the two.
+double MaxAbsDifference(const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0.0;
+  for (size_t k = 0; k < std::min(a.size(), b.size()); ++k) d = std::max(d, std::abs(a[k] - b[k]));
+  return d;
+}
+
+std::vector<double> Numbers(const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (double x; in >> x;) v.push_back(x);
+  return v;
+}
+
 class SpmPreviewModelFile : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -85,6 +110,15 @@ class SpmPreviewModelFile : public ::testing::Test {
                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
   void Write(const std::string& name, const std::string& text) { std::ofstream(scratch_ / name) << text; }
+  /// analyze on the x model ZOH-sampled at the raster's 1 us with 2 samples of input delay (a
+  /// discrete axis z), one preview case and the inverse exported at 260 samples (0.26 ms).
+  CommandResult AnalyzeExported() {
+    sim::StateSpace g = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
+    g.input_delay_samples = 2;  // folded into the taps: the causal part runs on r(k) itself
+    Write("g.json", pipeline::ModelToJson(g).dump());
+    return Analyze(std::string("[model.z]\nmodel_file = \"g.json\"\nmodel_key = \"\"\n") + kRest,
+                   " --set 'preview.cases_ms=[0.26]' --set export.tp_samples=260");
+  }
   CommandResult Analyze(const std::string& toml_text, const std::string& extra_args = "") {
     Write("preview.toml", toml_text);
     return RunCommand(StageBinary("spm-preview") + " analyze --config " + (scratch_ / "preview.toml").string() +
@@ -228,11 +262,7 @@ Eigen::VectorXd RunPreviewInverse(const std::vector<double>& taps, const sim::St
 }
 
 TEST_F(SpmPreviewModelFile, TheExportedPreviewInverseRunOnTheReferenceGivesTheStagesFinitePreviewInput) {
-  sim::StateSpace g = sim::C2dZoh(GxInSeconds(), kRasterSampleTimeS);
-  g.input_delay_samples = 2;  // folded into the taps: the causal part runs on r(k) itself
-  Write("g.json", pipeline::ModelToJson(g).dump());
-  const auto r = Analyze(std::string("[model.z]\nmodel_file = \"g.json\"\nmodel_key = \"\"\n") + kRest,
-                         " --set 'preview.cases_ms=[0.26]' --set export.tp_samples=260");
+  const auto r = AnalyzeExported();
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = Results();
   ASSERT_EQ(j["controllers"].size(), 1u);
@@ -257,6 +287,47 @@ TEST_F(SpmPreviewModelFile, TheExportedPreviewInverseRunOnTheReferenceGivesTheSt
   // The export's E_i is the [preview] case's at the same preview.
   EXPECT_EQ(j["preview"]["z"]["export"]["tp_samples"], 260);
   EXPECT_EQ(j["preview"]["z"]["export"]["e_i"], j["preview"]["z"]["cases"]["0.26ms"]["e_i"]);
+}
+
+// Issue 15 part 6: the controllers.h of the run compiles as C99 and C++17 (-Wall -Werror), and
+// c_loop/preview_loop.c, the FIR taps of the anticausal part plus the causal part run on the
+// periodic reference (docs/CONTROLLERS.md, preview_inverse), gives the stage's u~ of the same
+// preview (inputs_z.csv u_tp_0.26ms_v) to 1e-9 of its peak in double; the float deviation is printed.
+TEST_F(SpmPreviewModelFile, TheExportedPreviewInverseHeaderRunByACLoopGivesTheStagesFinitePreviewInput) {
+  const auto r = AnalyzeExported();
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string cc = FindProgram({"cc", "gcc", "clang"}, scratch_);
+  const std::string cxx = FindProgram({"c++", "g++", "clang++"}, scratch_);
+  if (cc.empty() && cxx.empty()) GTEST_SKIP() << "no C or C++ compiler on PATH (cc, gcc, clang, c++, g++)";
+  const auto csv = ReadCsv(scratch_ / "out" / "inputs_z.csv");
+  std::string input;
+  char buf[64];
+  for (double y : csv.at("y_des_angstrom")) {
+    std::snprintf(buf, sizeof buf, "%.17g\n", y);
+    input += buf;
+  }
+  const std::vector<double>& u_stage = csv.at("u_tp_0.26ms_v");
+  double peak = 0.0;
+  for (double u : u_stage) peak = std::max(peak, std::abs(u));
+  const std::string law = " -DSPM_LAW=preview_preview_inverse_z";
+  for (const auto& [compiler, flags, tag] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {cc, "-std=c99", "c99"}, {cxx, "-x c++ -std=c++17", "cxx17"}}) {
+    if (compiler.empty()) continue;
+    const std::vector<double> u =
+        Numbers(CompileAndRunC(kPreviewLoopSource, scratch_ / "out", scratch_, compiler, flags + law, input, tag));
+    ASSERT_EQ(u.size(), u_stage.size()) << tag;
+    EXPECT_LE(MaxAbsDifference(u, u_stage), kExportedInputTol * peak) << tag;
+  }
+  const std::string any = cc.empty() ? cxx : cc;
+  const std::vector<double> uf = Numbers(CompileAndRunC(
+      kPreviewLoopSource, scratch_ / "out", scratch_, any,
+      (cc.empty() ? "-x c++ -std=c++17" : "-std=c99") + law + " -DSPM_CONTROLLERS_FLOAT", input, "float"));
+  ASSERT_EQ(uf.size(), u_stage.size());
+  const double du = MaxAbsDifference(uf, u_stage);
+  std::printf("preview_inverse single precision (SPM_CONTROLLERS_FLOAT): max |u - u_stage| = %.3g V (%.3g of the "
+              "peak); stated bound %.0e of the peak\n",
+              du, du / peak, kFloatRelBound);
+  EXPECT_LE(du, kFloatRelBound * peak);
 }
 
 }  // namespace
