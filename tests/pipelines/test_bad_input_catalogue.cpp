@@ -321,6 +321,11 @@ const std::vector<BadInput>& Catalogue() {
        {{"g1.json", "{\"a\": [[0.9]], \"b\": [[1.0]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 4e-05, "
                     "\"input_delay_samples\": 3}"}},
        2, "0 or surrogate.delay_samples = 9"},
+      {"AGivenModelAtAnotherRateWhoseDelayRoundsToAnotherCount", "gave a G_1 at 50 kHz with 3 samples of delay "
+       "(60 us: 2 samples after the conversion to 25 kHz) to the 9-sample stage", LQR_MODEL,
+       {{"g1.json", "{\"a\": [[0.9]], \"b\": [[1.0]], \"c\": [[1.0]], \"d\": [[0.0]], \"ts_s\": 2e-05, "
+                    "\"input_delay_samples\": 3}"}},
+       2, "g1.json: input_delay_samples), 2"},
       // diag(0.9, 0.5) with B = [1; 0]: the input does not reach the mode at 0.5, so neither does
       // the III-B placement on (Phi_aug, Gamma_aug).
       {"AnUncontrollableGivenModel", "gave a G_1 whose input does not reach the mode at z = 0.5", LQR_MODEL,

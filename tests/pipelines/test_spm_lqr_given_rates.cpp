@@ -154,6 +154,20 @@ TEST(SpmLqrGivenRates, AG1GivenAt50kHzIsConvertedAndGivesTheDesignOfTheModelSamp
   }
 }
 
+TEST(SpmLqrGivenRates, ADelayOfHalfANewSampleIsRoundedAwayFromZeroAndTheDroppedRestReported) {
+  const fs::path dir = FreshTempDir("lqr_rates_delay");
+  // 17 samples at 50 kHz = 340 us = 8.5 samples at 25 kHz: rounded to 9 (ResampleZoh's rule,
+  // halves away from zero), -20 us dropped.
+  WriteModel(dir / "g1_50k.json", Sampled(kDesignTs / 2.0, 17));
+  const nlohmann::json b = RunDesign(dir, "b", " --set ident.model_file=" + (dir / "g1_50k.json").string());
+  ASSERT_FALSE(b.is_null());
+  const nlohmann::json& conv = b["ident"]["conversion"];
+  EXPECT_EQ(conv["delay_samples"].get<int>(), kDelay);
+  EXPECT_NEAR(conv["delay_s"].get<double>(), 17 * kDesignTs / 2.0, 1e-18);
+  EXPECT_NEAR(conv["residual_delay_s"].get<double>(), 17 * kDesignTs / 2.0 - kDelay * kDesignTs, 1e-18);
+  EXPECT_EQ(b["model_g1"]["input_delay_samples"].get<int>(), kDelay);
+}
+
 TEST(SpmLqrGivenRates, AContinuousTruthThroughCvodeTracksLikeItsZohSamplingAsADiscreteTruth) {
   const fs::path dir = FreshTempDir("lqr_truth_c");
   WriteModel(dir / "g1.json", Sampled(kDesignTs, kDelay));
