@@ -12,7 +12,7 @@ APT_PACKAGES := cmake g++ make pkg-config git libeigen3-dev coinor-libipopt-dev 
   libsundials-dev libopencv-dev libfftw3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev \
   libfmt-dev libmatio-dev zlib1g-dev libssl-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
 
-.PHONY: all reproduce setup build test bench reports studies clean clean-results test-asan fuzz
+.PHONY: all reproduce setup build test bench bench-check bench-peers benchmarks-doc test-slurm reports studies clean clean-results test-asan fuzz
 
 all: reproduce
 
@@ -43,8 +43,37 @@ $(STAGE_BINS): $(STAGES_STAMP) ;
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# Google Benchmark table on the console and as JSON in $(BENCH_JSON), then one line per benchmark
+# with an issue-17 target (counters target_ms, today_ms): figure, target, ratio to today, met or
+# NOT met (scripts/bench_summary.py). `make bench` is informational (exit 0 whatever the figures);
+# `make bench-check` exits 1 when a target is not met. BENCH_FILTER=regex runs a subset.
+BENCH_JSON ?= $(BUILD_DIR)/bench.json
+BENCH_FILTER ?=
+define run_bench
+$(BIN)/spm_bench --benchmark_out=$(BENCH_JSON) --benchmark_out_format=json $(if $(BENCH_FILTER),--benchmark_filter='$(BENCH_FILTER)')
+python3 scripts/bench_summary.py $(1) $(BENCH_JSON)
+endef
 bench: build
-	$(BIN)/spm_bench
+	@bash scripts/setup.sh python3
+	$(call run_bench)
+
+bench-check: build
+	@bash scripts/setup.sh python3
+	$(call run_bench,--check)
+
+# The same problems in GNU Octave (qp, an RC loop script, dare, place) and in C++, timed in the
+# same run (scripts/bench_peers.sh; installs octave and octave-control).
+bench-peers: build
+	@bash scripts/bench_peers.sh
+
+# docs/BENCHMARKS.md from one run of make bench and make bench-peers (machine, date, revision).
+benchmarks-doc: build
+	@bash scripts/benchmarks_doc.sh
+
+# The sharded afm_rc sweep of docs/SWEEPS.md as a Slurm array job on a one-node cluster started on
+# localhost (scripts/test_slurm.sh; installs slurm-wlm and munge; as root). CPUS_PER_TASK=c, SHARDS=n.
+test-slurm: build
+	@bash scripts/test_slurm.sh
 
 test-asan: setup
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DSPM_SANITIZE=ON
