@@ -22,6 +22,9 @@ trap 'rm -rf "$tmp"' EXIT
 control=$(dpkg-query -W -f='${Version}' octave-control 2>/dev/null || echo unknown)
 echo "bench-peers: $(octave-cli --version | head -n 1), octave-control $control; qp runs: $QP_RUNS"
 "$BIN/spm_peers" export "$tmp"
+# (Octave 7 prints "error: ignoring const execution_exception& while preparing to exit" on a
+# clean exit on some systems; that line is dropped, any other error stays.)
 octave-cli --no-window-system --quiet --norc \
-  --eval "addpath('$(pwd)/tests/bench/peers'); peers('$tmp', $QP_RUNS)" || fail 1 "the Octave side failed"
+  --eval "addpath('$(pwd)/tests/bench/peers'); peers('$tmp', $QP_RUNS)" \
+  2> >(grep -v 'ignoring const execution_exception& while preparing to exit' >&2) || fail 1 "the Octave side failed"
 "$BIN/spm_peers" compare "$tmp"

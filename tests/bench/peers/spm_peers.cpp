@@ -247,7 +247,7 @@ double PoleError(const fs::path& dir, const Eigen::MatrixXd& K) {
 }
 
 void PrintLine(const std::string& name, double cpp_ms, double oct_ms, const std::string& accuracy) {
-  std::printf("  %-34s C++ %10.4g ms  Octave %10.4g ms  Octave/C++ %9.3g  %s\n", name.c_str(), cpp_ms, oct_ms,
+  std::printf("  %-40s C++ %9.4g ms  Octave %9.4g ms  Octave/C++ %8.3g  %s\n", name.c_str(), cpp_ms, oct_ms,
               oct_ms / cpp_ms, accuracy.c_str());
 }
 
