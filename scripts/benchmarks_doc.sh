@@ -11,8 +11,10 @@ make --no-print-directory bench > "$tmp/bench.txt" 2>&1 || { cat "$tmp/bench.txt
 make --no-print-directory bench-peers > "$tmp/peers.txt" 2>&1 || { cat "$tmp/peers.txt" >&2; exit 1; }
 cpu=$(grep -m1 '^model name' /proc/cpuinfo | sed 's/^model name[[:space:]]*:[[:space:]]*//' || true)
 rev=$(git describe --always --dirty 2>/dev/null || echo unknown)
-# The summary lines come after the Google Benchmark table; make's echo of its commands is dropped.
-summary() { sed -n '/^Issue 17 targets/,$p' "$tmp/bench.txt"; }
+# The summary lines come after the Google Benchmark table, the peers' lines after the build's
+# output; make's echo of its commands is dropped.
+summary() { sed -n '/^Issue 17 targets\|^bench_summary:/,$p' "$tmp/bench.txt"; }
+peers() { sed -n '/^bench-peers:/,$p' "$tmp/peers.txt"; }
 table() { sed -n '/^Run on\|^---\|^Benchmark\|^BM_\|^CPU Caches\|^  L[123]\|^Load Average/p' "$tmp/bench.txt"; }
 {
   echo "# Benchmarks: one recorded run"
@@ -37,7 +39,7 @@ table() { sed -n '/^Run on\|^---\|^Benchmark\|^BM_\|^CPU Caches\|^  L[123]\|^Loa
   echo "## Peers (\`make bench-peers\`)"
   echo
   echo '```'
-  grep -v '^make' "$tmp/peers.txt"
+  peers
   echo '```'
   echo
   echo "## The Google Benchmark table (\`make bench\`)"
