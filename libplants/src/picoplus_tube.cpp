@@ -140,7 +140,10 @@ RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOp
   const double ts = gp.ts_s;
   const double nyquist_hz = 0.5 / ts;
   const Eigen::VectorXd omega = design::NyquistGrid(ts, options.grid_points);
-  const auto cross = design::CrossoverVsM2(T, targets.crossover_m2_max, omega);
+  // T on the grid once for the crossovers and every Table 1 cell (bit-identical to evaluating
+  // it per call; most of an evaluation's cost before, issue 17).
+  const design::TOnGrid t_grid = design::MakeTOnGrid(T, omega);
+  const auto cross = design::CrossoverVsM2(t_grid, targets.crossover_m2_max);
   for (const auto& c : cross) facts.crossover_hz.push_back(c.freq_hz.value_or(nyquist_hz));
   facts.crossover_peak_m2 = 0;
   for (size_t m = 1; m < facts.crossover_hz.size(); ++m) {
@@ -167,7 +170,7 @@ RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOp
       rc.m2 = m2;
       rc.q_cutoff_hz = fc;
       const design::RcParameters par = design::MakeRcParameters(rc, n_table, ts);
-      const double margin = design::SmallGainMarginOver(T, par, omega).min_margin;
+      const double margin = design::SmallGainMarginOver(t_grid, par).min_margin;
       facts.table1_margin.push_back(margin);
       const bool paper_stable = targets.table1_stable[cell] == 1;
       facts.table1_small_gain_matches += ((margin > 0.0) == paper_stable) ? 1 : 0;

@@ -8,6 +8,7 @@
 
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/siso_frequency_response.h"
 
 namespace spm::sim {
 
@@ -206,6 +207,26 @@ Eigen::VectorXcd FrequencyResponseSiso(const StateSpace& sys, const Eigen::Vecto
   Eigen::VectorXcd out(omega.size());
   for (Eigen::Index i = 0; i < omega.size(); ++i) out(i) = eval.Eval(omega(i))(0, 0);
   return out;
+}
+
+struct SisoFrequencyResponse::Impl {
+  StateSpace sys;
+  FrfEvaluator eval;
+  explicit Impl(const StateSpace& s) : sys(s), eval(sys) {}
+};
+
+SisoFrequencyResponse::SisoFrequencyResponse(const StateSpace& sys) {
+  Validate(sys, "SisoFrequencyResponse(sys)");
+  RequireSiso(sys, "SisoFrequencyResponse(sys)");
+  impl_ = std::make_unique<Impl>(sys);
+}
+SisoFrequencyResponse::~SisoFrequencyResponse() = default;
+SisoFrequencyResponse::SisoFrequencyResponse(SisoFrequencyResponse&&) noexcept = default;
+SisoFrequencyResponse& SisoFrequencyResponse::operator=(SisoFrequencyResponse&&) noexcept = default;
+
+Complex SisoFrequencyResponse::At(double omega) {
+  if (!std::isfinite(omega)) throw InputError("non-finite frequency", "SisoFrequencyResponse::At(omega)", ErrorValue(omega));
+  return impl_->eval.Eval(omega)(0, 0);
 }
 
 Eigen::VectorXd UnwrappedPhaseDeg(const Eigen::VectorXcd& response) {

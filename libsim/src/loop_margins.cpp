@@ -22,7 +22,7 @@ constexpr int kZoomPoints = 32;
 constexpr int kZoomRounds = 4;
 
 /// L at many frequencies (Hz) at once; empty for points (no refinement).
-using Evaluator = std::function<Eigen::VectorXcd(const Eigen::VectorXd& freq_hz)>;
+using Evaluator = LoopResponse;
 
 // Wraps an angle in degrees to (-180, 180].
 double WrapDeg(double deg) {
@@ -165,12 +165,10 @@ LoopMargins LoopMarginsFromPoints(const Eigen::VectorXd& freq_hz, const Eigen::V
   return ComputeLoopMargins(freq_hz, loop, nullptr);
 }
 
-LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& freq_hz) {
-  Validate(loop, "LoopMarginsOfModel(loop)");
-  Require(loop.NumInputs() == 1 && loop.NumOutputs() == 1, "LoopMarginsOfModel(loop)",
-          std::to_string(loop.NumInputs()) + "x" + std::to_string(loop.NumOutputs()), "SISO loop");
-  const Eigen::VectorXd omega = 2.0 * std::numbers::pi * freq_hz;
-  const Eigen::VectorXcd l_all = FrequencyResponseSiso(loop, omega);
+LoopMargins LoopMarginsOfResponse(const LoopResponse& loop, const Eigen::VectorXd& freq_hz) {
+  Require(static_cast<bool>(loop), "LoopMarginsOfResponse(loop)", "empty", "a loop response function");
+  const Eigen::VectorXcd l_all = loop(freq_hz);
+  Require(l_all.size() == freq_hz.size(), "LoopMarginsOfResponse(loop)", l_all.size(), "one loop value per frequency");
   std::vector<Eigen::Index> keep;
   for (Eigen::Index i = 0; i < l_all.size(); ++i) {
     const bool usable = std::isfinite(l_all(i).real()) && std::isfinite(l_all(i).imag()) && std::abs(l_all(i)) > 0.0;
@@ -182,12 +180,18 @@ LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& fr
     f(static_cast<Eigen::Index>(k)) = freq_hz(keep[k]);
     l(static_cast<Eigen::Index>(k)) = l_all(keep[k]);
   }
-  const Evaluator eval = [&loop](const Eigen::VectorXd& f_hz) {
-    return FrequencyResponseSiso(loop, 2.0 * std::numbers::pi * f_hz);
-  };
-  LoopMargins m = ComputeLoopMargins(f, l, eval);
+  LoopMargins m = ComputeLoopMargins(f, l, loop);
   m.excluded_points = static_cast<int>(freq_hz.size() - f.size());
   return m;
+}
+
+LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& freq_hz) {
+  Validate(loop, "LoopMarginsOfModel(loop)");
+  Require(loop.NumInputs() == 1 && loop.NumOutputs() == 1, "LoopMarginsOfModel(loop)",
+          std::to_string(loop.NumInputs()) + "x" + std::to_string(loop.NumOutputs()), "SISO loop");
+  return LoopMarginsOfResponse(
+      [&loop](const Eigen::VectorXd& f_hz) { return FrequencyResponseSiso(loop, 2.0 * std::numbers::pi * f_hz); },
+      freq_hz);
 }
 
 bool MarginsViolated(const LoopMargins& margins, double peak_sensitivity_limit_db) {

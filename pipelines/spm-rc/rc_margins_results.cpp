@@ -50,8 +50,12 @@ Json MarginsResults(const StageInputs& in, const RcModels& m, int n_analysis) {
   const double limit_db = in.margins.peak_sensitivity_limit_db;
   Json rows = Json::array();
   rows.push_back(pipeline::LoopMarginsRow("pid", design::PidToStateSpace(in.pid), m.gp, grid_hz, points, limit_db));
-  rows.push_back(pipeline::LoopMarginsRow("pid_rc", design::RcControllerStateSpace(in.pid, in.rc, n_analysis), m.gp,
-                                          grid_hz, points, limit_db));
+  // PID + RC by its closed-form response (design::RcControllerResponse): its realization has
+  // N - m1 + 3 states (403 at N = 400), whose resolvents on the grid cost ~10 s (issue 17).
+  const sim::LoopResponse pid_rc = [&](const Eigen::VectorXd& f_hz) {
+    return design::RcControllerResponse(in.pid, in.rc, n_analysis, 2.0 * std::numbers::pi * f_hz);
+  };
+  rows.push_back(pipeline::LoopMarginsRow("pid_rc", pid_rc, m.gp, grid_hz, points, limit_db));
   Json j = Json::object();
   j["grid"] = fmt::format("{} log-spaced points {} Hz .. {} Hz (Nyquist); crossings refined on the model",
                           in.margins.grid_points, in.margins.min_hz, nyquist_hz);

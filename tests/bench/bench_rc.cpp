@@ -18,7 +18,10 @@
 #include "spm/design/repetitive/scan_reference.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/discretize.h"
+#include "spm/sim/frequency_response.h"
 #include "spm/sim/interconnect.h"
+#include "spm/sim/loop_margins.h"
+#include "spm/pipeline/loop_margins_json.h"
 
 namespace {
 
@@ -132,7 +135,17 @@ void RunGrid(benchmark::State& state, int threads, long stride) {
   state.counters["stable_points"] = static_cast<double>(stable);
 }
 
-void BM_RcGridSweep10k(benchmark::State& state) { RunGrid(state, static_cast<int>(state.range(0)), 1); }
+// Issue 17 target 3: the 10 000-point sweep <= 3 s on two threads; today (the issue): 10.6 s on
+// one thread, 5.8 s on two.
+constexpr double kGridSweepTargetMs = 3000.0;
+constexpr double kGridSweepTodayMs[] = {0.0, 10600.0, 5800.0};  // by thread count
+
+void BM_RcGridSweep10k(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  RunGrid(state, threads, 1);
+  state.counters["today_ms"] = kGridSweepTodayMs[threads];
+  if (threads == 2) state.counters["target_ms"] = kGridSweepTargetMs;
+}
 BENCHMARK(BM_RcGridSweep10k)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 // Every 25th point of the same grid (400 points, all cutoffs, krc and leads), one thread: a
@@ -140,5 +153,68 @@ BENCHMARK(BM_RcGridSweep10k)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSe
 // CPU time / 400).
 void BM_RcGridSample400(benchmark::State& state) { RunGrid(state, 1, 25); }
 BENCHMARK(BM_RcGridSample400)->Iterations(1)->Unit(benchmark::kSecond);
+
+// The study's calibration targets (studies/afm_rc/rc.toml [calibration.targets]): the values do
+// not change what is computed, only where a residual would be.
+plants::RcPlantTargets StudyTargets() {
+  plants::RcPlantTargets t;
+  t.crossover_m2_0_hz = 486.0;
+  t.crossover_m2_7_hz = 2000.0;
+  t.crossover_peak_m2 = 9;
+  t.crossover_m2_max = 12;
+  t.pid_emax_1hz_pct = 1.48;
+  t.pid_emax_25hz_pct = 10.7;
+  t.table1_m2 = {0, 2, 4, 6, 8};
+  t.table1_cutoff_hz = {250.0, 500.0, 1000.0, 2000.0, 4000.0};
+  t.table1_stable.assign(25, 1);
+  t.table1_krc = 0.4;
+  t.table1_scan_hz = 25.0;
+  return t;
+}
+
+// One evaluation of the afm_rc calibration's objective (EvaluateRcPlantFacts without the exact
+// stability, as CalibrateRcPlant calls it 1500 times; grid 4000 as rc.toml). Today (lead's
+// profile before issue 17's work): the calibration ~220 s for 1500 evaluations, 147 ms each;
+// the 20 s study phase needs ~100 times less (1.5 ms), the target here.
+void BM_RcCalibrationEvaluation(benchmark::State& state) {
+  const plants::RcPlantOptions p = spm::test::AfmRcStudyPlant();
+  const plants::RcPlantTargets t = StudyTargets();
+  plants::RcPlantCalibrationOptions o;
+  o.grid_points = 4000;
+  o.weight_table1 = 0.0;
+  double j = 0.0;
+  for (auto _ : state) {
+    j += plants::RcPlantObjective(plants::EvaluateRcPlantFacts(p, design::PidOptions{}, t, o, false), t, o);
+  }
+  benchmark::DoNotOptimize(j);
+  state.counters["today_ms"] = 147.0;
+  state.counters["target_ms"] = 1.5;
+}
+BENCHMARK(BM_RcCalibrationEvaluation)->Unit(benchmark::kMillisecond);
+
+// The margins of the PID + RC open loop at N = 400 on the 4000-point [margins] grid, as spm-rc
+// computes them (pipeline::LoopMarginsRow with the closed-form design::RcControllerResponse);
+// Arg(1): the 403-state realization design::RcControllerStateSpace instead (what spm-rc did
+// before issue 17: ~10 s of the afm_rc rc stage, the lead's profile).
+void BM_RcMarginsPidRc(benchmark::State& state) {
+  const bool realization = state.range(0) == 1;
+  const sim::StateSpace gp = plants::RcPlantDiscrete(spm::test::AfmRcStudyPlant());
+  const design::PidOptions pid;
+  design::RcOptions rc;
+  rc.m1 = 6;
+  const int N = design::SamplesPerPeriod(25.0, kTs);
+  const Eigen::VectorXd grid_hz = sim::LogSpace(1.0, 0.5 / kTs, 4000);
+  const sim::LoopResponse closed = [&](const Eigen::VectorXd& f_hz) {
+    return design::RcControllerResponse(pid, rc, N, 2.0 * kPi * f_hz);
+  };
+  for (auto _ : state) {
+    const auto row = realization ? pipeline::LoopMarginsRow("pid_rc", design::RcControllerStateSpace(pid, rc, N), gp,
+                                                            grid_hz, nullptr, 6.0)
+                                 : pipeline::LoopMarginsRow("pid_rc", closed, gp, grid_hz, nullptr, 6.0);
+    benchmark::DoNotOptimize(row.size());
+  }
+  state.counters["grid_points"] = static_cast<double>(grid_hz.size());  // no issue target of its own
+}
+BENCHMARK(BM_RcMarginsPidRc)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

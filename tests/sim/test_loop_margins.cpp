@@ -101,6 +101,41 @@ TEST(LoopMarginsFromPoints, GivesTheClosedFormMarginsOfADelayedIntegrator) {
   EXPECT_NEAR(*m.phase_crossover_hz, 1.0 / (4 * tau), kPointsTol * 250.0);
 }
 
+TEST(LoopMarginsOfResponse, RefinesTheClosedFormMarginsOfADelayedIntegratorGivenAsAFunction) {
+  // The loop of the test above as a response function (no finite realization has e^{-s tau}):
+  // crossings refined on the function itself, so the margins are exact to the refinement.
+  const double k = 100.0, tau = 1e-3;
+  const spm::sim::LoopResponse loop = [&](const Eigen::VectorXd& f_hz) {
+    Eigen::VectorXcd l(f_hz.size());
+    for (Eigen::Index i = 0; i < f_hz.size(); ++i) {
+      const double w = 2 * kPi * f_hz(i);
+      l(i) = k / Complex(0.0, w) * std::polar(1.0, -w * tau);
+    }
+    return l;
+  };
+  const auto m = spm::sim::LoopMarginsOfResponse(loop, LogGridHz(1.0, 1000.0, 60));
+  ASSERT_TRUE(m.phase_margin_deg && m.gain_margin_db && m.delay_margin_s);
+  EXPECT_NEAR(*m.phase_margin_deg, 90.0 - k * tau * kDeg, kRefinedTol);
+  EXPECT_NEAR(*m.gain_crossover_hz, k / (2 * kPi), kRefinedTol);
+  EXPECT_NEAR(*m.gain_margin_db, 20.0 * std::log10(kPi / (2 * k * tau)), kRefinedTol);
+  EXPECT_NEAR(*m.phase_crossover_hz, 1.0 / (4 * tau), kRefinedTol * 250.0);
+  EXPECT_EQ(m.excluded_points, 0);
+}
+
+TEST(LoopMarginsOfResponse, OfAModelsResponseIsLoopMarginsOfModelBitForBit) {
+  const StateSpace g = CubeLag(2.0);
+  const Eigen::VectorXd f = LogGridHz(1e-3, 1.0, 50);
+  const auto a = spm::sim::LoopMarginsOfModel(g, f);
+  const auto b = spm::sim::LoopMarginsOfResponse(
+      [&](const Eigen::VectorXd& f_hz) { return spm::sim::FrequencyResponseSiso(g, 2 * kPi * f_hz); }, f);
+  EXPECT_EQ(*a.gain_margin_db, *b.gain_margin_db);
+  EXPECT_EQ(*a.phase_margin_deg, *b.phase_margin_deg);
+  EXPECT_EQ(a.peak_sensitivity_db, b.peak_sensitivity_db);
+  // A response of the wrong size is bad input.
+  EXPECT_THROW(spm::sim::LoopMarginsOfResponse([](const Eigen::VectorXd&) { return Eigen::VectorXcd::Ones(3); }, f),
+               spm::InputError);
+}
+
 TEST(MarginsViolated, FlagsANegativeGainMarginAndAPeakAboveTheLimitButNotASafeLoop) {
   const Eigen::VectorXd f = LogGridHz(1e-3, 1.0, 400);
   const auto safe = spm::sim::LoopMarginsOfModel(CubeLag(2.0), f);

@@ -11,6 +11,7 @@
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/siso_frequency_response.h"
 #include "rc_lazy_table.h"
 
 namespace spm::design {
@@ -205,44 +206,58 @@ Eigen::VectorXcd RcSensitivity(const sim::StateSpace& T_in, const RcParameters& 
   return out;
 }
 
-Eigen::VectorXd LeadPhaseDeg(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd& omega) {
-  Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
-  RequireGrid(omega, "LeadPhaseDeg(omega)");
-  const sim::StateSpace T = CheckedT(T_in, 0.0, "T");
-  Eigen::VectorXd ph = sim::UnwrappedPhaseDeg(sim::FrequencyResponseSiso(T, omega));
-  for (Eigen::Index i = 0; i < omega.size(); ++i) ph(i) += m2 * omega(i) * T.ts_s * kRadToDeg;
+TOnGrid MakeTOnGrid(const sim::StateSpace& T, const Eigen::VectorXd& omega) {
+  RequireGrid(omega, "TOnGrid(omega)");
+  TOnGrid g;
+  g.T = CheckedT(T, 0.0, "T");
+  g.omega = omega;
+  g.response = sim::FrequencyResponseSiso(g.T, omega);
+  return g;
+}
+
+namespace {
+
+// theta_T + theta_2 (deg) from T's response on omega (LeadPhaseDeg's arithmetic).
+Eigen::VectorXd LeadPhaseFromResponse(const Eigen::VectorXcd& t, double ts, int m2, const Eigen::VectorXd& omega) {
+  Eigen::VectorXd ph = sim::UnwrappedPhaseDeg(t);
+  for (Eigen::Index i = 0; i < omega.size(); ++i) ph(i) += m2 * omega(i) * ts * kRadToDeg;
   return ph;
 }
 
-PhaseCrossover LeadPhaseCrossover(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd& omega) {
+void RequireIncreasingGrid(const Eigen::VectorXd& omega) {
   Require(omega.size() >= 2, "LeadPhaseCrossover(omega)", omega.size(), "at least 2 frequencies");
   for (Eigen::Index i = 1; i < omega.size(); ++i) {
     Require(omega(i) > omega(i - 1), fmt::format("LeadPhaseCrossover(omega)[{}]", i), omega(i),
             "frequencies strictly increasing");
   }
-  const sim::StateSpace T = CheckedT(T_in, 0.0, "T");
-  const Eigen::VectorXd ph = LeadPhaseDeg(T, m2, omega);
-  const double ts = T.ts_s;
+}
+
+// The crossover of eq. (10) for m2 from g's response; the bisection evaluates g.T with `t_at`
+// (one Hessenberg reduction for all its steps).
+PhaseCrossover CrossoverFromResponse(const TOnGrid& g, int m2, sim::SisoFrequencyResponse& t_at) {
+  const Eigen::VectorXd& omega = g.omega;
+  const Eigen::VectorXd ph = LeadPhaseFromResponse(g.response, g.T.ts_s, m2, omega);
+  const double ts = g.T.ts_s;
   PhaseCrossover out;
   for (Eigen::Index i = 1; i < omega.size(); ++i) {
     if (std::abs(ph(i)) < 90.0) continue;
     const double boundary = ph(i) > 0.0 ? 90.0 : -90.0;
     // Phase followed continuously from omega[i-1]: the T part by its increment from there.
     const double w0 = omega(i - 1);
-    const Complex t0 = sim::FrequencyResponseSiso(T, Eigen::VectorXd::Constant(1, w0))(0);
+    const Complex t0 = t_at.At(w0);
     const double base_t_deg = ph(i - 1) - m2 * w0 * ts * kRadToDeg;
     auto phase_at = [&](double w) {
-      const Complex t = sim::FrequencyResponseSiso(T, Eigen::VectorXd::Constant(1, w))(0);
+      const Complex t = t_at.At(w);
       return base_t_deg + WrapPi(std::arg(t / t0)) * kRadToDeg + m2 * w * ts * kRadToDeg;
     };
     double lo = w0, hi = omega(i);
     double glo = phase_at(lo) - boundary;
     for (int it = 0; it < 200 && hi - lo > 1e-13 * hi; ++it) {
       const double mid = 0.5 * (lo + hi);
-      const double g = phase_at(mid) - boundary;
-      if ((g < 0.0) == (glo < 0.0)) {
+      const double gm = phase_at(mid) - boundary;
+      if ((gm < 0.0) == (glo < 0.0)) {
         lo = mid;
-        glo = g;
+        glo = gm;
       } else {
         hi = mid;
       }
@@ -254,11 +269,36 @@ PhaseCrossover LeadPhaseCrossover(const sim::StateSpace& T_in, int m2, const Eig
   return out;
 }
 
+}  // namespace
+
+Eigen::VectorXd LeadPhaseDeg(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd& omega) {
+  Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
+  RequireGrid(omega, "LeadPhaseDeg(omega)");
+  const sim::StateSpace T = CheckedT(T_in, 0.0, "T");
+  return LeadPhaseFromResponse(sim::FrequencyResponseSiso(T, omega), T.ts_s, m2, omega);
+}
+
+PhaseCrossover LeadPhaseCrossover(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd& omega) {
+  RequireIncreasingGrid(omega);
+  Require(m2 >= 0, "rc.m2", m2, "m2 >= 0");
+  const TOnGrid g = MakeTOnGrid(T_in, omega);
+  sim::SisoFrequencyResponse t_at(g.T);
+  return CrossoverFromResponse(g, m2, t_at);
+}
+
+std::vector<PhaseCrossover> CrossoverVsM2(const TOnGrid& g, int m2_max) {
+  Require(m2_max >= 0, "CrossoverVsM2(m2_max)", m2_max, "m2_max >= 0");
+  RequireIncreasingGrid(g.omega);
+  sim::SisoFrequencyResponse t_at(g.T);
+  std::vector<PhaseCrossover> out;
+  for (int m2 = 0; m2 <= m2_max; ++m2) out.push_back(CrossoverFromResponse(g, m2, t_at));
+  return out;
+}
+
 std::vector<PhaseCrossover> CrossoverVsM2(const sim::StateSpace& T, int m2_max, const Eigen::VectorXd& omega) {
   Require(m2_max >= 0, "CrossoverVsM2(m2_max)", m2_max, "m2_max >= 0");
-  std::vector<PhaseCrossover> out;
-  for (int m2 = 0; m2 <= m2_max; ++m2) out.push_back(LeadPhaseCrossover(T, m2, omega));
-  return out;
+  RequireIncreasingGrid(omega);
+  return CrossoverVsM2(MakeTOnGrid(T, omega), m2_max);
 }
 
 KrcBound KrcBoundEq9(const sim::StateSpace& T_in, int m2, const Eigen::VectorXd& omega, double gamma) {
@@ -352,18 +392,17 @@ KrcBound KrcBoundSmallGain(const sim::StateSpace& T_in, const RcParameters& rc, 
   return b;
 }
 
-SmallGainMargin SmallGainMarginOver(const sim::StateSpace& T_in, const RcParameters& rc, const Eigen::VectorXd& omega,
-                                    bool include_q) {
+SmallGainMargin SmallGainMarginOver(const TOnGrid& g, const RcParameters& rc, bool include_q) {
   rc.Validate();
-  RequireGrid(omega, "SmallGainMarginOver(omega)");
-  const sim::StateSpace T = CheckedT(T_in, rc.q.sample_time_s, "T");
-  const Eigen::VectorXcd t = sim::FrequencyResponseSiso(T, omega);
+  RequireSampleTimeOfQ(g.T, rc.q.sample_time_s, "T");
+  const Eigen::VectorXd& omega = g.omega;
+  const Eigen::VectorXcd& t = g.response;
   const Eigen::VectorXcd q = QFilterResponse(rc.q, omega);
   SmallGainMargin m;
   m.margin.resize(omega.size());
   m.min_margin = std::numeric_limits<double>::infinity();
   for (Eigen::Index i = 0; i < omega.size(); ++i) {
-    const Complex p2 = std::polar(1.0, rc.m2 * omega(i) * T.ts_s);
+    const Complex p2 = std::polar(1.0, rc.m2 * omega(i) * g.T.ts_s);
     const double qa = include_q ? std::abs(q(i)) : 1.0;
     m.margin(i) = 1.0 - qa * std::abs(1.0 - rc.krc * p2 * t(i));
     if (m.margin(i) < m.min_margin) {
@@ -372,6 +411,13 @@ SmallGainMargin SmallGainMarginOver(const sim::StateSpace& T_in, const RcParamet
     }
   }
   return m;
+}
+
+SmallGainMargin SmallGainMarginOver(const sim::StateSpace& T_in, const RcParameters& rc, const Eigen::VectorXd& omega,
+                                    bool include_q) {
+  rc.Validate();
+  RequireGrid(omega, "SmallGainMarginOver(omega)");
+  return SmallGainMarginOver(MakeTOnGrid(T_in, omega), rc, include_q);
 }
 
 void RcStabilityOptions::Validate() const {

@@ -8,6 +8,7 @@
 
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/frequency_response.h"
 #include "spm/sim/interconnect.h"
 
 namespace spm::design {
@@ -169,6 +170,22 @@ sim::StateSpace RcControllerStateSpace(const PidOptions& pid, const RcOptions& r
   // PID input e + c: Parallel(1, RC) (state x_RC), then G_c.
   const sim::StateSpace plug = sim::Parallel(rcb, sim::StaticGain(Eigen::MatrixXd::Identity(1, 1), gc.ts_s));
   return sim::Series(plug, gc);
+}
+
+Eigen::VectorXcd RcControllerResponse(const PidOptions& pid, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& omega) {
+  const double ts = pid.sample_time_s;
+  rc.ValidateFor(samples_per_period, ts);
+  const Eigen::VectorXcd gc = sim::FrequencyResponseSiso(PidToStateSpace(pid), omega);  // checks omega
+  const Eigen::VectorXcd q = QFilterResponse(DesignQFilter(rc.q_cutoff_hz, ts), omega);
+  const double delay = static_cast<double>(samples_per_period - rc.m1);  // D = N - m1
+  Eigen::VectorXcd out(omega.size());
+  for (Eigen::Index i = 0; i < omega.size(); ++i) {
+    const double wt = omega(i) * ts;
+    const sim::Complex h = q(i) * std::polar(1.0, -delay * wt);
+    out(i) = gc(i) * (1.0 + rc.krc * std::polar(1.0, rc.m2 * wt) * h / (1.0 - h));
+  }
+  return out;
 }
 
 sim::StateSpace RcLoopStateSpace(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc,

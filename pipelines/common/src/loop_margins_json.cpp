@@ -7,7 +7,6 @@
 
 #include "spm/pipeline/value_kind.h"
 #include "spm/sim/frequency_response.h"
-#include "spm/sim/interconnect.h"
 
 namespace spm::pipeline {
 
@@ -55,20 +54,21 @@ Json LoopMarginsJson(const sim::LoopMargins& m, double peak_limit_db) {
   return j;
 }
 
-Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
-                    const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db) {
-  const sim::StateSpace loop = sim::Series(plant, controller);
-  const sim::LoopMargins on_model = sim::LoopMarginsOfModel(loop, grid_hz);
+namespace {
+
+// One row from the margins on the model, the model loop's response and the controller's
+// response (times the measured points).
+Json MarginsRow(const std::string& name, const sim::LoopMargins& on_model, const sim::LoopResponse& model_loop,
+                const sim::LoopResponse& controller, const MeasuredFrfPoints* measured, double peak_limit_db) {
   Json row = Json::object();
   row["loop"] = name;
   row["model"] = LoopMarginsJson(on_model, peak_limit_db);
   if (!measured) return SetKind(row, ValueKind::kDerived);
-  const Eigen::VectorXd omega = 2.0 * std::numbers::pi * measured->freq_hz;
-  const Eigen::VectorXcd l_points = measured->response.cwiseProduct(sim::FrequencyResponseSiso(controller, omega));
+  const Eigen::VectorXcd l_points = measured->response.cwiseProduct(controller(measured->freq_hz));
   const sim::LoopMargins on_points = sim::LoopMarginsFromPoints(measured->freq_hz, l_points);
   row["measured"] = LoopMarginsJson(on_points, peak_limit_db);
   // Turns of 1 + L about the origin over the measured band, on the model and on the points.
-  const double model_turns = sim::WindingAboutMinusOne(sim::FrequencyResponseSiso(loop, omega));
+  const double model_turns = sim::WindingAboutMinusOne(model_loop(measured->freq_hz));
   const double measured_turns = sim::WindingAboutMinusOne(l_points);
   row["model_winding_turns"] = model_turns;
   row["measured_winding_turns"] = measured_turns;
@@ -79,6 +79,29 @@ Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, 
       (!sim::MarginsViolated(on_model, peak_limit_db) && sim::MarginsViolated(on_points, peak_limit_db)) ||
       std::abs(model_turns - measured_turns) > 0.5;
   return SetKind(row, ValueKind::kDerived);
+}
+
+// f (Hz) -> the response of sys at 2 pi f.
+sim::LoopResponse ResponseOf(const sim::StateSpace& sys) {
+  return [&sys](const Eigen::VectorXd& f_hz) { return sim::FrequencyResponseSiso(sys, 2.0 * std::numbers::pi * f_hz); };
+}
+
+}  // namespace
+
+Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
+                    const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db) {
+  sim::Validate(controller, "LoopMarginsRow(controller)");
+  return LoopMarginsRow(name, ResponseOf(controller), plant, grid_hz, measured, peak_limit_db);
+}
+
+Json LoopMarginsRow(const std::string& name, const sim::LoopResponse& controller, const sim::StateSpace& plant,
+                    const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db) {
+  const sim::LoopResponse plant_response = ResponseOf(plant);  // FrequencyResponseSiso checks the plant
+  const sim::LoopResponse model_loop = [&](const Eigen::VectorXd& f_hz) -> Eigen::VectorXcd {
+    return plant_response(f_hz).cwiseProduct(controller(f_hz));
+  };
+  const sim::LoopMargins on_model = sim::LoopMarginsOfResponse(model_loop, grid_hz);
+  return MarginsRow(name, on_model, model_loop, controller, measured, peak_limit_db);
 }
 
 }  // namespace spm::pipeline

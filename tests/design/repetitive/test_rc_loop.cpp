@@ -144,6 +144,31 @@ TEST(RepetitiveController, StateSpaceBlockHasTheTransferFunctionOfEq2) {
   }
 }
 
+TEST(RcControllerResponse, EqualsTheResponseOfTheControllerRealization) {
+  // G_c (1 + k_rc z^m2 H / (1 - H)) in closed form against the resolvent of the N - m1 + 3 state
+  // RcControllerStateSpace (a different algorithm: Hessenberg solve), at frequencies across the
+  // band including ones next to the harmonics k / (N T_s) where |1 - H| is small.
+  RcOptions rc;
+  rc.krc = 1.1;
+  rc.m1 = 6;
+  rc.m2 = 7;
+  rc.q_cutoff_hz = 1000.0;
+  const PidOptions pid;
+  const int N = 40;  // harmonics every 250 Hz
+  Eigen::VectorXd w(7);
+  w << 2 * kPi * 3.0, 2 * kPi * 137.0, 2 * kPi * 250.5, 2 * kPi * 1130.0, 2 * kPi * 2222.0, 2 * kPi * 4100.0,
+      2 * kPi * 4999.0;
+  const Eigen::VectorXcd closed = RcControllerResponse(pid, rc, N, w);
+  const Eigen::VectorXcd ref = sim::FrequencyResponseSiso(RcControllerStateSpace(pid, rc, N), w);
+  for (Eigen::Index i = 0; i < w.size(); ++i) {
+    // Resolvent of a 43-state model near its poles on the circle: ~1e-12 relative.
+    EXPECT_LT(std::abs(closed(i) - ref(i)), 1e-10 * std::abs(ref(i))) << w(i) / (2 * kPi) << " Hz";
+  }
+  RcOptions bad = rc;
+  bad.m1 = N - rc.m2;  // m1 + m2 = N: not causal
+  EXPECT_THROW(RcControllerResponse(pid, bad, N, w), InputError);
+}
+
 TEST(RcLoop, CircularBufferLoopEqualsTheStateSpaceLoopOnATriangleScan) {
   const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;

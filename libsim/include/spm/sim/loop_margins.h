@@ -3,6 +3,7 @@
 // model or as frequency-response points (e.g. a measured plant FRF times the controller's response
 // at the measured frequencies), with the worst crossing taken where there are several.
 #include <Eigen/Dense>
+#include <functional>
 #include <optional>
 
 #include "spm/sim/state_space.h"
@@ -45,6 +46,19 @@ LoopMargins LoopMarginsFromPoints(const Eigen::VectorXd& freq_hz, const Eigen::V
 /// are left out (LoopMargins::excluded_points counts them); at least 2 must remain.
 /// Throws InputError (non-SISO, invalid model, bad grid).
 LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& freq_hz);
+
+/// A SISO open loop given by its frequency response: L at the frequencies freq_hz (Hz), one
+/// complex value per frequency (e.g. a product of closed forms and model responses).
+using LoopResponse = std::function<Eigen::VectorXcd(const Eigen::VectorXd& freq_hz)>;
+
+/// LoopMarginsOfModel for a loop given by its response function instead of a realization: the
+/// same grid, exclusion of unusable points and refinement of each crossing (the refinement calls
+/// `loop` once per round on all brackets' sub-points). LoopMarginsOfModel(G, f) is this with
+/// loop(f) = FrequencyResponseSiso(G, 2 pi f), bit for bit. Lets a loop whose realization is
+/// large but whose response has a closed form (a repetitive controller's z^-N: N states, one
+/// complex exponential) be analysed at O(1) cost per frequency.
+/// Throws InputError (empty function, a response of another size than freq_hz, bad grid).
+LoopMargins LoopMarginsOfResponse(const LoopResponse& loop, const Eigen::VectorXd& freq_hz);
 
 /// Whether the margins say the loop is unsafe: a phase or gain margin <= 0 or a peak of |S| above
 /// peak_sensitivity_limit_db (e.g. 6 dB, |S| = 2). A stable loop's margins on the model and this

@@ -65,6 +65,24 @@ PhaseCrossover LeadPhaseCrossover(const sim::StateSpace& T, int m2, const Eigen:
 /// Throws as LeadPhaseCrossover and for m2_max < 0.
 std::vector<PhaseCrossover> CrossoverVsM2(const sim::StateSpace& T, int m2_max, const Eigen::VectorXd& omega);
 
+/// T on a frequency grid, evaluated once for the analyses that share it (the crossover of every
+/// m2, the Table 1 cells of a calibration evaluation): T checked as LeadPhaseDeg does (discrete
+/// SISO, its input delay appended as states), the grid omega (rad/s) and
+/// response = sim::FrequencyResponseSiso(T, omega). The overloads that take it return what the
+/// (T, omega) ones return, bit for bit: the same values, without one Hessenberg reduction and
+/// O(n^2) solve per grid point per call (issue 17: ~40 such responses per calibration evaluation).
+struct TOnGrid {
+  sim::StateSpace T;           ///< checked T, input delay as states
+  Eigen::VectorXd omega;       ///< the grid (rad/s)
+  Eigen::VectorXcd response;   ///< T(e^{j omega_i T_s})
+};
+/// Throws InputError (T not discrete SISO, an empty grid, a non-finite frequency).
+TOnGrid MakeTOnGrid(const sim::StateSpace& T, const Eigen::VectorXd& omega);
+
+/// CrossoverVsM2(g.T, m2_max, g.omega) from the stored response (bisection on g.T as there).
+/// Throws as CrossoverVsM2.
+std::vector<PhaseCrossover> CrossoverVsM2(const TOnGrid& g, int m2_max);
+
 /// A bound on k_rc over a frequency grid and where it is attained.
 struct KrcBound {
   double krc_max = 0.0;   ///< sup of admissible k_rc (<= 0: no positive gain is admissible)
@@ -136,6 +154,9 @@ struct SmallGainMargin {
 /// Throws InputError (bad T, invalid parameters, empty grid).
 SmallGainMargin SmallGainMarginOver(const sim::StateSpace& T, const RcParameters& rc, const Eigen::VectorXd& omega,
                                     bool include_q = true);
+
+/// SmallGainMarginOver(g.T, rc, g.omega, include_q) from the stored response. Throws as it.
+SmallGainMargin SmallGainMarginOver(const TOnGrid& g, const RcParameters& rc, bool include_q = true);
 
 /// Numerical settings of the exact stability analysis (section "stability" of a study).
 struct RcStabilityOptions {

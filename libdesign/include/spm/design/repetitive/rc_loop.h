@@ -146,6 +146,18 @@ sim::StateSpace RepetitiveToStateSpace(const RcOptions& rc, int samples_per_peri
 /// Throws InputError as RepetitiveController and PidToStateSpace.
 sim::StateSpace RcControllerStateSpace(const PidOptions& pid, const RcOptions& rc, int samples_per_period);
 
+/// The frequency response of RcControllerStateSpace in closed form, at z = e^{j omega T_s}:
+///   C_rc(z) = G_c(z) (1 + k_rc z^(m2) H / (1 - H)),  H = Q(z) z^(m1 - N),
+/// the bracket of the open loop L = G_o [1 + k_rc P_2 H / (1 - H)] of eq. (3) (E/R = 1 / (1 + L)),
+/// G_c from PidToStateSpace (sim::FrequencyResponseSiso, 2 states), Q of eq. (15) and the delay
+/// z^(m1 - N) = e^{-j (N - m1) omega T_s} evaluated directly: O(1) per frequency instead of the
+/// O(N^2) of a resolvent of the N - m1 + 3 state realization (N = 400: ~10^5 times cheaper),
+/// equal to it to rounding. Where H = 1 (omega = 0 with Q(1) = 1: the internal model's pole on
+/// the circle) the value is not finite. Sizes: omega n (rad/s), result n.
+/// Throws InputError as RcControllerStateSpace (options, m1 + m2 < N) and for a non-finite omega.
+Eigen::VectorXcd RcControllerResponse(const PidOptions& pid, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& omega_rad_per_s);
+
 /// The closed loop of Fig. 2(a) from r to y as one state-space model built with libsim's
 /// interconnections: C_rc = G_c (1 + RC) (sim::Parallel, sim::Series), y = G_p C_rc e closed by
 /// sim::Feedback with unit negative feedback. State [x_RC (D+1); x_PID (2); x_plant (n)].

@@ -56,15 +56,29 @@ Eigen::VectorXd LoopMarginsGrid(const LoopMarginsOptions& options, double sample
 Json LoopMarginsJson(const sim::LoopMargins& margins, double peak_limit_db);
 
 /// One loop L = controller x plant (negative unit feedback, SISO, discrete or continuous alike):
-/// {loop: name, model: margins of sim::Series(plant, controller) on grid_hz (LoopMarginsOfModel),
-/// and with `measured`: measured: margins of the points measured.response(f) x controller(f)
+/// {loop: name, model: margins of L(f) = plant(f) controller(f) on grid_hz
+/// (sim::LoopMarginsOfResponse, each factor the response of its own realization), and with
+/// `measured`: measured: margins of the points measured.response(f) x controller(f)
 /// (LoopMarginsFromPoints); model_winding_turns, measured_winding_turns: turns of 1 + L about
 /// the origin over the measured frequencies on the model and on the points
 /// (sim::WindingAboutMinusOne); measured_disagrees: the margins fine on the model and violated on
 /// the points, or the turns differing by more than half a turn (the measured loop then has
 /// another number of unstable closed-loop poles than the model's, by the Nyquist criterion)},
-/// kind derived. Throws what sim:: throws (sizes, sample times).
+/// kind derived. The product of the two responses, not the response of sim::Series(plant,
+/// controller): a realization of the series connection mixes the two state scalings, and for a
+/// badly scaled plant (the afm_rc surrogate's ZPK realization: |C| ~ 1e18, |B| ~ 0.04) its
+/// Hessenberg solve loses every digit (issue 17: the PID loop's L at 3 Hz came out -0.18
+/// instead of 0.05 - 23.8j). Throws what sim:: throws (sizes, sample times).
 Json LoopMarginsRow(const std::string& name, const sim::StateSpace& controller, const sim::StateSpace& plant,
+                    const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db);
+
+/// The same row for a controller given by its frequency response (Hz -> complex, e.g. a closed
+/// form of a repetitive controller whose realization has N states): the model loop is
+/// plant(f) x controller(f) (sim::LoopMarginsOfResponse, each crossing refined on that product),
+/// the measured loop measured.response(f) x controller(f). The state-space overload is this with
+/// controller(f) = FrequencyResponseSiso(controller, 2 pi f). Throws InputError (plant not a valid
+/// SISO model, a response of the wrong size) and what sim:: throws.
+Json LoopMarginsRow(const std::string& name, const sim::LoopResponse& controller, const sim::StateSpace& plant,
                     const Eigen::VectorXd& grid_hz, const MeasuredFrfPoints* measured, double peak_limit_db);
 
 }  // namespace spm::pipeline
