@@ -159,7 +159,10 @@ RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOp
     const double e = design::LastPeriodsErrors(tr.y, r, n, 2).e_max_pct;
     (f == 1.0 ? facts.pid_emax_1hz_pct : facts.pid_emax_25hz_pct) = e;
   }
-  // Table 1 cells.
+  // Table 1 cells: not needed by a calibration evaluation (exact = false) that is not fitted on
+  // them (weight_table1 = 0, studies/afm_rc): RcPlantObjective's Table 1 terms are then 0 x h^2
+  // = 0 each, so leaving them out gives the same objective, bit for bit, at ~60 % less cost.
+  if (!exact && options.weight_table1 == 0.0) return facts;
   const int n_table = design::SamplesPerPeriod(targets.table1_scan_hz, ts);
   size_t cell = 0;
   for (int m2 : targets.table1_m2) {

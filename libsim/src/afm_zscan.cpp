@@ -85,10 +85,14 @@ Eigen::VectorXd ZScanLineReference(const Eigen::MatrixXd& height, int line, int 
   Require(line >= 0 && line < rows, "z scan: line", line, fmt::format("0 <= line < {}", rows));
   const double n = samples_per_line, span = static_cast<double>(cols - 1);
   Eigen::VectorXd r(samples_per_line + 1);
+  // The row copied once: a row of the column-major image is strided, and the Ref<const VectorXd>
+  // of InterpolateAt would copy it (allocate, copy, free) at every sample (issue 17: a fifth of
+  // the afm_z_grating zscan stage).
+  const Eigen::VectorXd row = height.row(line).transpose();
   for (int m = 0; m < samples_per_line; ++m) {
     const double s = m / n;
     const double u = (2 * m <= samples_per_line) ? 2.0 * s * span : (2.0 - 2.0 * s) * span;
-    r(m) = InterpolateAt(height.row(line).transpose(), u);
+    r(m) = InterpolateAt(row, u);
   }
   r(samples_per_line) = height(line, 0);
   return r;

@@ -229,6 +229,18 @@ TEST(CalibrateRcPlant, NeverReturnsAWorseObjectiveThanItsStart) {
   EXPECT_NEAR(RcPlantObjective(f, PaperRcTargets(), o), c.objective, 1e-12 * std::max(1.0, c.objective));
 }
 
+TEST(EvaluateRcPlantFacts, LeavesOutTheTable1CellsOfACalibrationNotFittedOnThemWithTheSameObjective) {
+  RcPlantCalibrationOptions o;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  o.weight_table1 = 0.0;  // Table 1 held out, as in studies/afm_rc
+  const RcPlantFacts loop = EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, PaperRcTargets(), o, false);
+  const RcPlantFacts full = EvaluateRcPlantFacts(StudyPlant(), PidOptions{}, PaperRcTargets(), o, true);
+  EXPECT_TRUE(loop.table1_margin.empty());
+  EXPECT_EQ(full.table1_margin.size(), PaperRcTargets().table1_stable.size());
+  EXPECT_EQ(RcPlantObjective(loop, PaperRcTargets(), o), RcPlantObjective(full, PaperRcTargets(), o));
+}
+
 TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {
   RcPlantOptions start = StudyPlant();
   start.dc_gain *= 1.2;  // off the calibrated value

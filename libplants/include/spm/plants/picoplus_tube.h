@@ -183,7 +183,9 @@ struct RcPlantFacts {
   bool pid_loop_stable = false;       ///< Assumption 2
 };
 
-/// Evaluates every fact for a plant. exact = false skips ExactStability (calibration loop).
+/// Evaluates every fact for a plant. exact = false skips ExactStability (calibration loop) and,
+/// when options.weight_table1 is 0, the Table 1 cells altogether (table1_* empty and 0: they do
+/// not enter RcPlantObjective then).
 /// Throws InputError (invalid options).
 RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::PidOptions& pid,
                                       const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
