@@ -31,6 +31,12 @@ if(SPM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# Opt-in: code for this machine's instruction set (AVX2, FMA, ...): not portable, off by default;
+# for benchmarks side by side with the portable build (a separate build tree, e.g. build-native).
+option(SPM_NATIVE "Build with -march=native (not portable)" OFF)
+if(SPM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 add_compile_options(-Wall -Wextra -Wno-deprecated-declarations)
 
 include(cmake/Dependencies.cmake)

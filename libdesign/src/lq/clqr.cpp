@@ -490,6 +490,7 @@ void SolveByRiccatiIpm(const ClqrProblem& pb, const ClqrOptions& opt, const Vect
   const detail::RiccatiIpmResult ipm = detail::SolveClqrRiccatiIpm(problem, settings);
   s.solver = detail::RiccatiIpmReport(ipm.status, ipm.iterations);
   s.solve_time_ms = ipm.time_ms;
+  s.mflop_per_iteration = 1e-6 * ipm.flops_per_iteration;
   s.kkt_residual = ipm.kkt;
   s.complementarity = ipm.complementarity;
   s.multipliers_polished = ipm.polished;

@@ -1,5 +1,6 @@
 #include "clqr_riccati_ipm.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <algorithm>
 #include <chrono>
@@ -166,8 +167,154 @@ constexpr double kFractionToBoundary = 0.995;
 // ... and the step length below which the iteration counts as collapsed (status 2).
 constexpr double kMinStep = 1e-12;
 
+// Largest cond_2(T) of the modal basis x = T z used for the Newton matrix; above it (nearly
+// repeated or defective eigenvalues, e.g. a delay chain at z = 0) the Riccati factors use A as
+// given. The neglected off-block part of T^-1 A T is ~eps cond(T) |A|: an inexact Newton step
+// whose error (1e-10 relative at this bound) is far below the dual rounding the polish handles;
+// the residuals, the objective and the iterates stay in the original coordinates.
+constexpr double kMaxModalCondition = 1e6;
+// Largest off-block entry of T^-1 A T relative to max |A_ij| accepted as rounding.
+constexpr double kMaxOffBlockResidual = 1e-10;
+// |Im lambda| above this times max(1, |lambda|): a complex pair (a 2 x 2 block).
+constexpr double kPairImagTol = 1e-9;
+
+/// The realization in which the Newton matrix is factored: x = T z, A_z = T^-1 A T, B_z = T^-1 B,
+/// Q2 = 2 T^T Q T, Qp2 = 2 T^T Q_p T. Modal (block non-empty): A_z's diagonal blocks (1 x 1 for a
+/// real eigenvalue, 2 x 2 [[a, b], [-b, a]] for a pair a +- jb) are all of A_z that is used, so a
+/// product with A_z costs O(n) and A_z^T P A_z O(n^2) instead of O(n^3). Dense: T = I, A as given.
+struct NewtonRealization {
+  MatrixXd A;              ///< n x n, A_z
+  VectorXd B;              ///< n, B_z
+  MatrixXd Q2, Qp2;        ///< n x n
+  std::vector<int> block;  ///< modal: start of each diagonal block and n at the end; dense: empty
+  double condition = 1.0;  ///< cond_2(T)
+  bool Modal() const { return !block.empty(); }
+};
+
+/// Columns of the real modal basis T (per real eigenvalue its eigenvector, per pair with
+/// eigenvector p + jq the columns p, q, scaled to unit Frobenius norm) and the block starts.
+/// Eigen's EigenSolver (real Schur, then back substitution) gives the eigenvectors; the real
+/// pairing into 2 x 2 blocks is done here since no library offers the real block-diagonal form.
+void RealModalBasis(const MatrixXd& A, MatrixXd& T, std::vector<int>& block) {
+  const Eigen::Index n = A.rows();
+  const Eigen::EigenSolver<MatrixXd> es(A);
+  T.resize(n, n);
+  block.clear();
+  if (es.info() != Eigen::Success) return;
+  const Eigen::VectorXcd lambda = es.eigenvalues();
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    block.push_back(static_cast<int>(i));
+    const bool pair = std::abs(lambda(i).imag()) > kPairImagTol * std::max(1.0, std::abs(lambda(i))) && i + 1 < n;
+    if (!pair) {
+      T.col(i) = V.col(i).real().normalized();
+      continue;
+    }
+    T.col(i) = V.col(i).real();
+    T.col(i + 1) = V.col(i).imag();
+    T.middleCols(i, 2) /= T.middleCols(i, 2).norm();
+    ++i;  // the conjugate eigenvalue belongs to the same block
+  }
+  block.push_back(static_cast<int>(n));
+}
+
+/// The Newton realization of the problem: modal when cond_2(T) <= kMaxModalCondition and the
+/// off-block part of T^-1 A T is rounding (<= kMaxOffBlockResidual max|A_ij|), else dense.
+NewtonRealization MakeNewtonRealization(const RiccatiIpmProblem& pb) {
+  NewtonRealization r{pb.A, pb.B, 2.0 * pb.Q, 2.0 * pb.Q_p, {}, 1.0};
+  MatrixXd T;
+  std::vector<int> block;
+  RealModalBasis(pb.A, T, block);
+  if (block.empty() || !T.allFinite()) return r;
+  const Eigen::JacobiSVD<MatrixXd> svd(T);
+  const VectorXd sv = svd.singularValues();
+  const double condition = sv(0) / sv(sv.size() - 1);
+  if (!(condition <= kMaxModalCondition)) return r;
+  const Eigen::PartialPivLU<MatrixXd> lu(T);
+  MatrixXd Az = lu.solve(pb.A * T);
+  MatrixXd off = Az;
+  for (size_t b = 0; b + 1 < block.size(); ++b) {
+    const int c = block[b], size = block[b + 1] - c;
+    off.block(c, c, size, size).setZero();
+  }
+  if (!(off.cwiseAbs().maxCoeff() <= kMaxOffBlockResidual * pb.A.cwiseAbs().maxCoeff())) return r;
+  r.A = Az - off;
+  r.B = lu.solve(pb.B);
+  r.Q2 = 2.0 * T.transpose() * pb.Q * T;
+  r.Qp2 = 2.0 * T.transpose() * pb.Q_p * T;
+  r.Q2 = 0.5 * (r.Q2 + r.Q2.transpose()).eval();
+  r.Qp2 = 0.5 * (r.Qp2 + r.Qp2.transpose()).eval();
+  r.block = std::move(block);
+  r.condition = condition;
+  return r;
+}
+
+/// y = A_z z (modal: block by block; y and z distinct).
+void MulA(const NewtonRealization& r, const VectorXd& z, VectorXd& y) {
+  if (!r.Modal()) {
+    y.noalias() = r.A * z;
+    return;
+  }
+  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
+    const int c = r.block[b];
+    if (r.block[b + 1] - c == 1) {
+      y(c) = r.A(c, c) * z(c);
+    } else {
+      y(c) = r.A(c, c) * z(c) + r.A(c, c + 1) * z(c + 1);
+      y(c + 1) = r.A(c + 1, c) * z(c) + r.A(c + 1, c + 1) * z(c + 1);
+    }
+  }
+}
+
+/// y = A_z^T z (y and z distinct).
+void MulAt(const NewtonRealization& r, const VectorXd& z, VectorXd& y) {
+  if (!r.Modal()) {
+    y.noalias() = r.A.transpose() * z;
+    return;
+  }
+  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
+    const int c = r.block[b];
+    if (r.block[b + 1] - c == 1) {
+      y(c) = r.A(c, c) * z(c);
+    } else {
+      y(c) = r.A(c, c) * z(c) + r.A(c + 1, c) * z(c + 1);
+      y(c + 1) = r.A(c, c + 1) * z(c) + r.A(c + 1, c + 1) * z(c + 1);
+    }
+  }
+}
+
+/// out = Q2 + A_z^T P A_z (n x n; work n x n holds P A_z). Modal: P A_z by column pairs and
+/// A_z^T (P A_z) by row pairs, 6 n^2 flops; dense: two matrix products, 4 n^3.
+void CongruencePlusQ(const NewtonRealization& r, const MatrixXd& P, MatrixXd& work, MatrixXd& out) {
+  if (!r.Modal()) {
+    work.noalias() = P * r.A;
+    out = r.Q2;
+    out.noalias() += r.A.transpose() * work;
+    return;
+  }
+  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
+    const int c = r.block[b];
+    if (r.block[b + 1] - c == 1) {
+      work.col(c) = r.A(c, c) * P.col(c);
+    } else {
+      work.col(c) = r.A(c, c) * P.col(c) + r.A(c + 1, c) * P.col(c + 1);
+      work.col(c + 1) = r.A(c, c + 1) * P.col(c) + r.A(c + 1, c + 1) * P.col(c + 1);
+    }
+  }
+  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
+    const int c = r.block[b];
+    if (r.block[b + 1] - c == 1) {
+      out.row(c) = r.Q2.row(c) + r.A(c, c) * work.row(c);
+    } else {
+      out.row(c) = r.Q2.row(c) + r.A(c, c) * work.row(c) + r.A(c + 1, c) * work.row(c + 1);
+      out.row(c + 1) = r.Q2.row(c + 1) + r.A(c, c + 1) * work.row(c) + r.A(c + 1, c + 1) * work.row(c + 1);
+    }
+  }
+}
+
 /// The interior point's state (primal u with its trajectory x, slacks s, multipliers lambda, the
-/// Riccati factors of the current Newton matrix, the best iterate) and its steps.
+/// Riccati factors of the current Newton matrix, the best iterate) and its steps. Every buffer of
+/// the per-stage loops is allocated once here; the loops use noalias products into them.
 class RiccatiIpm {
  public:
   RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSettings& settings);
@@ -186,9 +333,8 @@ class RiccatiIpm {
     double merit = 0.0;         ///< max(kkt / kkt_tol, complementarity / compl_target)
   };
 
-  void Simulate(const VectorXd& u, MatrixXd& x) const;
-  double Objective(const VectorXd& u, const MatrixXd& x) const;
-  void Gradient(const VectorXd& u, const MatrixXd& x, VectorXd& g) const;
+  void Simulate();
+  double ObjectiveAndGradient();
   Measures Measure();
   bool Polish(const Measures& m);
   bool Stalled(const Measures& m);
@@ -198,27 +344,31 @@ class RiccatiIpm {
   Direction Predictor(double mu, double& sigma);
   double StepLength(const Direction& d) const;
   void TakeStep(const Direction& d, double alpha);
+  double FlopsPerIteration() const;
   RiccatiIpmResult Finish(int it);
 
   const RiccatiIpmProblem& pb_;
   const RiccatiIpmSettings& set_;
   const int N_, n_;
-  const MatrixXd Q2_, Qp2_, At_;
+  const MatrixXd Q2_, Qp2_;
   const double r2_;
+  const NewtonRealization nr_;  // the coordinates of the Riccati factors (modal or as given)
   std::chrono::steady_clock::time_point t0_;
   RiccatiIpmResult res_;
   VectorXd u_;
-  MatrixXd x_;  // rows
+  MatrixXd x_;   // n x (N + 1): x(k) in column k, original coordinates
+  MatrixXd Qx_;  // n x N: 2 Q x(k)
+  VectorXd mu_, mu_next_;  // adjoint sweep
   Rows h_, s_, lam_;
   int m_ = 0;   // number of inequality rows
   VectorXd g_;  // reduced gradient at u_
   Rows rp_;     // primal residual G u + s - h at u_
-  // Riccati factors of the Newton matrix M = H + G^T W G (FactorNewtonMatrix).
-  std::vector<MatrixXd> P11_;
-  VectorXd Huu_, Wown_, Wsl_;
-  VectorXd p1_, dx_;
-  std::vector<VectorXd> hxs_;
-  std::vector<double> kff_;
+  // Riccati factors of the Newton matrix M = H + G^T W G (FactorNewtonMatrix), in nr_'s
+  // coordinates: hx(k) in column k of Hx_; P11 of the stage and of the next in P_, P_next_.
+  MatrixXd P_, P_next_, work_, Hx_;
+  VectorXd PB_, P12_, v_;
+  VectorXd Huu_, Wown_, Wsl_, kff_;
+  VectorXd p1_, p1_next_, dx_, dx_next_;
   // Best iterate by the larger of the two stopping ratios: near the rounding level the dual
   // residual stops shrinking while mu still falls (W = lambda / s reaches ~1e14 and the Newton
   // solve loses the digits the dual update needs), and the last iterates can be worse than an
@@ -238,21 +388,31 @@ RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSetting
       n_(static_cast<int>(problem.A.rows())),
       Q2_(2.0 * problem.Q),
       Qp2_(2.0 * problem.Q_p),
-      At_(problem.A.transpose()),
       r2_(2.0 * problem.r),
+      nr_(MakeNewtonRealization(problem)),
       t0_(std::chrono::steady_clock::now()),
-      P11_(problem.N + 1),
-      Huu_(problem.N),
-      Wown_(problem.N),
-      Wsl_(problem.N),
+      x_(n_, N_ + 1),
+      Qx_(n_, N_),
+      mu_(n_),
+      mu_next_(n_),
+      P_(n_, n_),
+      P_next_(n_, n_),
+      work_(n_, n_),
+      Hx_(n_, N_),
+      PB_(n_),
+      P12_(n_),
+      v_(n_),
+      Huu_(N_),
+      Wown_(N_),
+      Wsl_(N_),
+      kff_(N_),
       p1_(n_),
+      p1_next_(n_),
       dx_(n_),
-      hxs_(problem.N),
-      kff_(problem.N) {
+      dx_next_(n_) {
   const SlewPairs& slew = pb_.slew;
   u_ = slew.first == 0 ? InteriorStart(N_, pb_.lo, pb_.hi, pb_.du, slew.u_bar_before) : VectorXd::Zero(N_);
-  x_.resize(N_ + 1, n_);
-  Simulate(u_, x_);
+  Simulate();
   h_ = Resize(N_, slew);
   h_.hi.setConstant(pb_.hi);
   h_.lo.setConstant(-pb_.lo);
@@ -272,31 +432,37 @@ RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSetting
   lam_ = Map(s_, s_, [](double, double) { return 1.0; });
 }
 
-void RiccatiIpm::Simulate(const VectorXd& u, MatrixXd& x) const {
-  x.row(0) = pb_.x0.transpose();
-  for (int k = 0; k < N_; ++k) x.row(k + 1) = (pb_.A * x.row(k).transpose() + pb_.B * u(k)).transpose();
-}
-
-double RiccatiIpm::Objective(const VectorXd& u, const MatrixXd& x) const {
-  double J = x.row(N_).dot(pb_.Q_p * x.row(N_).transpose());
-  for (int k = 0; k < N_; ++k) J += x.row(k).dot(pb_.Q * x.row(k).transpose()) + pb_.r * u(k) * u(k);
-  return J;
-}
-
-/// Reduced gradient of J (adjoint sweep) along the trajectory x of u.
-void RiccatiIpm::Gradient(const VectorXd& u, const MatrixXd& x, VectorXd& g) const {
-  g.resize(N_);
-  VectorXd mu = Qp2_ * x.row(N_).transpose();
-  for (int k = N_ - 1; k >= 0; --k) {
-    g(k) = r2_ * u(k) + pb_.B.dot(mu);
-    mu = Q2_ * x.row(k).transpose() + At_ * mu;
+/// x_ = the trajectory of u_ from x0 (original coordinates).
+void RiccatiIpm::Simulate() {
+  x_.col(0) = pb_.x0;
+  for (int k = 0; k < N_; ++k) {
+    x_.col(k + 1).noalias() = pb_.A * x_.col(k);
+    x_.col(k + 1) += pb_.B * u_(k);
   }
+}
+
+/// (28a) of u_ along x_, and the reduced gradient g_ of it (adjoint sweep
+/// mu_k = 2 Q x_k + A^T mu_{k+1}, g_k = 2 r u_k + B^T mu_{k+1}); 2 Q x_k for all k by one
+/// matrix product.
+double RiccatiIpm::ObjectiveAndGradient() {
+  Qx_.noalias() = Q2_ * x_.leftCols(N_);
+  double J = 0.5 * (x_.leftCols(N_).cwiseProduct(Qx_)).sum() + pb_.r * u_.squaredNorm();
+  mu_.noalias() = Qp2_ * x_.col(N_);
+  J += 0.5 * x_.col(N_).dot(mu_);
+  g_.resize(N_);
+  for (int k = N_ - 1; k >= 0; --k) {
+    g_(k) = r2_ * u_(k) + pb_.B.dot(mu_);
+    mu_next_.noalias() = pb_.A.transpose() * mu_;
+    mu_next_ += Qx_.col(k);
+    mu_.swap(mu_next_);
+  }
+  return J;
 }
 
 /// Gradient, primal residual, KKT residual and complementarity of the current iterate (into
 /// res_), and the stopping ratios.
 RiccatiIpm::Measures RiccatiIpm::Measure() {
-  Gradient(u_, x_, g_);
+  const double J = ObjectiveAndGradient();
   const VectorXd rd = g_ + ApplyGt(lam_);
   rp_ = Minus(Plus(ApplyG(u_, pb_.slew), s_), h_);
   Measures m;
@@ -305,11 +471,10 @@ RiccatiIpm::Measures RiccatiIpm::Measure() {
   res_.complementarity = Times(s_, lam_).Max();
   // Complementarity relative to the cost scale, as SolveClqr checks it (tighter targets only
   // drive s_i, lambda_i into the rounding level where W = lambda / s overflows).
-  m.compl_target = set_.compl_tol * std::max(1.0, std::abs(Objective(u_, x_)));
+  m.compl_target = set_.compl_tol * std::max(1.0, std::abs(J));
   m.merit = std::max(res_.kkt / set_.kkt_tol, res_.complementarity / m.compl_target);
   return m;
 }
-
 /// Once complementarity is on target: the primal iterate is accurate long before the dual one
 /// (once mu is small the dual update dl = W G dU - ... multiplies the rounding of G dU by
 /// W = lambda / s, ~1e15 on chains of active slews). Least-squares multipliers on the active set
@@ -338,39 +503,43 @@ bool RiccatiIpm::Stalled(const Measures& m) {
   return res_.complementarity <= m.compl_target && ++stalled_ >= kMaxStalled;
 }
 
-/// Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only).
+
+/// Riccati factors of the Newton matrix M = H + G^T W G (depend on W = lambda / s only), in the
+/// coordinates of nr_ (M itself does not depend on them).
 /// Stage k decides u_k on the state (x_k, z = u_{k-1}); its own barrier weights are the box rows
 /// of u_k and the slew rows of u_k - u_{k-1} (wsl(k)); the slew rows of u_{k+1} - u_k reach it
 /// through the value function (P22). A k = 0 slew pair has the known u_{-1} (dz = 0): its
 /// weight is one more of u_0's own (Wown(0)), and Wsl(0) stays 0. On a chain of active slews
 /// wsl ~ 1e15: P22 = wsl - wsl^2 / huu is then computed as wsl rest / huu (rest = huu - wsl,
 /// summed without wsl), since the difference form cancels to the rounding level of wsl and
-/// leaves the next pivot with no correct digit.
+/// leaves the next pivot with no correct digit. The input is scalar: huu is the 1 x 1 pivot.
 void RiccatiIpm::FactorNewtonMatrix(const Rows& W) {
   const SlewPairs& slew = pb_.slew;
-  const MatrixXd& A = pb_.A;
-  const VectorXd& B = pb_.B;
+  const VectorXd& B = nr_.B;
   Wown_ = W.hi + W.lo;
   Wsl_.setZero();
   for (int k = slew.first; k < N_; ++k) {
     const double w = W.sp(k - slew.first) + W.sm(k - slew.first);
     (k > 0 ? Wsl_(k) : Wown_(0)) += w;
   }
-  P11_[N_] = Qp2_;
-  VectorXd P12 = VectorXd::Zero(n_);
+  P_ = nr_.Qp2;
+  P12_.setZero();
   double P22 = 0.0;
   for (int k = N_ - 1; k >= 0; --k) {
-    const MatrixXd& P = P11_[k + 1];
-    const VectorXd PB = P * B;
-    const double rest = r2_ + Wown_(k) + B.dot(PB) + 2.0 * P12.dot(B) + P22;
+    PB_.noalias() = P_ * B;
+    const double rest = r2_ + Wown_(k) + B.dot(PB_) + 2.0 * P12_.dot(B) + P22;
     const double huu = rest + Wsl_(k);
-    const VectorXd hx = At_ * (PB + P12);  // (B^T P11 + P12^T) A, as a column
+    v_ = PB_ + P12_;
+    auto hx = Hx_.col(k);
+    MulAt(nr_, v_, PB_);  // hx = A^T (P11 B + P12): (B^T P11 + P12^T) A as a column
+    hx = PB_;
     Huu_(k) = huu;
-    hxs_[k] = hx;
-    MatrixXd Pn = (k == 0 ? MatrixXd::Zero(n_, n_) : Q2_) + At_ * P * A;
-    Pn.noalias() -= hx * hx.transpose() / huu;
-    P11_[k] = std::move(Pn);
-    P12 = hx * (Wsl_(k) / huu);
+    if (k > 0) {  // P11 of stage 0 is not used
+      CongruencePlusQ(nr_, P_, work_, P_next_);
+      for (int j = 0; j < n_; ++j) P_next_.col(j) -= (hx(j) / huu) * hx;
+      P_.swap(P_next_);
+    }
+    P12_ = hx * (Wsl_(k) / huu);
     P22 = Wsl_(k) * (rest / huu);
   }
 }
@@ -378,26 +547,28 @@ void RiccatiIpm::FactorNewtonMatrix(const Rows& W) {
 /// Solves M dU = -q with the factors (the LQ problem with input-linear term q and no state-
 /// linear terms: q already holds them, mapped through the adjoint).
 void RiccatiIpm::SolveNewton(const VectorXd& q, VectorXd& dU) {
-  const MatrixXd& A = pb_.A;
-  const VectorXd& B = pb_.B;
+  const VectorXd& B = nr_.B;
   p1_.setZero();
   double p2 = 0.0;
   for (int k = N_ - 1; k >= 0; --k) {
     const double hu = q(k) + B.dot(p1_) + p2;
-    kff_[k] = -hu / Huu_(k);
-    p1_ = At_ * p1_ - hxs_[k] * hu / Huu_(k);
+    kff_(k) = -hu / Huu_(k);
+    MulAt(nr_, p1_, p1_next_);
+    p1_next_ -= Hx_.col(k) * (hu / Huu_(k));
+    p1_.swap(p1_next_);
     p2 = Wsl_(k) * hu / Huu_(k);
   }
   dU.resize(N_);
   dx_.setZero();
   double du_prev = 0.0;
   for (int k = 0; k < N_; ++k) {
-    dU(k) = kff_[k] - (hxs_[k].dot(dx_) - Wsl_(k) * du_prev) / Huu_(k);
-    dx_ = A * dx_ + B * dU(k);
+    dU(k) = kff_(k) - (Hx_.col(k).dot(dx_) - Wsl_(k) * du_prev) / Huu_(k);
+    MulA(nr_, dx_, dx_next_);
+    dx_next_ += B * dU(k);
+    dx_.swap(dx_next_);
     du_prev = dU(k);
   }
 }
-
 /// Newton step for a complementarity target rc: with ds = -r_p - G dU and
 /// dl = -(rc + lambda ds) / s, the dual row H dU + G^T dl = -r_d becomes
 /// M dU = -(g + G^T (lambda - (rc - lambda r_p) / s)).
@@ -432,21 +603,38 @@ void RiccatiIpm::TakeStep(const Direction& d, double alpha) {
   u_ += alpha * d.dU;
   lam_ = PlusScaled(lam_, alpha, d.dl);
   s_ = PlusScaled(s_, alpha, d.ds);
-  Simulate(u_, x_);
+  Simulate();
+}
+
+/// Floating-point operations of one iteration, counted from the operation sizes (a multiply-add
+/// is 2): Measure (2 Q x by one product, the adjoint sweep), the factorization, two Newton
+/// solves, the simulation of the step; the O(N) work on the inequality rows is left out.
+double RiccatiIpm::FlopsPerIteration() const {
+  const double n = n_, n2 = n * n;
+  const double mul_a = nr_.Modal() ? 3.0 * n : 2.0 * n2;              // A_z z or A_z^T z
+  const double congruence = nr_.Modal() ? 6.0 * n2 + n2 : 4.0 * n2 * n + n2;  // + Q2
+  const double measure = 2.0 * n2 + 2.0 * n + 2.0 * n2 + 2.0 * n + n;   // Q x, x^T Q x, A^T mu, B^T mu
+  const double factor = 2.0 * n2 + 6.0 * n + mul_a + congruence + 2.0 * n2;  // P B, dots, hx, A^T P A, rank 1
+  const double solve = 2.0 * (2.0 * n + mul_a + 2.0 * n) + 2.0 * n;     // backward and forward sweeps
+  const double simulate = 2.0 * n2 + 2.0 * n;
+  return N_ * (measure + factor + 2.0 * solve + simulate);
 }
 
 RiccatiIpmResult RiccatiIpm::Finish(int it) {
   if (it == set_.max_iterations && res_.status == kIpmConverged) res_.status = kIpmIterationLimit;
   if (res_.status != kIpmConverged && best_.u.size() == N_) {
     u_ = best_.u;
-    Simulate(u_, x_);
+    Simulate();
     res_.kkt = best_.kkt;
     res_.complementarity = best_.complementarity;
   }
   res_.iterations = it;
   res_.u = u_;
-  res_.x = x_;
-  res_.objective = Objective(u_, x_);
+  res_.x = x_.transpose();
+  res_.objective = ObjectiveAndGradient();
+  res_.modal = nr_.Modal();
+  res_.modal_condition = nr_.condition;
+  res_.flops_per_iteration = FlopsPerIteration();
   res_.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
   return res_;
 }

@@ -75,6 +75,11 @@ struct RiccatiIpmResult {
   /// true: kkt and complementarity are those of least-squares multipliers on the active set
   /// (the interior point's own multipliers had not reached kkt_tol when u had converged).
   bool polished = false;
+  /// true: the Newton matrix was factored in the real modal realization of A (block diagonal,
+  /// O(n^2) per stage); false: in the given one (O(n^3) per stage).
+  bool modal = false;
+  double modal_condition = 1.0;      ///< cond_2 of the modal basis (1 when not modal)
+  double flops_per_iteration = 0.0;  ///< counted from the operation sizes (see FlopsPerIteration)
   double time_ms = 0.0;
 };
 
@@ -94,7 +99,11 @@ struct RiccatiIpmResult {
 /// The slacks are iterated (primal residual G u + s - h in the step), and the slew coupling is
 /// eliminated in a cancellation-free form (see FactorNewtonMatrix); once complementarity is on
 /// target and the interior point's multipliers lag, least-squares multipliers on the active set
-/// certify u (polished = true). Throws nothing.
+/// certify u (polished = true). The residuals, the objective and the iterates are those of the
+/// problem as given; only the Riccati factors of the Newton matrix (which does not depend on the
+/// state coordinates) are computed in the real modal realization x = T z, T^-1 A T block
+/// diagonal, when cond_2(T) <= 1e6 (then O(N n^2) per iteration; else O(N n^3)); every per-stage
+/// buffer is allocated once per solve. Throws nothing.
 RiccatiIpmResult SolveClqrRiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSettings& settings);
 
 }  // namespace spm::design::detail

@@ -129,6 +129,9 @@ struct ClqrSolution {
   int num_box_active = 0;        ///< inputs within 1e-6 V of a bound
   int num_slew_active = 0;       ///< slews within 1e-6 V of the limit (k = 0 included with slew_from_previous_input)
   double solve_time_ms = 0.0;    ///< wall time of the Ipopt solve
+  /// riccati: floating-point operations of one interior-point iteration, counted from the
+  /// operation sizes (Mflop); 0 for the Ipopt formulations
+  double mflop_per_iteration = 0.0;
   bool Ok() const { return status == ClqrStatus::kSuccess; }
 };
 
