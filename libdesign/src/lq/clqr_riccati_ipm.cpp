@@ -179,71 +179,84 @@ constexpr double kMaxOffBlockResidual = 1e-10;
 constexpr double kPairImagTol = 1e-9;
 
 /// The realization in which the Newton matrix is factored: x = T z, A_z = T^-1 A T, B_z = T^-1 B,
-/// Q2 = 2 T^T Q T, Qp2 = 2 T^T Q_p T. Modal (block non-empty): A_z's diagonal blocks (1 x 1 for a
-/// real eigenvalue, 2 x 2 [[a, b], [-b, a]] for a pair a +- jb) are all of A_z that is used, so a
-/// product with A_z costs O(n) and A_z^T P A_z O(n^2) instead of O(n^3). Dense: T = I, A as given.
+/// Q2 = 2 T^T Q T, Qp2 = 2 T^T Q_p T. Modal (blocks non-empty): A_z is block diagonal with 2 x 2
+/// blocks (a complex pair a +- jb: [[a, b], [-b, a]]; two real eigenvalues: a diagonal block; an
+/// odd one out is paired with a padding state z = 0 that neither the dynamics nor the cost see,
+/// so the Riccati factors keep it at 0), and only those blocks are used: a product with A_z costs
+/// O(n) and A_z^T P A_z O(n^2) instead of O(n^3). Dense: T = I, A as given.
 struct NewtonRealization {
-  MatrixXd A;              ///< n x n, A_z
-  VectorXd B;              ///< n, B_z
-  MatrixXd Q2, Qp2;        ///< n x n
-  std::vector<int> block;  ///< modal: start of each diagonal block and n at the end; dense: empty
-  double condition = 1.0;  ///< cond_2(T)
+  MatrixXd A;                          ///< n_z x n_z, A_z (n_z = n, or n + 1 padded)
+  VectorXd B;                          ///< n_z, B_z
+  MatrixXd Q2, Qp2;                    ///< n_z x n_z
+  std::vector<Eigen::Matrix2d> block;  ///< modal: diagonal block i of A_z at rows/cols 2i, 2i+1
+  double condition = 1.0;              ///< cond_2(T)
   bool Modal() const { return !block.empty(); }
 };
 
-/// Columns of the real modal basis T (per real eigenvalue its eigenvector, per pair with
-/// eigenvector p + jq the columns p, q, scaled to unit Frobenius norm) and the block starts.
-/// Eigen's EigenSolver (real Schur, then back substitution) gives the eigenvectors; the real
-/// pairing into 2 x 2 blocks is done here since no library offers the real block-diagonal form.
-void RealModalBasis(const MatrixXd& A, MatrixXd& T, std::vector<int>& block) {
+/// The real modal basis T (n x n): first per pair with eigenvector p + jq the columns p, q, then
+/// per real eigenvalue its eigenvector, each pair of columns / column scaled to unit norm. Eigen's
+/// EigenSolver (real Schur, then back substitution) gives the eigenvectors; the real pairing into
+/// 2 x 2 blocks is done here since no library offers the real block-diagonal form. False when
+/// the eigensolver fails.
+bool RealModalBasis(const MatrixXd& A, MatrixXd& T) {
   const Eigen::Index n = A.rows();
   const Eigen::EigenSolver<MatrixXd> es(A);
-  T.resize(n, n);
-  block.clear();
-  if (es.info() != Eigen::Success) return;
+  if (es.info() != Eigen::Success) return false;
   const Eigen::VectorXcd lambda = es.eigenvalues();
   const Eigen::MatrixXcd V = es.eigenvectors();
+  T.resize(n, n);
+  std::vector<Eigen::Index> reals;
+  Eigen::Index col = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
-    block.push_back(static_cast<int>(i));
     const bool pair = std::abs(lambda(i).imag()) > kPairImagTol * std::max(1.0, std::abs(lambda(i))) && i + 1 < n;
     if (!pair) {
-      T.col(i) = V.col(i).real().normalized();
+      reals.push_back(i);
       continue;
     }
-    T.col(i) = V.col(i).real();
-    T.col(i + 1) = V.col(i).imag();
-    T.middleCols(i, 2) /= T.middleCols(i, 2).norm();
+    T.col(col) = V.col(i).real();
+    T.col(col + 1) = V.col(i).imag();
+    T.middleCols(col, 2) /= T.middleCols(col, 2).norm();
+    col += 2;
     ++i;  // the conjugate eigenvalue belongs to the same block
   }
-  block.push_back(static_cast<int>(n));
+  for (const Eigen::Index i : reals) T.col(col++) = V.col(i).real().normalized();
+  return col == n;
+}
+
+/// Copies M (n x n) into the top left of an n_z x n_z zero matrix (the padding state).
+MatrixXd Padded(const MatrixXd& M, Eigen::Index nz) {
+  MatrixXd P = MatrixXd::Zero(nz, nz);
+  P.topLeftCorner(M.rows(), M.cols()) = M;
+  return P;
 }
 
 /// The Newton realization of the problem: modal when cond_2(T) <= kMaxModalCondition and the
-/// off-block part of T^-1 A T is rounding (<= kMaxOffBlockResidual max|A_ij|), else dense.
+/// part of T^-1 A T outside the 2 x 2 diagonal blocks is rounding (<= kMaxOffBlockResidual
+/// max|A_ij|), else dense.
 NewtonRealization MakeNewtonRealization(const RiccatiIpmProblem& pb) {
   NewtonRealization r{pb.A, pb.B, 2.0 * pb.Q, 2.0 * pb.Q_p, {}, 1.0};
+  const Eigen::Index n = pb.A.rows(), nz = n + n % 2;
   MatrixXd T;
-  std::vector<int> block;
-  RealModalBasis(pb.A, T, block);
-  if (block.empty() || !T.allFinite()) return r;
+  if (!RealModalBasis(pb.A, T) || !T.allFinite()) return r;
   const Eigen::JacobiSVD<MatrixXd> svd(T);
   const VectorXd sv = svd.singularValues();
   const double condition = sv(0) / sv(sv.size() - 1);
   if (!(condition <= kMaxModalCondition)) return r;
   const Eigen::PartialPivLU<MatrixXd> lu(T);
-  MatrixXd Az = lu.solve(pb.A * T);
+  const MatrixXd Az = Padded(lu.solve(pb.A * T), nz);
   MatrixXd off = Az;
-  for (size_t b = 0; b + 1 < block.size(); ++b) {
-    const int c = block[b], size = block[b + 1] - c;
-    off.block(c, c, size, size).setZero();
+  std::vector<Eigen::Matrix2d> block(nz / 2);
+  for (Eigen::Index i = 0; i < nz / 2; ++i) {
+    block[i] = Az.block<2, 2>(2 * i, 2 * i);
+    off.block<2, 2>(2 * i, 2 * i).setZero();
   }
   if (!(off.cwiseAbs().maxCoeff() <= kMaxOffBlockResidual * pb.A.cwiseAbs().maxCoeff())) return r;
   r.A = Az - off;
-  r.B = lu.solve(pb.B);
-  r.Q2 = 2.0 * T.transpose() * pb.Q * T;
-  r.Qp2 = 2.0 * T.transpose() * pb.Q_p * T;
-  r.Q2 = 0.5 * (r.Q2 + r.Q2.transpose()).eval();
-  r.Qp2 = 0.5 * (r.Qp2 + r.Qp2.transpose()).eval();
+  r.B = VectorXd::Zero(nz);
+  r.B.head(n) = lu.solve(pb.B);
+  const MatrixXd Q2 = 2.0 * T.transpose() * pb.Q * T, Qp2 = 2.0 * T.transpose() * pb.Q_p * T;
+  r.Q2 = Padded(0.5 * (Q2 + Q2.transpose()), nz);
+  r.Qp2 = Padded(0.5 * (Qp2 + Qp2.transpose()), nz);
   r.block = std::move(block);
   r.condition = condition;
   return r;
@@ -255,15 +268,7 @@ void MulA(const NewtonRealization& r, const VectorXd& z, VectorXd& y) {
     y.noalias() = r.A * z;
     return;
   }
-  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
-    const int c = r.block[b];
-    if (r.block[b + 1] - c == 1) {
-      y(c) = r.A(c, c) * z(c);
-    } else {
-      y(c) = r.A(c, c) * z(c) + r.A(c, c + 1) * z(c + 1);
-      y(c + 1) = r.A(c + 1, c) * z(c) + r.A(c + 1, c + 1) * z(c + 1);
-    }
-  }
+  for (size_t i = 0; i < r.block.size(); ++i) y.segment<2>(2 * i).noalias() = r.block[i] * z.segment<2>(2 * i);
 }
 
 /// y = A_z^T z (y and z distinct).
@@ -272,42 +277,30 @@ void MulAt(const NewtonRealization& r, const VectorXd& z, VectorXd& y) {
     y.noalias() = r.A.transpose() * z;
     return;
   }
-  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
-    const int c = r.block[b];
-    if (r.block[b + 1] - c == 1) {
-      y(c) = r.A(c, c) * z(c);
-    } else {
-      y(c) = r.A(c, c) * z(c) + r.A(c + 1, c) * z(c + 1);
-      y(c + 1) = r.A(c, c + 1) * z(c) + r.A(c + 1, c + 1) * z(c + 1);
-    }
-  }
+  for (size_t i = 0; i < r.block.size(); ++i)
+    y.segment<2>(2 * i).noalias() = r.block[i].transpose() * z.segment<2>(2 * i);
 }
 
-/// out = Q2 + A_z^T P A_z (n x n; work n x n holds P A_z). Modal: P A_z by column pairs and
-/// A_z^T (P A_z) by row pairs, 6 n^2 flops; dense: two matrix products, 4 n^3.
-void CongruencePlusQ(const NewtonRealization& r, const MatrixXd& P, MatrixXd& work, MatrixXd& out) {
+/// The Riccati step of P11: out = Q2 + A_z^T P A_z - hx hx^T / huu (n_z x n_z, P symmetric;
+/// work n_z x n_z). Modal: by 2 x 2 blocks, A_I^T P_IJ A_J for the upper block triangle, mirrored
+/// (36 flops per block pair, ~4.5 n^2 in all); dense: two matrix products, 4 n^3.
+void NextP11(const NewtonRealization& r, const MatrixXd& P, const VectorXd& hx, double huu, MatrixXd& work,
+             MatrixXd& out) {
   if (!r.Modal()) {
     work.noalias() = P * r.A;
     out = r.Q2;
     out.noalias() += r.A.transpose() * work;
+    for (Eigen::Index j = 0; j < out.cols(); ++j) out.col(j) -= (hx(j) / huu) * hx;
     return;
   }
-  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
-    const int c = r.block[b];
-    if (r.block[b + 1] - c == 1) {
-      work.col(c) = r.A(c, c) * P.col(c);
-    } else {
-      work.col(c) = r.A(c, c) * P.col(c) + r.A(c + 1, c) * P.col(c + 1);
-      work.col(c + 1) = r.A(c, c + 1) * P.col(c) + r.A(c + 1, c + 1) * P.col(c + 1);
-    }
-  }
-  for (size_t b = 0; b + 1 < r.block.size(); ++b) {
-    const int c = r.block[b];
-    if (r.block[b + 1] - c == 1) {
-      out.row(c) = r.Q2.row(c) + r.A(c, c) * work.row(c);
-    } else {
-      out.row(c) = r.Q2.row(c) + r.A(c, c) * work.row(c) + r.A(c + 1, c) * work.row(c + 1);
-      out.row(c + 1) = r.Q2.row(c + 1) + r.A(c, c + 1) * work.row(c) + r.A(c + 1, c + 1) * work.row(c + 1);
+  const VectorXd hs = hx / huu;
+  const Eigen::Index nb = static_cast<Eigen::Index>(r.block.size());
+  for (Eigen::Index J = 0; J < nb; ++J) {
+    for (Eigen::Index I = 0; I <= J; ++I) {
+      const Eigen::Matrix2d M = r.block[I].transpose() * P.block<2, 2>(2 * I, 2 * J) * r.block[J] +
+                                r.Q2.block<2, 2>(2 * I, 2 * J) - hx.segment<2>(2 * I) * hs.segment<2>(2 * J).transpose();
+      out.block<2, 2>(2 * I, 2 * J) = M;
+      if (I != J) out.block<2, 2>(2 * J, 2 * I) = M.transpose();
     }
   }
 }
@@ -353,6 +346,7 @@ class RiccatiIpm {
   const MatrixXd Q2_, Qp2_;
   const double r2_;
   const NewtonRealization nr_;  // the coordinates of the Riccati factors (modal or as given)
+  const int nz_;                // their dimension
   std::chrono::steady_clock::time_point t0_;
   RiccatiIpmResult res_;
   VectorXd u_;
@@ -390,26 +384,27 @@ RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSetting
       Qp2_(2.0 * problem.Q_p),
       r2_(2.0 * problem.r),
       nr_(MakeNewtonRealization(problem)),
+      nz_(static_cast<int>(nr_.A.rows())),
       t0_(std::chrono::steady_clock::now()),
       x_(n_, N_ + 1),
       Qx_(n_, N_),
       mu_(n_),
       mu_next_(n_),
-      P_(n_, n_),
-      P_next_(n_, n_),
-      work_(n_, n_),
-      Hx_(n_, N_),
-      PB_(n_),
-      P12_(n_),
-      v_(n_),
+      P_(nz_, nz_),
+      P_next_(nz_, nz_),
+      work_(nz_, nz_),
+      Hx_(nz_, N_),
+      PB_(nz_),
+      P12_(nz_),
+      v_(nz_),
       Huu_(N_),
       Wown_(N_),
       Wsl_(N_),
       kff_(N_),
-      p1_(n_),
-      p1_next_(n_),
-      dx_(n_),
-      dx_next_(n_) {
+      p1_(nz_),
+      p1_next_(nz_),
+      dx_(nz_),
+      dx_next_(nz_) {
   const SlewPairs& slew = pb_.slew;
   u_ = slew.first == 0 ? InteriorStart(N_, pb_.lo, pb_.hi, pb_.du, slew.u_bar_before) : VectorXd::Zero(N_);
   Simulate();
@@ -535,8 +530,7 @@ void RiccatiIpm::FactorNewtonMatrix(const Rows& W) {
     hx = PB_;
     Huu_(k) = huu;
     if (k > 0) {  // P11 of stage 0 is not used
-      CongruencePlusQ(nr_, P_, work_, P_next_);
-      for (int j = 0; j < n_; ++j) P_next_.col(j) -= (hx(j) / huu) * hx;
+      NextP11(nr_, P_, PB_, huu, work_, P_next_);
       P_.swap(P_next_);
     }
     P12_ = hx * (Wsl_(k) / huu);
@@ -610,12 +604,13 @@ void RiccatiIpm::TakeStep(const Direction& d, double alpha) {
 /// is 2): Measure (2 Q x by one product, the adjoint sweep), the factorization, two Newton
 /// solves, the simulation of the step; the O(N) work on the inequality rows is left out.
 double RiccatiIpm::FlopsPerIteration() const {
-  const double n = n_, n2 = n * n;
-  const double mul_a = nr_.Modal() ? 3.0 * n : 2.0 * n2;              // A_z z or A_z^T z
-  const double congruence = nr_.Modal() ? 6.0 * n2 + n2 : 4.0 * n2 * n + n2;  // + Q2
-  const double measure = 2.0 * n2 + 2.0 * n + 2.0 * n2 + 2.0 * n + n;   // Q x, x^T Q x, A^T mu, B^T mu
-  const double factor = 2.0 * n2 + 6.0 * n + mul_a + congruence + 2.0 * n2;  // P B, dots, hx, A^T P A, rank 1
-  const double solve = 2.0 * (2.0 * n + mul_a + 2.0 * n) + 2.0 * n;     // backward and forward sweeps
+  const double n = n_, n2 = n * n, nz = nz_, nb = 0.5 * nz;
+  const double mul_a = nr_.Modal() ? 3.0 * nz : 2.0 * nz * nz;  // A_z z or A_z^T z
+  // Q2 + A_z^T P A_z - hx hx^T / huu
+  const double next_p = nr_.Modal() ? 36.0 * nb * (nb + 1.0) / 2.0 + nz : 4.0 * nz * nz * nz + 3.0 * nz * nz;
+  const double measure = 2.0 * n2 + 2.0 * n + 2.0 * n2 + 2.0 * n + n;  // Q x, x^T Q x, A^T mu, B^T mu
+  const double factor = 2.0 * nz * nz + 8.0 * nz + mul_a + next_p;   // P B, dots, hx, P11
+  const double solve = 2.0 * (2.0 * nz + mul_a + 2.0 * nz) + 2.0 * nz;  // backward and forward sweeps
   const double simulate = 2.0 * n2 + 2.0 * n;
   return N_ * (measure + factor + 2.0 * solve + simulate);
 }
