@@ -117,10 +117,10 @@ void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) {
 }
 void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, spm::design::ClqrFormulation::kSparse); }
 
-BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(9)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ClqrRiccatiN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClqrRiccatiN400)->Unit(benchmark::kMillisecond)->Repetitions(9)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrDenseN400)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace

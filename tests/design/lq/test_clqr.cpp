@@ -133,6 +133,37 @@ TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithActiveBoxAndSlewLimits) 
   EXPECT_LE(ipm.max_box_violation, kKktTol);
 }
 
+// The Newton matrix of the riccati formulation is factored in the real modal realization of A
+// (2 x 2 blocks; an odd real eigenvalue is paired with a padding state), or in A's own when the
+// eigenvector basis is ill-conditioned. Both against sparse Ipopt on the slew-limited move: a
+// 7-state G_1 (three real poles: the padded case) and G_1 with its 3-sample delay appended as
+// states (a nilpotent Jordan block at z = 0: no eigenvector basis, the dense case). Solved to
+// 1e-11 as below: at the default tolerances the riccati inputs are ~3e-5 V from Ipopt's on the
+// 7-state move, with either realization and either start (the complementarity target is
+// relative to the ~2e5 cost).
+TEST(Clqr, RiccatiInteriorPointAgreesWithSparseIpoptWithAnOddRealPoleAndWithADelayChainInA) {
+  const sim::StateSpace odd = sim::C2dZoh(
+      sim::ZpkToStateSpace(test::UnitDcGainZpk({20.0, 2500.0, 6000.0}, {{350.0, 0.02}, {1000.0, 0.01}}, {22.0}, {{800.0, 0.03}})), kTs);
+  const sim::StateSpace chain = sim::AppendDelayStates(SmallG1(3));
+  for (const auto& [g, name] : {std::pair{odd, "7 states, 3 real poles"}, std::pair{chain, "delay chain in A"}}) {
+    auto [pb, opt] = MakeSlewLimitedMove();
+    pb = MakeProblem(g, -6.0);
+    pb.x0 = (MatrixXd::Identity(g.NumStates(), g.NumStates()) - g.A).lu().solve(g.B) * 5.0;
+    opt.tol = opt.feasibility_tol = 1e-11;
+    opt.horizon = 100;  // the move settles well before; keeps the Ipopt solves short
+    const auto sparse = SolveClqr(pb, opt);
+    opt.formulation = ClqrFormulation::kRiccati;
+    const auto ipm = SolveClqr(pb, opt);
+    ASSERT_TRUE(sparse.Ok()) << name << ": " << sparse.message;
+    ASSERT_TRUE(ipm.Ok()) << name << ": " << ipm.message;
+    EXPECT_GT(ipm.num_slew_active, 0) << name;
+    EXPECT_TRUE(spm::test::CompareMatrices(ipm.u_bar, sparse.u_bar, kAgreementTol)) << name;
+    EXPECT_NEAR(ipm.cost, sparse.cost, kAgreementTol * std::abs(sparse.cost)) << name;
+    EXPECT_LT(ipm.kkt_residual, kKktTol) << name;
+    EXPECT_LE(ipm.max_slew_violation, kKktTol) << name;
+  }
+}
+
 // Two moves of the afm_clqr study (identified 12-state G_1, inverse-LQR Q, r = 1, Q_p from the
 // DARE, N = 400) on which the interior point once stopped with a collapsed step: real zero at
 // 118 Hz with slew limit 0.00683 V/sample (move 1) and 130 Hz with 0.01115 V/sample (move 2),
