@@ -185,6 +185,22 @@ constexpr double kMaxOffBlockResidual = 1e-10;
 // |Im lambda| above this times max(1, |lambda|): a complex pair (a 2 x 2 block).
 constexpr double kPairImagTol = 1e-9;
 
+/// y = M x + b beta for a small column-major M (rows x cols; y, x, b raw arrays, y distinct from
+/// x): column by column, a loop the compiler vectorizes. Written by hand because Eigen's general
+/// matrix-vector kernel spends ~1k instructions of set-up per 12 x 12 product (callgrind), 3-4x
+/// the product itself, and these products are the per-stage work of the simulation, the adjoint
+/// sweep and the Riccati recursion.
+void SmallGemv(const MatrixXd& M, const double* x, const double* b, double beta, double* y) {
+  const Eigen::Index rows = M.rows(), cols = M.cols();
+  const double* m = M.data();
+  for (Eigen::Index i = 0; i < rows; ++i) y[i] = b ? b[i] * beta : 0.0;
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    const double xj = x[j];
+    const double* mj = m + j * rows;
+    for (Eigen::Index i = 0; i < rows; ++i) y[i] += mj[i] * xj;
+  }
+}
+
 /// The realization in which the Newton matrix is factored: x = T z, A_z = T^-1 A T, B_z = T^-1 B,
 /// Q2 = 2 T^T Q T, Qp2 = 2 T^T Q_p T. Modal (blocks non-empty): A_z is block diagonal with 2 x 2
 /// blocks (a complex pair a +- jb: [[a, b], [-b, a]]; two real eigenvalues: a diagonal block; an
@@ -300,14 +316,29 @@ void NextP11(const NewtonRealization& r, const MatrixXd& P, const VectorXd& hx, 
     for (Eigen::Index j = 0; j < out.cols(); ++j) out.col(j) -= (hx(j) / huu) * hx;
     return;
   }
-  const VectorXd hs = hx / huu;
-  const Eigen::Index nb = static_cast<Eigen::Index>(r.block.size());
+  const Eigen::Index nb = static_cast<Eigen::Index>(r.block.size()), ld = P.rows();
+  const double* p = P.data();
+  const double* q = r.Q2.data();
+  double* o = out.data();
   for (Eigen::Index J = 0; J < nb; ++J) {
+    const Eigen::Matrix2d& b = r.block[J];
+    const double hs0 = hx(2 * J) / huu, hs1 = hx(2 * J + 1) / huu;
     for (Eigen::Index I = 0; I <= J; ++I) {
-      const Eigen::Matrix2d M = r.block[I].transpose() * P.block<2, 2>(2 * I, 2 * J) * r.block[J] +
-                                r.Q2.block<2, 2>(2 * I, 2 * J) - hx.segment<2>(2 * I) * hs.segment<2>(2 * J).transpose();
-      out.block<2, 2>(2 * I, 2 * J) = M;
-      if (I != J) out.block<2, 2>(2 * J, 2 * I) = M.transpose();
+      const Eigen::Matrix2d& a = r.block[I];
+      const Eigen::Index c0 = 2 * J * ld + 2 * I, c1 = c0 + ld;  // (2I, 2J) and (2I, 2J + 1)
+      // T = P_IJ A_J, then M = A_I^T T + Q2_IJ - hx_I hs_J^T, written out (2 x 2).
+      const double t00 = p[c0] * b(0, 0) + p[c1] * b(1, 0), t01 = p[c0] * b(0, 1) + p[c1] * b(1, 1);
+      const double t10 = p[c0 + 1] * b(0, 0) + p[c1 + 1] * b(1, 0), t11 = p[c0 + 1] * b(0, 1) + p[c1 + 1] * b(1, 1);
+      const double h0 = hx(2 * I), h1 = hx(2 * I + 1);
+      const double m00 = a(0, 0) * t00 + a(1, 0) * t10 + q[c0] - h0 * hs0;
+      const double m10 = a(0, 1) * t00 + a(1, 1) * t10 + q[c0 + 1] - h1 * hs0;
+      const double m01 = a(0, 0) * t01 + a(1, 0) * t11 + q[c1] - h0 * hs1;
+      const double m11 = a(0, 1) * t01 + a(1, 1) * t11 + q[c1 + 1] - h1 * hs1;
+      o[c0] = m00, o[c0 + 1] = m10, o[c1] = m01, o[c1 + 1] = m11;
+      if (I != J) {  // the mirrored block (2J, 2I) = M^T
+        const Eigen::Index d0 = 2 * I * ld + 2 * J, d1 = d0 + ld;
+        o[d0] = m00, o[d0 + 1] = m01, o[d1] = m10, o[d1 + 1] = m11;
+      }
     }
   }
 }
@@ -350,7 +381,7 @@ class RiccatiIpm {
   const RiccatiIpmProblem& pb_;
   const RiccatiIpmSettings& set_;
   const int N_, n_;
-  const MatrixXd Q2_, Qp2_;
+  const MatrixXd Q2_, Qp2_, At_;
   const double r2_;
   const NewtonRealization nr_;  // the coordinates of the Riccati factors (modal or as given)
   const int nz_;                // their dimension
@@ -389,6 +420,7 @@ RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSetting
       n_(static_cast<int>(problem.A.rows())),
       Q2_(2.0 * problem.Q),
       Qp2_(2.0 * problem.Q_p),
+      At_(problem.A.transpose()),
       r2_(2.0 * problem.r),
       nr_(MakeNewtonRealization(problem)),
       nz_(static_cast<int>(nr_.A.rows())),
@@ -443,8 +475,7 @@ RiccatiIpm::RiccatiIpm(const RiccatiIpmProblem& problem, const RiccatiIpmSetting
 void RiccatiIpm::Simulate() {
   x_.col(0) = pb_.x0;
   for (int k = 0; k < N_; ++k) {
-    x_.col(k + 1).noalias() = pb_.A * x_.col(k);
-    x_.col(k + 1) += pb_.B * u_(k);
+    SmallGemv(pb_.A, x_.col(k).data(), pb_.B.data(), u_(k), x_.col(k + 1).data());
   }
 }
 
@@ -459,8 +490,7 @@ double RiccatiIpm::ObjectiveAndGradient() {
   g_.resize(N_);
   for (int k = N_ - 1; k >= 0; --k) {
     g_(k) = r2_ * u_(k) + pb_.B.dot(mu_);
-    mu_next_.noalias() = pb_.A.transpose() * mu_;
-    mu_next_ += Qx_.col(k);
+    SmallGemv(At_, mu_.data(), Qx_.col(k).data(), 1.0, mu_next_.data());
     mu_.swap(mu_next_);
   }
   return J;
@@ -533,7 +563,7 @@ void RiccatiIpm::FactorNewtonMatrix(const Rows& W) {
   P12_.setZero();
   double P22 = 0.0;
   for (int k = N_ - 1; k >= 0; --k) {
-    PB_.noalias() = P_ * B;
+    SmallGemv(P_, B.data(), nullptr, 0.0, PB_.data());
     const double rest = r2_ + Wown_(k) + B.dot(PB_) + 2.0 * P12_.dot(B) + P22;
     const double huu = rest + Wsl_(k);
     v_ = PB_ + P12_;
