@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "spm/design/lq/clqr.h"
 #include "spm/sim/conversions.h"
@@ -117,10 +118,13 @@ void BM_ClqrRiccatiAfmStudyMove(benchmark::State& state) {
 }
 void BM_ClqrSparseAfmStudyMove(benchmark::State& state) { RunStudyMove(state, spm::design::ClqrFormulation::kSparse); }
 
-BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(9)->ReportAggregatesOnly(true);
+// The smallest of the repetitions beside the median (the machine is shared).
+double MinOf(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
+BENCHMARK(BM_ClqrRiccatiAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(9)->ComputeStatistics("min", MinOf)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseAfmStudyMove)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrSparseN400)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ClqrRiccatiN400)->Unit(benchmark::kMillisecond)->Repetitions(9)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ClqrRiccatiN400)->Unit(benchmark::kMillisecond)->Repetitions(9)->ComputeStatistics("min", MinOf)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ClqrDenseN400)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
