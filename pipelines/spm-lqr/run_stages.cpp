@@ -10,19 +10,9 @@
 #include "spm/pipeline/json_io.h"
 #include "spm/pipeline/output.h"
 #include "spm/pipeline/progress.h"
+#include "spm/pipeline/swept_sine_outputs.h"
 
 namespace spm::lqr_stage {
-
-namespace {
-
-/// frf.csv in the format ident::ReadFrfCsv reads (freq_hz, re, im, coherence), full precision.
-pipeline::CsvTable FrfCsv(const ident::FrfData& frf) {
-  std::vector<double> re, im;
-  for (const auto& g : frf.response) re.push_back(g.real()), im.push_back(g.imag());
-  return NamedCsv({{"freq_hz", ToColumn(frf.freq_hz)}, {"re", re}, {"im", im}, {"coherence", ToColumn(frf.coherence)}});
-}
-
-}  // namespace
 
 void RunLqrExperiment(const pipeline::CommonOptions& options) {
   auto config = options.LoadConfig();
@@ -43,18 +33,10 @@ void RunLqrExperiment(const pipeline::CommonOptions& options) {
   progress.Update(1);
 
   const ident::FrfEstimate estimate = ExperimentOnTruth(truth, c.ident);
-  out.AddCsv("frf.csv", FrfCsv(estimate.frf));
+  out.AddCsv("frf.csv", pipeline::FrfCsvTable(estimate.frf));
   out.AddFile("truth_model.json", pipeline::ModelToJson(truth).dump(2) + "\n");
-  const ident::FrfData& frf = estimate.frf;
   results["truth_model"] = pipeline::ModelToJson(truth);
-  results["experiment"] = {{"points", static_cast<int>(frf.freq_hz.size())},
-                           {"freq_min_hz", frf.freq_hz.minCoeff()},
-                           {"freq_max_hz", frf.freq_hz.maxCoeff()},
-                           {"ts_s", truth.ts_s},
-                           {"delay_samples", truth.input_delay_samples},
-                           {"num_blocks", c.ident.num_blocks},
-                           {"min_coherence", frf.coherence.minCoeff()},
-                           {"max_rel_std", estimate.rel_std.maxCoeff()}};
+  results["experiment"] = pipeline::ExperimentSummaryJson(estimate, truth, c.ident.num_blocks);
   results["surrogate"] = SurrogateCalibrationJson(cal, c);
   out.Commit(results);
   progress.Update(2);

@@ -72,12 +72,12 @@ sim::StateSpace LoadTruthModel(const StageInputs& in) {
 RcModels MakeRcModels(StageInputs& in) {
   RcModels m;
   if (in.given.model_file.empty()) {
-    m.gc = plants::RcPlantContinuous(in.plant);
     m.gp = plants::RcPlantDiscrete(in.plant);
   } else {
     LoadGivenDesignModel(in, m);
-    m.has_truth = false;
+    m.has_truth = in.truth_model.surrogate;  // else the truth rows run on the design model (or truth.model_file)
   }
+  if (m.has_truth) m.gc = plants::RcPlantContinuous(in.plant);
   if (!in.truth_model.model_file.empty()) {
     m.gc = LoadTruthModel(in);
     m.has_truth = true;
@@ -121,8 +121,14 @@ Json GivenPlantResults(const StageInputs& in, const RcModels& m) {
   pl["sensor_um_per_v"] = in.plant.sensor_um_per_v;
   pl["sample_time_s"] = in.plant.sample_time_s;
   pl["conversion"] = conv;
-  pl["truth"] = m.has_truth ? in.truth_model.model_file
-                            : std::string("none: the truth runs use the linear design model (no truth.model_file)");
+  if (!in.truth_model.model_file.empty()) {
+    pl["truth"] = in.truth_model.model_file;
+  } else if (m.has_truth) {  // truth.surrogate
+    pl["truth"] = "the surrogate G(s) of [plant] (truth.surrogate)";
+    pl["truth_continuous_poles_rad_per_s"] = pipeline::ComplexListToJson(sim::Poles(m.gc));
+  } else {
+    pl["truth"] = "none: the truth runs use the linear design model (no truth.model_file)";
+  }
   return pl;
 }
 

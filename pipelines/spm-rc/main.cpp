@@ -1,6 +1,7 @@
 // spm-rc: plug-in repetitive control with phase leads for the AFM piezotube (Aridogan, Shan &
 // Leang 2009): analysis (Fig. 8, eqs. (9), (12), Table 1), tracking (Table 2, Figs. 10, 12), the
-// trajectories for spm-image (Fig. 14) and the grid sweep; `calibrate` and `merge` subcommands.
+// trajectories for spm-image (Fig. 14) and the grid sweep; `calibrate`, `experiment` and `merge`
+// subcommands.
 #include "rc_stage.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +19,11 @@ int main(int argc, char** argv) {
       "calibrate", "NLopt calibration of the surrogate [plant] against [calibration.targets]; writes "
                    "calibrated_plant.toml to paste into the study TOML");
   spm::pipeline::AddCommonOptions(*calibrate, calibrate_options);
+  spm::pipeline::CommonOptions experiment_options;
+  auto* experiment = app.add_subcommand(
+      "experiment", "the swept-sine experiment ([experiment]) on the surrogate of [plant]; writes frf.csv (spm-ident's "
+                    "CSV format, with coherence) and truth_model.json");
+  spm::pipeline::AddCommonOptions(*experiment, experiment_options);
   spm::pipeline::CommonOptions merge_options;
   std::vector<std::string> shard_dirs;
   auto* merge = app.add_subcommand("merge", "join the results of `spm-rc --shard i/n` runs into the sweep of one run");
@@ -27,6 +33,8 @@ int main(int argc, char** argv) {
   return spm::pipeline::RunStage("spm-rc", app, argc, argv, [&] {
     if (calibrate->parsed()) {
       spm::rc_stage::RunCalibrate(calibrate_options);
+    } else if (experiment->parsed()) {
+      spm::rc_stage::RunExperiment(experiment_options);
     } else if (merge->parsed()) {
       spm::rc_stage::RunMerge(merge_options, shard_dirs);
     } else {

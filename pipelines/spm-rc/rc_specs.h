@@ -212,16 +212,25 @@ struct GivenPlantSpec {
 struct TruthModelSpec {
   /// Continuous model file (or a discrete one without delay, converted by sim::D2cZoh) of the
   /// truth plant for CVODE; "" = the surrogate G(s), or with plant.model_file the linear design
-  /// model (no hysteresis, creep).
+  /// model (no hysteresis, creep) unless `surrogate`.
   std::string model_file;
   std::string model_key = "";  ///< key of the model in model_file; "" = the file is the model
+  /// The truth is the surrogate G(s) of [plant] also with plant.model_file: the surrogate's keys
+  /// then stay in [plant] beside the file, which is the design model only (the paper designs on
+  /// the model fitted to the FRF measured on the plant: studies/afm_rc/study.mk).
+  bool surrogate = false;
 
   template <class V>
   void VisitFields(V&& v) {
     v("model_file", model_file, "", "truth plant model file for CVODE; \"\" = surrogate / design model");
     v("model_key", model_key, "", "key of the model in model_file (\"\" = the file is a model object)");
+    v("surrogate", surrogate, "", "the truth is the surrogate of [plant] beside a design plant.model_file");
   }
-  void Validate() const {}
+  /// Throws InputError (TruthModelSpec::surrogate) when both a truth file and `surrogate` are given.
+  void Validate() const {
+    Require(!surrogate || model_file.empty(), "TruthModelSpec::surrogate", "true",
+            "either truth.model_file or truth.surrogate, not both");
+  }
 };
 
 /// [margins]: loop margins of the PID and PID + RC loops, the same section as spm-lqr's.

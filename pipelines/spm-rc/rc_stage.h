@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "rc_specs.h"
+#include "spm/ident/frf_estimate.h"
+#include "spm/ident/swept_sine_experiment.h"
 #include "spm/design/repetitive/pid.h"
 #include "spm/design/repetitive/pid_design.h"
 #include "spm/design/repetitive/rc_analysis.h"
@@ -22,6 +24,14 @@
 #include "spm/sim/cvode_simulator.h"
 
 namespace spm::rc_stage {
+
+/// [experiment], [experiment.sine], [experiment.estimate]: the swept-sine experiment of `spm-rc
+/// experiment` on the surrogate G_p(z) (the library's options, as spm-ident's [experiment]).
+struct ExperimentInputs {
+  ident::ExcitationGrid grid;         ///< [experiment]: freq_min_hz, freq_max_hz, points, even_grid
+  sim::SweptSineOptions sine;         ///< [experiment.sine]: amplitude, settling, periods, snr_db, seed
+  ident::FrfEstimateOptions estimate; ///< [experiment.estimate]: settle_time_s, num_blocks (>= 2 for frf.csv)
+};
 
 /// Every bound section of an spm-rc config (one Bind per section, shared by the subcommands).
 struct StageInputs {
@@ -40,6 +50,7 @@ struct StageInputs {
   /// [calibration.start]: where `spm-rc calibrate` starts (absent: from [plant]); with it, a
   /// calibrate run checks that [plant] is what the calibration returns (results plant_check).
   std::optional<plants::RcPlantOptions> calibration_start;
+  std::optional<ExperimentInputs> experiment;  ///< [experiment] when the config has it
   TrackingSpec tracking;
   AnalysisSpec analysis;
   M1SweepSpec m1_sweep;
@@ -82,6 +93,13 @@ std::string SweepCsvHeader();
 
 void RunMain(const pipeline::CommonOptions& options, const std::string& shard_text);
 void RunCalibrate(const pipeline::CommonOptions& options);
+/// `spm-rc experiment`: the swept-sine experiment ([experiment]) on the surrogate G_p(z) of
+/// [plant] (RcPlantDiscrete, the Pade delay inside: input delay 0); writes frf.csv (spm-ident's
+/// CSV format, full precision, coherence), truth_model.json (that G_p(z)) and results.json
+/// (truth_model, experiment, plant). Throws InputError naming the key: no [experiment] table,
+/// experiment.freq_max_hz at or above Nyquist, experiment.estimate.num_blocks < 2,
+/// plant.model_file or truth.model_file given (the experiment measures the surrogate).
+void RunExperiment(const pipeline::CommonOptions& options);
 void RunMerge(const pipeline::CommonOptions& options, const std::vector<std::string>& shard_dirs);
 
 }  // namespace spm::rc_stage

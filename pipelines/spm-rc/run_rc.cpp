@@ -124,6 +124,24 @@ Json PlantCheck(const plants::RcPlantOptions& written, const plants::RcPlantOpti
   return rows;
 }
 
+// The surrogate's G(s) keys of [plant] beside plant.model_file: a model file replaces the
+// surrogate's G(s) as the design model, so its keys together with the file are ambiguous, unless
+// truth.surrogate says that they are the truth; truth.surrogate needs them written (the truth is
+// stated, not the defaults of RcPlantOptions). Throws InputError naming the key.
+void CheckSurrogateKeys(const pipeline::Config& cfg, const StageInputs& in) {
+  for (const char* key : {"dc_gain", "delay_s", "pade_order", "pole_freq_hz", "pole_zeta", "zero_freq_hz",
+                          "zero_zeta"}) {
+    const std::string k = std::string("plant.") + key;
+    if (in.truth_model.surrogate) {
+      Require(cfg.HasKey(k), cfg.Where("truth.surrogate"), k, "the surrogate's [plant] keys written for truth.surrogate");
+    } else if (!in.given.model_file.empty()) {
+      Require(!cfg.HasKey(k), cfg.Where(k), key,
+              "either the surrogate's [plant] keys or plant.model_file, not both (or truth.surrogate = true: they are "
+              "the truth)");
+    }
+  }
+}
+
 }  // namespace
 
 StageInputs LoadInputs(const pipeline::CommonOptions& options) {
@@ -133,14 +151,8 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.AllowFreeform("study");
   cfg.Bind("plant", in.plant);
   cfg.Bind("plant", in.given);
-  if (!in.given.model_file.empty()) {
-    // A model file replaces the surrogate's G(s): its keys together with the file are ambiguous.
-    for (const char* key : {"dc_gain", "delay_s", "pade_order", "pole_freq_hz", "pole_zeta", "zero_freq_hz",
-                            "zero_zeta"}) {
-      const std::string k = std::string("plant.") + key;
-      Require(!cfg.HasKey(k), cfg.Where(k), key, "either the surrogate's [plant] keys or plant.model_file, not both");
-    }
-  }
+  cfg.Bind("truth", in.truth_model);
+  CheckSurrogateKeys(cfg, in);
   cfg.Bind("pid", in.pid);
   cfg.Bind("pid", in.pid_design);
   cfg.Bind("rc", in.rc);
@@ -153,7 +165,12 @@ StageInputs LoadInputs(const pipeline::CommonOptions& options) {
   cfg.Bind("m1_sweep", in.m1_sweep);
   cfg.Bind("fig9", in.fig9);
   cfg.Bind("sweep", in.sweep);
-  cfg.Bind("truth", in.truth_model);
+  if (cfg.HasSection("experiment")) {
+    ExperimentInputs& e = in.experiment.emplace();
+    cfg.Bind("experiment", e.grid);
+    cfg.Bind("experiment.sine", e.sine);
+    cfg.Bind("experiment.estimate", e.estimate);
+  }
   cfg.Bind("margins", in.margins);
   cfg.Bind("truth.hysteresis", in.hysteresis);
   cfg.Bind("truth.creep", in.creep);
@@ -200,11 +217,18 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   results["crossover_hz"] = CrossoverResults(in, models, omega, out);
   progress.Update(++step);
   results["krc_bound"] = KrcBoundResults(in, models, omega, n.analysis, out);
+  // The facts of the design model (Table 1); [plant] holds the calibrated surrogate without a
+  // model file or with truth.surrogate, and the calibration table is the surrogate's.
+  const bool surrogate_plant = !models.given || in.truth_model.surrogate;
   const plants::RcPlantFacts facts =
       models.given ? plants::EvaluateRcModelFacts(models.gp, in.pid, in.targets, in.calibration, true)
                    : plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
-  if (!models.given) results["calibration"] = CalibrationTable(facts, in.targets, in.calibration);
-  results["stability"] = StabilityResults(in, facts, n.analysis, !models.given);
+  if (surrogate_plant) {
+    results["calibration"] = CalibrationTable(
+        models.given ? plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true) : facts,
+        in.targets, in.calibration);
+  }
+  results["stability"] = StabilityResults(in, facts, n.analysis, surrogate_plant);
   progress.Update(++step);
 
   AddTrackingResults(in, models, n, threads, options.quiet, results, out);

@@ -50,11 +50,16 @@ struct BadInput {
 // spm-rc on a given plant: a config without the surrogate's pole/zero keys, the design model from
 // {dir}/g.json (a bare model object), the paper targets that Table 1 needs.
 #define RC_GIVEN "{bin}/spm-rc --config {dir}/rc.toml --quiet"
-#define RC_GIVEN_TOML \
-  "[plant]\nmodel_file = \"g.json\"\nmodel_key = \"\"\nsample_time_s = 1e-4\n[calibration.targets]\n" \
+#define RC_TARGETS_TOML \
+  "[calibration.targets]\n" \
   "crossover_m2_0_hz = 486.0\ncrossover_m2_7_hz = 2000.0\ncrossover_peak_m2 = 9\npid_emax_1hz_pct = 1.48\n" \
   "pid_emax_25hz_pct = 10.7\ntable1_m2 = [0]\ntable1_cutoff_hz = [250.0]\ntable1_stable = [1]\n" \
   "table1_krc = 0.4\ntable1_scan_hz = 25.0\n"
+#define RC_GIVEN_TOML "[plant]\nmodel_file = \"g.json\"\nmodel_key = \"\"\nsample_time_s = 1e-4\n" RC_TARGETS_TOML
+// `spm-rc experiment` on the study; a config with the surrogate's default [plant] and the
+// targets (the same as RC_GIVEN's), without [experiment].
+#define RC_EXPERIMENT "{bin}/spm-rc experiment --config {src}/studies/afm_rc/rc.toml --quiet"
+#define RC_SURROGATE_TOML "[plant]\nsample_time_s = 1e-4\n" RC_TARGETS_TOML
 // A continuous second-order model (1 kHz, zeta 0.2, DC gain 0.32; s in rad/s).
 #define RC_GIVEN_MODEL "{\"a\": [[0, 1], [-39478417.6, -2513.27]], \"b\": [[0], [12633093.6]], \"c\": [[1, 0]], \"d\": [[0]], \"ts_s\": 0}"
 
@@ -395,6 +400,27 @@ const std::vector<BadInput>& Catalogue() {
       {"ARcMeasuredFrfFileThatDoesNotExist", "named a plant.frf_file that is not there",
        RC_GIVEN " --set plant.frf_file={dir}/none.csv", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2,
        "plant.frf_file"},
+      // ---- spm-rc as stages (issue 15 part 4: experiment; the design on the identified model) ----
+      {"AnRcExperimentWithoutItsTable", "ran spm-rc experiment on a config without [experiment]",
+       "{bin}/spm-rc experiment --config {dir}/rc.toml --quiet", {{"rc.toml", RC_SURROGATE_TOML}}, 2,
+       "an [experiment] table for spm-rc experiment"},
+      {"AnRcExperimentUpToNyquist", "asked spm-rc experiment for a sine at the 5 kHz Nyquist",
+       RC_EXPERIMENT " --set experiment.freq_max_hz=5000.0", {}, 2,
+       "below the Nyquist 1 / (2 plant.sample_time_s), --set experiment.freq_max_hz"},
+      {"AnRcExperimentWithOnePoint", "asked spm-rc experiment for one excitation frequency",
+       RC_EXPERIMENT " --set experiment.points=1", {}, 2, "experiment.points"},
+      {"AnRcExperimentWithoutCoherence", "asked spm-rc experiment for one block per frequency (no coherence)",
+       RC_EXPERIMENT " --set experiment.estimate.num_blocks=1", {}, 2,
+       ">= 2 for spm-rc experiment (frf.csv carries the coherence of the blocks), --set experiment.estimate.num_blocks"},
+      {"AnRcExperimentGivenADesignModel", "gave spm-rc experiment a plant.model_file (the design stage's input)",
+       RC_EXPERIMENT " --set plant.model_file={dir}/g.json --set truth.surrogate=true", {{"g.json", RC_GIVEN_MODEL}}, 2,
+       "empty for spm-rc experiment (it measures the surrogate of [plant]"},
+      {"ARcTruthSurrogateBesideATruthFile", "asked for the surrogate as truth and gave a truth.model_file too",
+       RC " --set truth.surrogate=true --set truth.model_file={dir}/t.json", {{"t.json", RC_GIVEN_MODEL}}, 2,
+       "either truth.model_file or truth.surrogate, not both"},
+      {"ARcTruthSurrogateWithoutTheSurrogate", "asked for the surrogate as truth in a config without its [plant] keys",
+       RC_GIVEN " --set truth.surrogate=true", {{"rc.toml", RC_GIVEN_TOML}, {"g.json", RC_GIVEN_MODEL}}, 2,
+       "the surrogate's [plant] keys written for truth.surrogate"},
       // ---- spm-preview with a model file (model.<axis>.model_file, issue 15) ----
       {"AZpkAndAModelFileForOneAxis", "gave [model.x] a model_file beside its ZPK",
        ANALYZE " --set model.x.model_file={dir}/g.json", {{"g.json", ModelJson("[[-1.0]]", "[[1.0]]", "[[1.0]]")}},
