@@ -79,5 +79,34 @@ TEST(MakeWorkflow, TheAfmClqrStudyRunsExperimentThenIdentThenDesignEachOnThePrev
   fs::remove_all(dir);
 }
 
+TEST(MakeWorkflow, TheAfmRcStudyRunsExperimentThenIdentThenTheRcDesignOnTheIdentifiedModel) {
+  const auto dir = FreshTempDir("make_afm_rc");
+  const auto results = dir / "results";
+  const auto plan = RunCommand(Make(results, "-n study-afm_rc"), dir);
+  ASSERT_EQ(plan.exit_code, 0) << plan.out << plan.err;
+  const std::string& out = plan.out;
+  const size_t experiment = out.find("spm-rc experiment --config studies/afm_rc/rc.toml");
+  const size_t ident = out.find("spm-ident --config studies/afm_rc/ident.toml");
+  const size_t design = out.find("spm-rc --config studies/afm_rc/rc.toml");
+  const size_t image = out.find("spm-image afm --config studies/afm_rc/image.toml");
+  ASSERT_NE(experiment, std::string::npos) << out;
+  ASSERT_NE(ident, std::string::npos) << out;
+  ASSERT_NE(design, std::string::npos) << out;
+  ASSERT_NE(image, std::string::npos) << out;
+  EXPECT_LT(experiment, ident);
+  EXPECT_LT(ident, design);
+  EXPECT_LT(design, image);
+  // spm-ident reads the experiment's FRF; the rc stage designs on spm-ident's model, with the
+  // truth on the surrogate and the margins on the measured points; the images read its trajectories.
+  const std::string abs = fs::absolute(results).string() + "/afm_rc";
+  EXPECT_TRUE(Contains(out, "frf.file=" + abs + "/experiment/frf.csv")) << out;
+  EXPECT_TRUE(Contains(out, "plant.model_file=" + abs + "/ident/results.json")) << out;
+  EXPECT_TRUE(Contains(out, "truth.surrogate=true")) << out;
+  EXPECT_TRUE(Contains(out, "plant.frf_file=" + abs + "/experiment/frf.csv")) << out;
+  EXPECT_TRUE(Contains(out, "afm_image.trajectories=" + abs + "/rc/tracking_trajectories_25hz.csv")) << out;
+  EXPECT_TRUE(Contains(out, "spm-rc calibrate --config studies/afm_rc/rc.toml")) << out;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace spm::test

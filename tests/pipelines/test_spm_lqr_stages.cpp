@@ -24,6 +24,7 @@
 #include "compare_matrices.h"
 #include "csv_columns.h"
 #include "run_command.h"
+#include "stage_runs.h"
 
 namespace spm::test {
 namespace {
@@ -106,15 +107,11 @@ Eigen::MatrixXd Matrix(const nlohmann::json& j) {
 // experiment's frf.csv), design (on ident's model_g1 and the experiment's truth), design_no_truth.
 class SpmLqrStages : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { dir_ = new fs::path(FreshTempDir("lqr_stages")); }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
+  static void SetUpTestSuite() { runs_ = new StageRuns("lqr_stages"); }
+  static void TearDownTestSuite() { delete runs_; }
   /// The folder of run `name`, running it (and the runs it reads) first if this process has not.
   static fs::path Out(const std::string& name) {
-    const fs::path out = *dir_ / name;
-    if (fs::exists(out / "results.json")) return out;
+    if (runs_->Done(name)) return runs_->Folder(name);
     const std::string lqr = StageBinary("spm-lqr") + " ";
     const std::string config = " --config " + kStudy + "lqr.toml" + kFast;
     std::string command;
@@ -143,13 +140,11 @@ class SpmLqrStages : public ::testing::Test {
                    " --set ident.frf_file=" + (Out("experiment") / "frf.csv").string();
       }
     }
-    const CommandResult r = RunCommand(command + " --out " + out.string(), *dir_);
-    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
-    return out;
+    return runs_->Make(name, command);
   }
-  static fs::path* dir_;
+  static StageRuns* runs_;
 };
-fs::path* SpmLqrStages::dir_ = nullptr;
+StageRuns* SpmLqrStages::runs_ = nullptr;
 
 TEST_F(SpmLqrStages, TheDesignStageGivesEveryNumberAndEveryFileOfRunBitForBit) {
   const nlohmann::json design = ReadJson(Out("design") / "results.json");

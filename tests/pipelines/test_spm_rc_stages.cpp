@@ -20,6 +20,7 @@
 #include "json_matrix.h"
 #include "rc_study_plant.h"
 #include "run_command.h"
+#include "stage_runs.h"
 #include "spm/ident/frf_csv.h"
 #include "spm/plants/picoplus_tube.h"
 
@@ -65,18 +66,15 @@ Complex Frf(const sim::StateSpace& g, double f_hz) {
   return (g.C.cast<Complex>() * zi.partialPivLu().solve(g.B.cast<Complex>()))(0, 0) + g.D(0, 0);
 }
 
-// The runs, each made on first use within this process (ctest runs each test in a process of its
-// own, so a test makes only the runs it reads).
+// The runs (stage_runs.h): noise_free, experiment, ident (on its frf.csv), design (on ident's
+// model_g1, truth.surrogate), surrogate (the plain run).
 class SpmRcStages : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { dir_ = new fs::path(FreshTempDir("rc_stages")); }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
+  static void SetUpTestSuite() { runs_ = new StageRuns("rc_stages"); }
+  static void TearDownTestSuite() { delete runs_; }
+  /// The folder of run `name`, running it (and the runs it reads) first if this process has not.
   static fs::path Out(const std::string& name) {
-    const fs::path out = *dir_ / name;
-    if (fs::exists(out / "results.json")) return out;
+    if (runs_->Done(name)) return runs_->Folder(name);
     const std::string rc = StageBinary("spm-rc");
     const std::string config = " --config " + kStudy + "rc.toml --quiet --threads 1";
     std::string command;
@@ -93,13 +91,11 @@ class SpmRcStages : public ::testing::Test {
     } else {  // "surrogate": the plain run, designed on the surrogate itself
       command = rc + config + kSmallRc;
     }
-    const CommandResult r = RunCommand(command + " --out " + out.string(), *dir_);
-    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
-    return out;
+    return runs_->Make(name, command);
   }
-  static fs::path* dir_;
+  static StageRuns* runs_;
 };
-fs::path* SpmRcStages::dir_ = nullptr;
+StageRuns* SpmRcStages::runs_ = nullptr;
 
 TEST_F(SpmRcStages, TheNoiseFreeExperimentWritesTheSurrogatesFrequencyResponseForSpmIdent) {
   const fs::path out = Out("noise_free");
