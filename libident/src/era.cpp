@@ -9,6 +9,8 @@
 #include <mutex>
 #include <numbers>
 
+#include "fftw_planner_lock.h"
+#include "spm/ident/hankel_svd.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
@@ -26,14 +28,15 @@ void EraOptions::Validate() const {
   Require(fft_length == 0 || (fft_length >= 2 * (hankel_rows + hankel_cols + 1) && fft_length % 2 == 0),
           "EraOptions::fft_length", fft_length,
           "fft_length = 0 or even and >= 2 (hankel_rows + hankel_cols + 1)");
+  Require(partial_svd_tol > 0.0 && partial_svd_tol <= 1e-6, "EraOptions::partial_svd_tol", partial_svd_tol,
+          "0 < partial_svd_tol <= 1e-6");
+  Require(svd != EraSvd::kPartial || order > 0 || order_criterion == EraOrderCriterion::kGap, "EraOptions::svd",
+          "partial", "svd = \"partial\" needs order > 0 or order_criterion = \"gap\" (\"energy\" needs all sigma)");
 }
 
 namespace {
 
-std::mutex& FftwPlanMutex() {  // FFTW's planner is not thread-safe
-  static std::mutex m;
-  return m;
-}
+using detail::FftwPlanMutex;
 
 int FftLength(const EraOptions& o) {
   if (o.fft_length > 0) return o.fft_length;
@@ -128,9 +131,10 @@ Eigen::VectorXd MarkovFromFrf(const FrfData& data, double ts_s, const EraOptions
   return h;
 }
 
-EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_samples,
-                        const EraOptions& options) {
-  options.Validate();
+namespace {
+
+/// Input checks of EraFromMarkov (options validated by the caller).
+void RequireMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_samples, const EraOptions& options) {
   Require(std::isfinite(ts_s) && ts_s > 0.0, "ts_s", ts_s, "ts_s > 0 and finite");
   Require(delay_samples >= 0, "delay_samples", delay_samples, "delay_samples >= 0");
   const int r = options.hankel_rows, c = options.hankel_cols;
@@ -144,16 +148,55 @@ EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_sa
       throw InputError("non-finite Markov parameter", fmt::format("markov[{}]", k), ErrorValue(markov(k)));
     }
   }
-  Eigen::MatrixXd H0(r, c), H1(r, c);
-  for (int j = 0; j < c; ++j) {
-    H0.col(j) = markov.segment(1 + j, r);
-    H1.col(j) = markov.segment(2 + j, r);
-  }
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(H0, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd& sigma = svd.singularValues();
-  EraResult res;
-  res.hankel_singular_values = sigma;
-  res.delay_samples = delay_samples;
+}
+
+/// The computed singular values and leading vectors of H(0).
+struct HankelFactors {
+  Eigen::VectorXd sigma;  // descending: all (full) or the leading ones (partial)
+  Eigen::MatrixXd U, V;   // their singular vectors (thin)
+  EraSvdReport report;
+};
+
+bool UsePartialSvd(const EraOptions& o) {
+  const bool allowed = o.order > 0 || o.order_criterion == EraOrderCriterion::kGap;
+  if (o.svd == EraSvd::kPartial) return true;  // Validate() has checked `allowed`
+  return o.svd == EraSvd::kAuto && allowed && std::min(o.hankel_rows, o.hankel_cols) >= kPartialSvdMinSize;
+}
+
+/// H(0)_ij = h_{1+i+j} (r x c) as a dense matrix (offset 1) or H(1) (offset 2).
+Eigen::MatrixXd DenseHankel(const Eigen::VectorXd& markov, int offset, int r, int c) {
+  Eigen::MatrixXd H(r, c);
+  for (int j = 0; j < c; ++j) H.col(j) = markov.segment(offset + j, r);
+  return H;
+}
+
+HankelFactors FullHankelSvd(const Eigen::VectorXd& markov, const EraOptions& o, std::string note) {
+  Eigen::BDCSVD<Eigen::MatrixXd> svd(DenseHankel(markov, 1, o.hankel_rows, o.hankel_cols),
+                                     Eigen::ComputeThinU | Eigen::ComputeThinV);
+  HankelFactors f{svd.singularValues(), svd.matrixU(), svd.matrixV(), EraSvdReport{}};
+  f.report.note = std::move(note);
+  return f;
+}
+
+/// The leading order + 1 (given order) or max_order + 1 (gap criterion) triplets by
+/// PartialHankelSvd; the full SVD when they do not converge (said in report.note).
+HankelFactors HankelSvd(const Eigen::VectorXd& markov, const EraOptions& o) {
+  if (!UsePartialSvd(o)) return FullHankelSvd(markov, o, "");
+  const int r = o.hankel_rows, c = o.hankel_cols, dim = std::min(r, c);
+  const int count = std::min(dim, (o.order > 0 ? o.order : o.max_order) + 1);
+  // Krylov dimension cap: well-separated leading values converge in a few times `count` steps.
+  const int max_steps = std::min(dim, std::max(4 * count, count + 200));
+  PartialSvdResult p = PartialHankelSvd(markov.segment(1, r + c - 1), r, c, count, o.partial_svd_tol, max_steps);
+  if (!p.Ok()) return FullHankelSvd(markov, o, p.message + "; full SVD used");
+  HankelFactors f{std::move(p.sigma), std::move(p.U), std::move(p.V), EraSvdReport{}};
+  f.report.method = EraSvd::kPartial;
+  f.report.lanczos_steps = p.lanczos_steps;
+  f.report.max_residual_rel = p.max_residual_rel;
+  return f;
+}
+
+/// Numerical rank, order and its reason into res (from the computed sigma).
+void ChooseOrder(const Eigen::VectorXd& sigma, const EraOptions& options, EraResult& res) {
   const int kmax = static_cast<int>(sigma.size());
   int rank = 0;
   if (sigma(0) > 0) {
@@ -172,7 +215,7 @@ EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_sa
   } else if (options.order_criterion == EraOrderCriterion::kGap) {
     // Ratios sigma_k / sigma_{k+1} for k = 1 .. min(max_order, size - 1), including the gap at the
     // numerical rank (to a singular value below rank_tol, possibly 0: ratio infinite); never above
-    // the rank.
+    // the rank. (The partial SVD computes max_order + 1 values: the same ratios.)
     const int top = std::min(options.max_order, kmax - 1);
     n = std::min(rank, options.max_order);
     double best = 0.0;
@@ -194,19 +237,45 @@ EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_sa
                                    sigma.head(n).sum() / total, n);
   }
   res.order = n;
-  const Eigen::VectorXd s_sqrt = sigma.head(n).cwiseSqrt();
+}
+
+/// G_1: A = S1^-1/2 U1^T H(1) V1 S1^-1/2, B = S1^1/2 V1^T e_1, C = e_1^T U1 S1^1/2, D = h_0 or 0.
+spm::sim::StateSpace BalancedRealization(const Eigen::VectorXd& markov, const HankelFactors& f, int n,
+                                         double ts_s, const EraOptions& options) {
+  const int r = options.hankel_rows, c = options.hankel_cols;
+  const Eigen::VectorXd s_sqrt = f.sigma.head(n).cwiseSqrt();
   const Eigen::VectorXd s_isqrt = s_sqrt.cwiseInverse();
-  const Eigen::MatrixXd U1 = svd.matrixU().leftCols(n);
-  const Eigen::MatrixXd V1 = svd.matrixV().leftCols(n);
+  const Eigen::MatrixXd U1 = f.U.leftCols(n);
+  const Eigen::MatrixXd V1 = f.V.leftCols(n);
+  // U1^T H(1) V1: dense with the full SVD (as before), H(1) V1 by FFT with the partial one (no
+  // r x c matrix formed).
+  const Eigen::MatrixXd projected = f.report.method == EraSvd::kFull
+                                        ? Eigen::MatrixXd(U1.transpose() * DenseHankel(markov, 2, r, c) * V1)
+                                        : Eigen::MatrixXd(U1.transpose() * HankelTimes(markov.segment(2, r + c - 1), r, c, V1));
   spm::sim::StateSpace g1;
-  g1.A = s_isqrt.asDiagonal() * (U1.transpose() * H1 * V1) * s_isqrt.asDiagonal();
+  g1.A = s_isqrt.asDiagonal() * projected * s_isqrt.asDiagonal();
   g1.B = (s_sqrt.asDiagonal() * V1.row(0).transpose());
   g1.C = U1.row(0) * s_sqrt.asDiagonal();
   g1.D = Eigen::MatrixXd::Constant(1, 1, options.estimate_feedthrough ? markov(0) : 0.0);
   g1.ts_s = ts_s;
   g1.input_delay_samples = 0;
-  res.g1 = g1;
-  spm::sim::StateSpace delayed = g1;
+  return g1;
+}
+
+}  // namespace
+
+EraResult EraFromMarkov(const Eigen::VectorXd& markov, double ts_s, int delay_samples,
+                        const EraOptions& options) {
+  options.Validate();
+  RequireMarkov(markov, ts_s, delay_samples, options);
+  const HankelFactors f = HankelSvd(markov, options);
+  EraResult res;
+  res.hankel_singular_values = f.sigma;
+  res.svd = f.report;
+  res.delay_samples = delay_samples;
+  ChooseOrder(f.sigma, options, res);
+  res.g1 = BalancedRealization(markov, f, res.order, ts_s, options);
+  spm::sim::StateSpace delayed = res.g1;
   delayed.input_delay_samples = delay_samples;
   res.g2 = spm::sim::AppendDelayStates(delayed);
   res.markov = markov;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "spm/sim/enum_names.h"
 #include "spm/sim/frequency_response.h"
 
 namespace spm::ident_stage {
@@ -44,6 +45,11 @@ void WriteIdentResults(const IdentOutcome& o, pipeline::Json& results, pipeline:
   using pipeline::Json;
   Json ident = Json::object();
   ident["hankel_singular_values"] = pipeline::VectorToJson(o.era.hankel_singular_values);
+  ident["hankel_svd"] = {{"method", std::string(NameOf(o.era.svd.method))},
+                         {"computed", static_cast<int>(o.era.hankel_singular_values.size())},
+                         {"lanczos_steps", o.era.svd.lanczos_steps},
+                         {"max_residual_rel", o.era.svd.max_residual_rel},
+                         {"note", o.era.svd.note}};
   ident["order"] = o.g1.NumStates();
   ident["era_order"] = o.era.order;
   ident["order_reason"] = o.era.order_reason;

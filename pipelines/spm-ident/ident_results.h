@@ -27,7 +27,10 @@ struct IdentOutcome {
 };
 
 /// Adds ident, model_g1, model_g2, fit, fit_era, modes, zeros, refine, (truth_modes) to `results`
-/// and queues bode_overlay.csv and hankel_singular_values.csv in `out`.
+/// and queues bode_overlay.csv and hankel_singular_values.csv in `out`. The singular values
+/// written (results.json ident.hankel_singular_values and the CSV) are the computed ones: all of
+/// them with the full SVD, the leading order + 1 (or max_order + 1) with the partial one
+/// (ident.svd; ident.hankel_svd says which, its Lanczos steps and residual).
 void WriteIdentResults(const IdentOutcome& o, pipeline::Json& results, pipeline::OutputDir& out);
 
 }  // namespace spm::ident_stage

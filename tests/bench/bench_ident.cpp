@@ -1,5 +1,6 @@
 // Identification benchmarks (targets from the ident issue):
-//  - ERA of a 1000 x 1000 Hankel matrix (2001 Markov parameters): < 1 s;
+//  - ERA of a 1000 x 1000 Hankel matrix (2001 Markov parameters): < 1 s; issue 17 (target 2):
+//    <= 0.2 s with the order given or chosen by the gap criterion (partial SVD), today 1090 ms;
 //  - FRF estimation of 300 frequencies x 50 000 samples: < 0.5 s.
 #include <benchmark/benchmark.h>
 
@@ -31,18 +32,59 @@ Eigen::VectorXd BenchMarkov(int count) {
   return h;
 }
 
+// Issue 17, target 2 (benchmark convention: target and the issue's "today" as counters).
+void SetEraCounters(benchmark::State& state, const spm::ident::EraResult& r) {
+  state.counters["target_ms"] = 200.0;
+  state.counters["today_ms"] = 1090.0;
+  state.counters["lanczos_steps"] = r.svd.lanczos_steps;
+  state.counters["max_residual_rel"] = r.svd.max_residual_rel;
+  state.counters["singular_values"] = static_cast<double>(r.hankel_singular_values.size());
+}
+
 void BM_Era1000x1000(benchmark::State& state) {
   const Eigen::VectorXd h = BenchMarkov(2001);
   spm::ident::EraOptions o;
   o.hankel_rows = o.hankel_cols = 1000;
   o.order = 12;
   o.rank_tol = 1e-15;
+  spm::ident::EraResult r;
+  for (auto _ : state) {
+    r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
+    benchmark::DoNotOptimize(r.g1.A.data());
+  }
+  SetEraCounters(state, r);
+}
+BENCHMARK(BM_Era1000x1000)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The same with the order chosen by the gap criterion (max_order 40: 41 singular values).
+void BM_Era1000x1000Gap(benchmark::State& state) {
+  const Eigen::VectorXd h = BenchMarkov(2001);
+  spm::ident::EraOptions o;
+  o.hankel_rows = o.hankel_cols = 1000;
+  o.rank_tol = 1e-15;
+  spm::ident::EraResult r;
+  for (auto _ : state) {
+    r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
+    benchmark::DoNotOptimize(r.g1.A.data());
+  }
+  SetEraCounters(state, r);
+}
+BENCHMARK(BM_Era1000x1000Gap)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The full SVD (energy criterion, or svd = "full"): no target, the reference of the two above.
+void BM_Era1000x1000FullSvd(benchmark::State& state) {
+  const Eigen::VectorXd h = BenchMarkov(2001);
+  spm::ident::EraOptions o;
+  o.hankel_rows = o.hankel_cols = 1000;
+  o.order = 12;
+  o.rank_tol = 1e-15;
+  o.svd = spm::ident::EraSvd::kFull;
   for (auto _ : state) {
     auto r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
     benchmark::DoNotOptimize(r.g1.A.data());
   }
 }
-BENCHMARK(BM_Era1000x1000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Era1000x1000FullSvd)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 void BM_FrfEstimate300x50000(benchmark::State& state) {
   const double ts = 4e-5;

@@ -32,6 +32,17 @@ constexpr std::array<EnumName<FrfBeyondData>, 2> EnumNames(FrfBeyondData) {
   return {{{FrfBeyondData::kZero, "zero"}, {FrfBeyondData::kHoldRolloff, "hold_rolloff"}}};
 }
 
+/// The SVD of the Hankel matrix H(0) (EraOptions::svd).
+enum class EraSvd { kAuto, kFull, kPartial };
+/// The TOML spelling of each EraSvd (results.json and messages use the same).
+constexpr std::array<EnumName<EraSvd>, 3> EnumNames(EraSvd) {
+  return {{{EraSvd::kAuto, "auto"}, {EraSvd::kFull, "full"}, {EraSvd::kPartial, "partial"}}};
+}
+
+/// "auto" takes the partial SVD from this min(rows, cols) up (below it the full BDCSVD costs
+/// < 10 ms and every singular value is written).
+inline constexpr int kPartialSvdMinSize = 400;
+
 /// Options of MarkovFromFrf, EraFromMarkov and EraFromFrf.
 struct EraOptions {
   int hankel_rows = 100;            ///< block rows r of the Hankel matrix, >= 1
@@ -51,6 +62,11 @@ struct EraOptions {
   FrfBeyondData beyond_data = FrfBeyondData::kHoldRolloff;  ///< above the highest measured frequency up to Nyquist: "zero", or
                                              ///< "hold_rolloff" (log-log magnitude slope of the top octave of
                                              ///< data continued, phase held); below the lowest: value held
+  EraSvd svd = EraSvd::kAuto;       ///< "full": all singular values (Eigen::BDCSVD); "partial": the leading
+                                    ///< order + 1 (given order) or max_order + 1 (gap) by Lanczos
+                                    ///< bidiagonalization (PartialHankelSvd), not with "energy" (it needs them
+                                    ///< all); "auto": partial where allowed and min(rows, cols) >= kPartialSvdMinSize
+  double partial_svd_tol = 1e-12;   ///< partial SVD: residual |(H v - s u, H^T u - s v)| <= tol sigma_1, (0, 1e-6]
 
   /// Throws InputError("Violated constraint: ...").
   void Validate() const;
@@ -68,17 +84,30 @@ struct EraOptions {
     v("fft_length", fft_length, "", "inverse-FFT length N (even); 0 = automatic");
     v("interpolation", interpolation, "", "\"mag_phase\" or \"re_im\"");
     v("beyond_data", beyond_data, "", "\"zero\" or \"hold_rolloff\" above the highest frequency");
+    v("svd", svd, "", "\"auto\", \"full\" or \"partial\" (Lanczos, leading singular values only)");
+    v("partial_svd_tol", partial_svd_tol, "", "partial SVD residual bound, relative to sigma_1");
   }
+};
+
+/// How the singular values of H(0) were computed.
+struct EraSvdReport {
+  EraSvd method = EraSvd::kFull;    ///< the one used: kFull or kPartial
+  int lanczos_steps = 0;            ///< partial: Krylov dimension reached
+  double max_residual_rel = 0.0;    ///< partial: max explicit residual / sigma_1 (PartialSvdResult)
+  std::string note;                 ///< "" or why the partial SVD fell back to the full one
 };
 
 /// Result of ERA.
 struct EraResult {
   spm::sim::StateSpace g1;          ///< G_1 = {A, B, C, D}, delay-free (input_delay_samples = 0), balanced
   spm::sim::StateSpace g2;          ///< G_2 = {Phi, Gamma, H, D}: G_1 with n_d delay states appended (eqs. (2)-(6))
-  Eigen::VectorXd hankel_singular_values;  ///< all singular values of H(0), descending
+  Eigen::VectorXd hankel_singular_values;  ///< the computed singular values of H(0), descending: all of
+                                           ///< them (full SVD) or the leading ones (partial, svd.method)
   int order = 0;                    ///< n_s used
   std::string order_reason;         ///< "given", "gap at i (ratio x)", "energy fraction x"
-  int numerical_rank = 0;           ///< count of sigma_i > rank_tol * sigma_1
+  int numerical_rank = 0;           ///< count of computed sigma_i > rank_tol * sigma_1 (partial SVD: a lower
+                                    ///< bound when all computed ones pass)
+  EraSvdReport svd;                 ///< the SVD used
   Eigen::VectorXd markov;           ///< Markov parameters h_0, h_1, ... used
   int delay_samples = 0;            ///< n_d appended in g2
 };
@@ -92,7 +121,9 @@ struct EraResult {
 Eigen::VectorXd MarkovFromFrf(const FrfData& data, double ts_s, const EraOptions& options);
 
 /// ERA from Markov parameters h_0, h_1, ...: H(0)_{ij} = h_{1+i+j}, H(1)_{ij} = h_{2+i+j}
-/// (r x c), H(0) = U S V^T (Eigen::BDCSVD), order n by options, then the balanced realization
+/// (r x c), H(0) = U S V^T (Eigen::BDCSVD, or the leading triplets by PartialHankelSvd per
+/// options.svd, falling back to BDCSVD, noted in svd.note, when it does not converge), order n by
+/// options, then the balanced realization
 /// A = S1^-1/2 U1^T H(1) V1 S1^-1/2, B = S1^1/2 V1^T e_1, C = e_1^T U1 S1^1/2, D = h_0 or 0,
 /// and G_2 = AppendDelayStates(G_1 z^-delay_samples).
 /// Throws InputError: options invalid, fewer than r + c + 1 Markov parameters (Hankel too big),
