@@ -10,7 +10,7 @@ CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 # Debian packages the build needs (GoogleTest and Google Benchmark included for fresh machines).
 APT_PACKAGES := cmake g++ make pkg-config git libeigen3-dev coinor-libipopt-dev libnlopt-cxx-dev \
   libsundials-dev libopencv-dev libfftw3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev \
-  libfmt-dev libmatio-dev zlib1g-dev libssl-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
+  libfmt-dev libmatio-dev zlib1g-dev liblapack-dev libssl-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
 
 .PHONY: all reproduce setup build test bench reports studies clean clean-results test-asan fuzz
 

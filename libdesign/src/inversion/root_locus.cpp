@@ -84,6 +84,34 @@ void RootLocusOptions::Validate() const {
 
 namespace {
 
+// LAPACK's QZ iteration on a pencil already in Hessenberg-triangular form (reference LAPACK,
+// liblapack-dev): Eigen's RealQZ has no entry point for that form, and redoing the reduction at
+// every rho is most of the cost of a locus. The trailing size_t are gfortran's hidden lengths of
+// the three character arguments.
+extern "C" void dhgeqz_(const char* job, const char* compq, const char* compz, const int* n, const int* ilo,
+                        const int* ihi, double* h, const int* ldh, double* t, const int* ldt, double* alphar,
+                        double* alphai, double* beta, double* q, const int* ldq, double* z, const int* ldz,
+                        double* work, const int* lwork, int* info, size_t, size_t, size_t);
+
+/// The n finite generalized eigenvalues of smallest modulus from (alpha, beta) of a pencil with p
+/// infinite (or running off to infinity) ones: beta = 0 is reported as kInfinitePole.
+sim::ComplexVector SmallestFinite(const Eigen::VectorXcd& alphas, const Eigen::VectorXd& betas, int n) {
+  std::vector<std::pair<double, sim::Complex>> ev;  // (|alpha/beta|, value); beta = 0 -> inf
+  for (Eigen::Index i = 0; i < alphas.size(); ++i) {
+    const double ab = std::abs(betas(i));
+    if (ab == 0.0) {  // a branch at infinity (only at extreme rho): reported as kInfinitePole
+      ev.emplace_back(std::numeric_limits<double>::infinity(), sim::Complex(kInfinitePole, 0.0));
+    } else {
+      const sim::Complex v = alphas(i) / betas(i);
+      ev.emplace_back(std::abs(v), v);
+    }
+  }
+  std::sort(ev.begin(), ev.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  sim::ComplexVector out(n);
+  for (int i = 0; i < n; ++i) out[i] = ev[i].second;
+  return out;
+}
+
 // G_rq(rho) = rho R_o + G~ Q G as blocks: A = diag(A_R, A_gqg), B = [rho B_R; B_gqg],
 // C = [C_R, C_gqg], D = rho D_R + D_gqg. Its zeros are eig(A - B D^-1 C).
 class GrqFamily {
@@ -95,13 +123,67 @@ class GrqFamily {
     nr_ = w.R_o.NumStates();
     dr_ = w.R_o.D;
     dgqg_ = gqg.D;
+    if (base_.NumInputs() == 1 && base_.NumStates() >= 1 && base_.C.norm() > 0.0) ReduceOnce();
   }
   // Zeros of G_rq(rho): the finite generalized eigenvalues of the Rosenbrock pencil
-  // ([A B c; C D c], diag(I, 0)) by QZ, with the input column scaled by c = 1/(1 + rho) so that
+  // ([A B c; C D c], diag(I, 0)), with the input column scaled by c = 1/(1 + rho) so that
   // every entry stays O(1) for rho -> 0 (where A - B D^-1 C would need D^-1 ~ 1/rho) and
   // rho -> inf. The p generalized eigenvalues with the largest |alpha/beta| (infinite or
-  // running off to infinity) are dropped: n finite zeros remain.
-  sim::ComplexVector Zeros(double rho) const {
+  // running off to infinity) are dropped: n finite zeros remain. SISO: the QZ iteration on the
+  // Hessenberg-triangular form of ReduceOnce; otherwise Eigen's QZ on the pencil itself.
+  sim::ComplexVector Zeros(double rho) const { return reduced_ ? ZerosReduced(rho) : ZerosGeneral(rho); }
+
+ private:
+  // SISO: an orthogonal Q1 (n x n) with Q1^T A Q1 = H upper Hessenberg and C Q1 = gamma e_n^T
+  // (a Householder reflection taking C^T to e_n, then the Hessenberg reduction of the flipped
+  // transpose, which keeps e_n). With diag(Q1, 1) on both sides the pencil becomes
+  // ([H, Q1^T B c; gamma e_n^T, D c], diag(I, 0)): Hessenberg-triangular for every rho, only the
+  // last column depends on rho. Orthogonal: the same eigenvalues, the same backward error.
+  void ReduceOnce() {
+    const int n = base_.NumStates();
+    const Eigen::MatrixXd J = Eigen::MatrixXd::Identity(n, n).rowwise().reverse();  // reversal
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(base_.C.transpose());
+    const Eigen::MatrixXd P0 = Eigen::MatrixXd(qr.householderQ()) * J;  // last column +-C^T/|C|
+    const Eigen::MatrixXd A0 = P0.transpose() * base_.A * P0;
+    const Eigen::HessenbergDecomposition<Eigen::MatrixXd> hd(Eigen::MatrixXd(J * A0.transpose() * J));
+    const Eigen::MatrixXd W = hd.matrixQ();
+    const Eigen::MatrixXd Q1 = P0 * (J * W * J);
+    h_ = J * Eigen::MatrixXd(hd.matrixH()).transpose() * J;  // (upper Hessenberg)^T flipped: upper Hessenberg
+    gamma_ = (base_.C * Q1)(0, n - 1);
+    Eigen::MatrixXd B1 = Eigen::MatrixXd::Zero(n, 1);
+    B1.topRows(nr_) = base_.B.topRows(nr_);
+    Eigen::MatrixXd B0 = base_.B;
+    B0.topRows(nr_).setZero();
+    qb0_ = Q1.transpose() * B0.col(0);
+    qb1_ = Q1.transpose() * B1.col(0);
+    reduced_ = true;
+  }
+
+  sim::ComplexVector ZerosReduced(double rho) const {
+    const int n = base_.NumStates(), N = n + 1;
+    const double c = 1.0 / (1.0 + rho);
+    Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N), E = Eigen::MatrixXd::Zero(N, N);
+    M.topLeftCorner(n, n) = h_;
+    M.col(n).head(n) = (qb0_ + rho * qb1_) * c;
+    M(n, n - 1) = gamma_;
+    M(n, n) = (rho * dr_(0, 0) + dgqg_(0, 0)) * c;
+    E.topLeftCorner(n, n).setIdentity();
+    Eigen::VectorXd ar(N), ai(N), beta(N), work(N);
+    const int one = 1, lwork = N;
+    int info = 0;
+    double dummy = 0.0;
+    dhgeqz_("E", "N", "N", &N, &one, &N, M.data(), &N, E.data(), &N, ar.data(), ai.data(), beta.data(), &dummy,
+            &one, &dummy, &one, work.data(), &lwork, &info, 1, 1, 1);
+    if (info != 0) {
+      throw NumericalError("QZ iteration did not converge", "ComputeRootLocus",
+                           fmt::format("rho = {} (LAPACK dhgeqz info {})", rho, info));
+    }
+    Eigen::VectorXcd alphas(N);
+    for (int i = 0; i < N; ++i) alphas(i) = sim::Complex(ar(i), ai(i));
+    return SmallestFinite(alphas, beta, n);
+  }
+
+  sim::ComplexVector ZerosGeneral(double rho) const {
     const int n = base_.NumStates(), p = base_.NumInputs();
     const double c = 1.0 / (1.0 + rho);
     Eigen::MatrixXd M(n + p, n + p), E = Eigen::MatrixXd::Zero(n + p, n + p);
@@ -116,28 +198,16 @@ class GrqFamily {
     if (ges.info() != Eigen::Success) {
       throw NumericalError("QZ iteration did not converge", "ComputeRootLocus", fmt::format("rho = {}", rho));
     }
-    const Eigen::VectorXcd alphas = ges.alphas();
-    const Eigen::VectorXd betas = ges.betas();
-    std::vector<std::pair<double, sim::Complex>> ev;  // (|alpha/beta|, value); beta = 0 -> inf
-    for (Eigen::Index i = 0; i < alphas.size(); ++i) {
-      const double ab = std::abs(betas(i));
-      if (ab == 0.0) {  // a branch at infinity (only at extreme rho): reported as kInfinitePole
-        ev.emplace_back(std::numeric_limits<double>::infinity(), sim::Complex(kInfinitePole, 0.0));
-      } else {
-        const sim::Complex v = alphas(i) / betas(i);
-        ev.emplace_back(std::abs(v), v);
-      }
-    }
-    std::sort(ev.begin(), ev.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    sim::ComplexVector out(n);
-    for (int i = 0; i < n; ++i) out[i] = ev[i].second;
-    return out;
+    return SmallestFinite(ges.alphas(), ges.betas(), n);
   }
 
- private:
   sim::StateSpace base_;
   int nr_ = 0;
   Eigen::MatrixXd dr_, dgqg_;
+  bool reduced_ = false;     // SISO: the Hessenberg-triangular form below is set
+  Eigen::MatrixXd h_;        // Q1^T A Q1, upper Hessenberg
+  Eigen::VectorXd qb0_, qb1_;  // Q1^T B_0 (the G~QG rows) and Q1^T B_1 (the R_o rows, times rho)
+  double gamma_ = 0.0;       // C Q1 = gamma e_n^T
 };
 
 sim::ComplexVector Reorder(const sim::ComplexVector& prev, const sim::ComplexVector& next) {

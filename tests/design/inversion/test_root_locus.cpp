@@ -3,11 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include "compare_matrices.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/interconnect.h"
 #include "test_plants.h"
 
 namespace spm::design {
@@ -168,6 +171,53 @@ TEST_F(RootLocusX, QzCrosscheckOfTheMinimalFilterPolesAgreesAndSeesAMovedPole) {
   moved[0] += Complex(1e-3, 0.0);
   const PoleCrosscheck m = CrosscheckPolesByQz(*g_, *w_, 1.0 / 400.0, moved);
   EXPECT_NEAR(m.worst_relative_distance, 1e-3 / std::max(1.0, std::abs(inv.poles[0])), 1e-6);
+}
+
+// The branch points by a second algorithm: Eigen's QZ (Hessenberg-triangular reduction at every
+// rho) on the unreduced Rosenbrock pencil of G_rq = rho R_o + G~ Q G built here, against the
+// library's one-time reduction + LAPACK QZ iteration (issue 17, target 3).
+ComplexVector ZerosByEigenQz(const sim::StateSpace& g, const InverseWeights& w, double rho) {
+  const sim::StateSpace gqg = sim::Series(sim::Series(g, w.Q), sim::ParaConjugate(g));
+  sim::StateSpace r = w.R_o;
+  r.B *= rho;
+  r.D *= rho;
+  const sim::StateSpace grq = sim::Parallel(r, gqg);
+  const int n = grq.NumStates();
+  const double c = 1.0 / (1.0 + rho);
+  Eigen::MatrixXd M(n + 1, n + 1), E = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  M << grq.A, grq.B * c, grq.C, grq.D * c;
+  E.topLeftCorner(n, n).setIdentity();
+  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(M, E, false);
+  std::vector<std::pair<double, Complex>> ev;
+  for (Eigen::Index i = 0; i <= n; ++i) {
+    const bool infinite = ges.betas()(i) == 0.0;
+    const Complex v = infinite ? Complex(kInfinitePole, 0.0) : ges.alphas()(i) / ges.betas()(i);
+    ev.emplace_back(infinite ? kInfinitePole : std::abs(v), v);
+  }
+  std::sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  ComplexVector out;
+  for (int i = 0; i < n; ++i) out.push_back(ev[i].second);
+  return out;
+}
+
+TEST_F(RootLocusX, BranchPointsEqualEigenQzOnTheUnreducedPencilOverThePlottedRhoRange) {
+  // Both are backward stable on orthogonally equivalent O(1) pencils: over rho = 1e-8 .. 1e4 (the
+  // Fig. 4 grid) the points agree to 1e-6 relative, the symmetry test's tolerance. (Beyond, at the
+  // Lemma 4 check points 1e-16 and 1e12, the rho-dependent entries reach round-off and the
+  // near-double roots +-80, +-4 split by round-off in either algorithm: the Lemma 4 tests cover
+  // those.)
+  constexpr double kTol = 1e-6;
+  double worst = 0.0;
+  for (double lr = -8.0; lr <= 4.0; lr += 0.25) {
+    const double rho = std::pow(10.0, lr);
+    const ComplexVector lib = OptimalInversePolesAt(*g_, *w_, rho), ref = ZerosByEigenQz(*g_, *w_, rho);
+    ASSERT_EQ(lib.size(), ref.size());
+    // Branches running to infinity (|p| > 1e3 at the ends) are compared relative to themselves.
+    const double d = MatchedRelativeDistance(ref, lib);
+    worst = std::max(worst, d);
+    EXPECT_LT(d, kTol) << "rho " << rho;
+  }
+  std::cout << "[ diag ] worst relative distance to Eigen QZ " << worst << "\n";
 }
 
 TEST(FiniteLocusPoints, ListsBranchByBranchWithoutThePointsAtInfinity) {
