@@ -367,6 +367,13 @@ FrequencyDomainPreview::FrequencyDomainPreview(const sim::StateSpace& g, const s
   const Eigen::VectorXcd gopt = sim::FrequencyResponseSiso(g_opt, w);
   const Eigen::VectorXcd gg = sim::FrequencyResponseSiso(g, w);
   const Eigen::VectorXcd gs = sim::FrequencyResponseSiso(split.stable, w);
+  const int nu = static_cast<int>(A_u_.rows());
+  x_u_.resize(nu, half + 1);
+  if (nu > 0) {  // the states' responses: (A_u, B_u, I) by the Hessenberg solve of sim
+    const sim::StateSpace states{A_u_, B_u_, Eigen::MatrixXd::Identity(nu, nu), Eigen::MatrixXd::Zero(nu, 1)};
+    const std::vector<Eigen::MatrixXcd> x = sim::FrequencyResponse(states, w);
+    for (int k = 0; k <= half; ++k) x_u_.col(k) = x[static_cast<size_t>(k)].col(0);
+  }
   omega_.resize(N);
   G_.resize(N);
   Gs_.resize(N);
@@ -400,24 +407,21 @@ FrequencyDomainPreview::FrequencyDomainPreview(const sim::StateSpace& g, const s
 PreviewEngine::Finite FrequencyDomainPreview::Evaluate(double tp_ms) const {
   Require(std::isfinite(tp_ms) && tp_ms >= 0.0, "preview.tp_ms", tp_ms, "tp_ms >= 0");
   const int N = static_cast<int>(omega_.size()), nu = static_cast<int>(A_u_.rows());
-  const Eigen::MatrixXcd Psi = (-A_u_ * tp_ms).exp().cast<Cd>();
-  const Eigen::VectorXcd Bu = B_u_.col(0).cast<Cd>();
-  const Eigen::RowVectorXcd Cu = C_u_.row(0).cast<Cd>();
-  const Eigen::MatrixXcd Au = A_u_.cast<Cd>();
   std::vector<Cd> U(N), Yt(N);
   const int half = N / 2;
+  // H_u(jw) = d_u + C_u (jw - A_u)^-1 (I - e^{jw T_p} Psi) B_u with Psi = e^{-A_u T_p}, which
+  // commutes with (jw - A_u)^-1: = d_u + C_u x_u(w) - e^{jw T_p} (C_u Psi) x_u(w), x_u from the
+  // constructor (one product per T_p instead of an n_u x n_u solve per bin).
+  Eigen::VectorXcd f_b = Eigen::VectorXcd::Zero(half + 1), f_psi_b = Eigen::VectorXcd::Zero(half + 1);
+  if (nu > 0) {
+    const Eigen::RowVectorXd c_psi = C_u_.row(0) * (-A_u_ * tp_ms).exp();
+    f_b = (C_u_.row(0).cast<Cd>() * x_u_).transpose();
+    f_psi_b = (c_psi.cast<Cd>() * x_u_).transpose();
+  }
   std::vector<Cd> H(half + 1);
   for (int k = 0; k <= half; ++k) {
-    const double w = omega_(k);
-    Cd hu = d_u_;
-    if (nu > 0) {
-      const Cd jw(0.0, w);
-      Eigen::MatrixXcd M = -Au;
-      M.diagonal().array() += jw;
-      const Eigen::VectorXcd rhs = Bu - std::exp(jw * tp_ms) * (Psi * Bu);
-      hu += (Cu * M.partialPivLu().solve(rhs))(0);
-    }
-    H[k] = Gs_[k] + hu;
+    const Cd jw(0.0, omega_(k));
+    H[k] = Gs_[k] + d_u_ + f_b(k) - std::exp(jw * tp_ms) * f_psi_b(k);
   }
   if (N % 2 == 0) H[half] = H[half].real();
   for (int k = 0; k < N; ++k) {

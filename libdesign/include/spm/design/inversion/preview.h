@@ -200,6 +200,8 @@ class FrequencyDomainPreview {
   std::vector<std::complex<double>> Y_, G_, Gs_;
   Eigen::MatrixXd A_u_, B_u_, C_u_;
   double d_u_ = 0.0;
+  Eigen::MatrixXcd x_u_;                      // (jw_k I - A_u)^-1 B_u, n_u x (N/2 + 1), once: since e^{-A_u T_p}
+                                              // commutes with A_u, H_Tp needs only C_u and C_u e^{-A_u T_p} times it
   Eigen::VectorXd u_opt_, y_opt_;
 };
 
