@@ -1,7 +1,7 @@
 // Speed targets of the preview stage (Zou & Devasia STM x axis, rho = 1/400, 250 Hz raster):
 //  - one preview sweep of 60 T_p values for one axis: < 1 s (with and without the one-time
 //    bounded solutions of eq. (19));
-//  - the root locus with 2000 rho values: < 1 s.
+//  - the root locus with 2000 rho values: < 1 s; issue 17 (target 3): <= 50 ms, today 211 ms.
 #include <benchmark/benchmark.h>
 
 #include "spm/design/inversion/optimal_inverse.h"
@@ -59,6 +59,8 @@ void BM_RootLocus2000Rho(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(design::ComputeRootLocus(g, w, o));
   }
+  state.counters["target_ms"] = 50.0;   // issue 17, target 3
+  state.counters["today_ms"] = 211.0;   // issue 17's figure before the work
 }
 BENCHMARK(BM_RootLocus2000Rho)->Unit(benchmark::kMillisecond);
 
