@@ -41,49 +41,31 @@ void SetEraCounters(benchmark::State& state, const spm::ident::EraResult& r) {
   state.counters["singular_values"] = static_cast<double>(r.hankel_singular_values.size());
 }
 
-void BM_Era1000x1000(benchmark::State& state) {
+// ERA of the 1000 x 1000 Hankel matrix of BenchMarkov with `order` (0: the gap criterion,
+// max_order 40, so 41 singular values) and the SVD `svd`.
+void RunEra(benchmark::State& state, int order, spm::ident::EraSvd svd) {
   const Eigen::VectorXd h = BenchMarkov(2001);
   spm::ident::EraOptions o;
   o.hankel_rows = o.hankel_cols = 1000;
-  o.order = 12;
+  o.order = order;
   o.rank_tol = 1e-15;
+  o.svd = svd;
   spm::ident::EraResult r;
   for (auto _ : state) {
     r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
     benchmark::DoNotOptimize(r.g1.A.data());
   }
-  SetEraCounters(state, r);
+  if (svd == spm::ident::EraSvd::kAuto) SetEraCounters(state, r);
 }
+
+void BM_Era1000x1000(benchmark::State& state) { RunEra(state, 12, spm::ident::EraSvd::kAuto); }
 BENCHMARK(BM_Era1000x1000)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-// The same with the order chosen by the gap criterion (max_order 40: 41 singular values).
-void BM_Era1000x1000Gap(benchmark::State& state) {
-  const Eigen::VectorXd h = BenchMarkov(2001);
-  spm::ident::EraOptions o;
-  o.hankel_rows = o.hankel_cols = 1000;
-  o.rank_tol = 1e-15;
-  spm::ident::EraResult r;
-  for (auto _ : state) {
-    r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
-    benchmark::DoNotOptimize(r.g1.A.data());
-  }
-  SetEraCounters(state, r);
-}
+void BM_Era1000x1000Gap(benchmark::State& state) { RunEra(state, 0, spm::ident::EraSvd::kAuto); }
 BENCHMARK(BM_Era1000x1000Gap)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // The full SVD (energy criterion, or svd = "full"): no target, the reference of the two above.
-void BM_Era1000x1000FullSvd(benchmark::State& state) {
-  const Eigen::VectorXd h = BenchMarkov(2001);
-  spm::ident::EraOptions o;
-  o.hankel_rows = o.hankel_cols = 1000;
-  o.order = 12;
-  o.rank_tol = 1e-15;
-  o.svd = spm::ident::EraSvd::kFull;
-  for (auto _ : state) {
-    auto r = spm::ident::EraFromMarkov(h, 4e-5, 9, o);
-    benchmark::DoNotOptimize(r.g1.A.data());
-  }
-}
+void BM_Era1000x1000FullSvd(benchmark::State& state) { RunEra(state, 12, spm::ident::EraSvd::kFull); }
 BENCHMARK(BM_Era1000x1000FullSvd)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 void BM_FrfEstimate300x50000(benchmark::State& state) {
