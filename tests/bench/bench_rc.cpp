@@ -175,7 +175,9 @@ plants::RcPlantTargets StudyTargets() {
 // One evaluation of the afm_rc calibration's objective (EvaluateRcPlantFacts without the exact
 // stability, as CalibrateRcPlant calls it 1500 times; grid 4000 as rc.toml). Today (lead's
 // profile before issue 17's work): the calibration ~220 s for 1500 evaluations, 147 ms each;
-// the 20 s study phase needs ~100 times less (1.5 ms), the target here.
+// the 20 s study phase of issue 17 would need ~100 times less (about 1.5 ms). That figure is
+// derived, not one of the issue's targets, so the benchmark carries no target counters (the
+// summary lists the issue's targets only).
 void BM_RcCalibrationEvaluation(benchmark::State& state) {
   const plants::RcPlantOptions p = spm::test::AfmRcStudyPlant();
   const plants::RcPlantTargets t = StudyTargets();
@@ -187,8 +189,6 @@ void BM_RcCalibrationEvaluation(benchmark::State& state) {
     j += plants::RcPlantObjective(plants::EvaluateRcPlantFacts(p, design::PidOptions{}, t, o, false), t, o);
   }
   benchmark::DoNotOptimize(j);
-  state.counters["today_ms"] = 147.0;
-  state.counters["target_ms"] = 1.5;
 }
 BENCHMARK(BM_RcCalibrationEvaluation)->Unit(benchmark::kMillisecond);
 

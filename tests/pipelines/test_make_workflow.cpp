@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "run_command.h"
 
@@ -53,6 +55,20 @@ TEST(MakeWorkflow, ASecondRunWithNothingChangedRunsNoStage) {
   fs::remove_all(dir);
 }
 
+// Each recipe of `make -n`'s plan is there, and each after the one before it (make -n prints the
+// recipes in the order make would run them).
+void ExpectRecipesInOrder(const std::string& plan, const std::vector<std::string>& recipes) {
+  size_t previous = 0;
+  for (size_t i = 0; i < recipes.size(); ++i) {
+    const size_t at = plan.find(recipes[i]);
+    ASSERT_NE(at, std::string::npos) << recipes[i] << " missing in:\n" << plan;
+    if (i > 0) {
+      EXPECT_LT(previous, at) << recipes[i - 1] << " should come before " << recipes[i];
+    }
+    previous = at;
+  }
+}
+
 TEST(MakeWorkflow, TheAfmClqrStudyRunsExperimentThenIdentThenDesignEachOnThePreviousResults) {
   // make -n prints the recipes in the order make would run them, without running any.
   const auto dir = FreshTempDir("make_afm_clqr");
@@ -60,14 +76,7 @@ TEST(MakeWorkflow, TheAfmClqrStudyRunsExperimentThenIdentThenDesignEachOnThePrev
   const auto plan = RunCommand(Make(results, "-n study-afm_clqr"), dir);
   ASSERT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   const std::string& out = plan.out;
-  const size_t experiment = out.find("spm-lqr experiment");
-  const size_t ident = out.find("spm-ident --config studies/afm_clqr/ident.toml");
-  const size_t design = out.find("spm-lqr design");
-  ASSERT_NE(experiment, std::string::npos) << out;
-  ASSERT_NE(ident, std::string::npos) << out;
-  ASSERT_NE(design, std::string::npos) << out;
-  EXPECT_LT(experiment, ident);
-  EXPECT_LT(ident, design);
+  ExpectRecipesInOrder(out, {"spm-lqr experiment", "spm-ident --config studies/afm_clqr/ident.toml", "spm-lqr design"});
   // Each stage reads the one before: the FRF of the experiment, the model of spm-ident, the truth
   // of the experiment; the shortcut `spm-lqr run` is not part of the study.
   const std::string abs = fs::absolute(results).string() + "/afm_clqr";
@@ -85,17 +94,9 @@ TEST(MakeWorkflow, TheAfmRcStudyRunsExperimentThenIdentThenTheRcDesignOnTheIdent
   const auto plan = RunCommand(Make(results, "-n study-afm_rc"), dir);
   ASSERT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   const std::string& out = plan.out;
-  const size_t experiment = out.find("spm-rc experiment --config studies/afm_rc/rc.toml");
-  const size_t ident = out.find("spm-ident --config studies/afm_rc/ident.toml");
-  const size_t design = out.find("spm-rc --config studies/afm_rc/rc.toml");
-  const size_t image = out.find("spm-image afm --config studies/afm_rc/image.toml");
-  ASSERT_NE(experiment, std::string::npos) << out;
-  ASSERT_NE(ident, std::string::npos) << out;
-  ASSERT_NE(design, std::string::npos) << out;
-  ASSERT_NE(image, std::string::npos) << out;
-  EXPECT_LT(experiment, ident);
-  EXPECT_LT(ident, design);
-  EXPECT_LT(design, image);
+  ExpectRecipesInOrder(out, {"spm-rc experiment --config studies/afm_rc/rc.toml",
+                             "spm-ident --config studies/afm_rc/ident.toml", "spm-rc --config studies/afm_rc/rc.toml",
+                             "spm-image afm --config studies/afm_rc/image.toml"});
   // spm-ident reads the experiment's FRF; the rc stage designs on spm-ident's model, with the
   // truth on the surrogate and the margins on the measured points; the images read its trajectories.
   const std::string abs = fs::absolute(results).string() + "/afm_rc";
