@@ -12,7 +12,7 @@ APT_PACKAGES := cmake g++ make pkg-config git libeigen3-dev coinor-libipopt-dev 
   libsundials-dev libopencv-dev libfftw3-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev \
   libfmt-dev libmatio-dev zlib1g-dev liblapack-dev libssl-dev gnuplot-nox libgtest-dev libgmock-dev libbenchmark-dev ccache
 
-.PHONY: all reproduce setup build test bench bench-check bench-peers benchmarks-doc test-slurm reports studies clean clean-results test-asan fuzz
+.PHONY: all reproduce setup build test bench bench-check bench-native bench-peers benchmarks-doc test-slurm reports studies clean clean-results test-asan fuzz
 
 all: reproduce
 
@@ -31,7 +31,7 @@ build: setup $(BUILD_DIR)/CMakeCache.txt
 # the executables themselves then "remake" with an empty recipe: cmake relinks only what changed,
 # and an executable whose mtime stays the same does not rerun the studies that depend on it (GNU
 # make compares mtimes after the recipe). A second run with nothing changed does nothing.
-SOURCES := $(shell find libsim libident libdesign pipelines cmake -name '*.cpp' -o -name '*.h' -o -name '*.cmake' -o -name CMakeLists.txt 2>/dev/null) CMakeLists.txt
+SOURCES := $(shell find libsim libident libdesign libplants pipelines cmake -name '*.cpp' -o -name '*.h' -o -name '*.cmake' -o -name CMakeLists.txt 2>/dev/null) CMakeLists.txt
 STAGES := $(notdir $(wildcard pipelines/spm-*))
 STAGE_BINS := $(addprefix $(BIN)/,$(STAGES))
 STAGES_STAMP := $(BUILD_DIR)/stages.stamp
@@ -48,10 +48,17 @@ test: build
 # NOT met (scripts/bench_summary.py). `make bench` is informational (exit 0 whatever the figures);
 # `make bench-check` exits 1 when a target is not met. BENCH_FILTER=regex runs a subset.
 BENCH_JSON ?= $(BUILD_DIR)/bench.json
+BENCH_BIN = $(BIN)/spm_bench
 BENCH_FILTER ?=
+# The study targets of issue 17 (tests/bench/study_targets.tsv: the study phase and afm_rc,
+# stm_preview, afm_z_grating alone), timed by scripts/bench_studies.sh after the benchmarks, about
+# a minute; BENCH_STUDIES=no leaves them out (also left out when BENCH_FILTER is given).
+BENCH_STUDIES ?= $(if $(BENCH_FILTER),no,yes)
+BENCH_STUDIES_JSON ?= $(BUILD_DIR)/bench_studies.json
 define run_bench
-$(BIN)/spm_bench --benchmark_out=$(BENCH_JSON) --benchmark_out_format=json $(if $(BENCH_FILTER),--benchmark_filter='$(BENCH_FILTER)')
-python3 scripts/bench_summary.py $(1) $(BENCH_JSON)
+$(BENCH_BIN) --benchmark_out=$(BENCH_JSON) --benchmark_out_format=json $(if $(BENCH_FILTER),--benchmark_filter='$(BENCH_FILTER)')
+$(if $(filter yes,$(BENCH_STUDIES)),bash scripts/bench_studies.sh $(BENCH_STUDIES_JSON))
+python3 scripts/bench_summary.py $(1) $(BENCH_JSON) $(if $(filter yes,$(BENCH_STUDIES)),$(BENCH_STUDIES_JSON))
 endef
 bench: build
 	@bash scripts/setup.sh python3
@@ -60,6 +67,19 @@ bench: build
 bench-check: build
 	@bash scripts/setup.sh python3
 	$(call run_bench,--check)
+
+# The benchmarks (not the studies) of an opt-in -march=native build in its own tree, for the figure
+# beside the portable one (issue 17: "an opt-in -march build option ... its figure shown beside the
+# portable one"); builds only spm_bench there.
+NATIVE_BUILD_DIR ?= build-native
+bench-native: BENCH_BIN = $(NATIVE_BUILD_DIR)/bin/spm_bench
+bench-native: BENCH_JSON = $(NATIVE_BUILD_DIR)/bench.json
+bench-native: BENCH_STUDIES = no
+bench-native: setup
+	cmake -S . -B $(NATIVE_BUILD_DIR) $(CMAKE_FLAGS) -DSPM_NATIVE=ON
+	cmake --build $(NATIVE_BUILD_DIR) -j $(JOBS) --target spm_bench
+	@bash scripts/setup.sh python3
+	$(call run_bench)
 
 # The same problems in GNU Octave (qp, an RC loop script, dare, place) and in C++, timed in the
 # same run (scripts/bench_peers.sh; installs octave and octave-control).

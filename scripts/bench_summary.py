@@ -6,9 +6,11 @@ and prints one line per benchmark that carries the counters `target_ms` and `tod
   name, figure (median real time, ms), target (ms), ratio figure / today, met | NOT met.
 The figure is the `median` aggregate of a benchmark run with repetitions, else the median of its
 iteration runs (one run: its time). Real (wall) time, converted from the run's time_unit to ms.
+Several files are read as one list (make bench passes the benchmarks' file and the study timings
+of scripts/bench_studies.sh, written in the same form).
 Exit status 0 (bench is informational), or with --check 1 when a target is not met and 2 when
-the file cannot be read or holds no benchmark with both counters.
-Usage: bench_summary.py [--check] BENCH.json
+a file cannot be read or none holds a benchmark with both counters.
+Usage: bench_summary.py [--check] BENCH.json [MORE.json ...]
 """
 import json
 import statistics
@@ -36,28 +38,35 @@ def Figures(runs):
     return out
 
 
+def Ms(x):
+    """Four significant digits, without an exponent for the seconds-long study timings."""
+    return "%.4g" % x if abs(x) < 1e4 else "%.0f" % x
+
+
 def Line(name, ms, target_ms, today_ms):
     met = ms <= target_ms
     ratio = ms / today_ms if today_ms > 0 else float("nan")
-    return "%-44s %10.4g ms  target %9.4g ms  today %9.4g ms  ratio %6.3f  %s" % (
-        name, ms, target_ms, today_ms, ratio, "met" if met else "NOT met"), met
+    return "%-44s %10s ms  target %9s ms  today %9s ms  ratio %6.3f  %s" % (
+        name, Ms(ms), Ms(target_ms), Ms(today_ms), ratio, "met" if met else "NOT met"), met
 
 
 def main(argv):
     check = "--check" in argv
     files = [a for a in argv if a != "--check"]
-    if len(files) != 1:
-        print("bench_summary: error: usage: bench_summary.py [--check] BENCH.json", file=sys.stderr)
+    if not files:
+        print("bench_summary: error: usage: bench_summary.py [--check] BENCH.json [MORE.json ...]", file=sys.stderr)
         return 2
-    try:
-        with open(files[0]) as f:
-            runs = json.load(f)["benchmarks"]
-    except (OSError, ValueError, KeyError) as e:
-        print("bench_summary: error: cannot read %s: %s" % (files[0], e), file=sys.stderr)
-        return 2
+    runs = []
+    for path in files:
+        try:
+            with open(path) as f:
+                runs += json.load(f)["benchmarks"]
+        except (OSError, ValueError, KeyError) as e:
+            print("bench_summary: error: cannot read %s: %s" % (path, e), file=sys.stderr)
+            return 2
     figures = Figures(runs)
     if not figures:
-        print("bench_summary: no benchmark in %s carries target_ms and today_ms" % files[0])
+        print("bench_summary: no benchmark in %s carries target_ms and today_ms" % ", ".join(files))
         return 2 if check else 0
     print("Issue 17 targets (median wall time; ratio = figure / today's figure):")
     all_met = True

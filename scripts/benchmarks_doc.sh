@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# make benchmarks-doc: regenerates docs/BENCHMARKS.md from one run of `make bench` and
-# `make bench-peers` on this machine (CPU model, nproc, date, revision in its header).
+# make benchmarks-doc: regenerates docs/BENCHMARKS.md from one run of `make bench` (benchmarks and
+# study timings), `make bench-peers` and `make bench-native` on this machine (CPU model, nproc,
+# date, revision in its header).
 # The document records that one run; commit it from a clean tree (the revision it names).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,11 +10,13 @@ tmp=$(mktemp -d /tmp/spm-benchdoc.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 make --no-print-directory bench > "$tmp/bench.txt" 2>&1 || { cat "$tmp/bench.txt" >&2; exit 1; }
 make --no-print-directory bench-peers > "$tmp/peers.txt" 2>&1 || { cat "$tmp/peers.txt" >&2; exit 1; }
+make --no-print-directory bench-native > "$tmp/native.txt" 2>&1 || { cat "$tmp/native.txt" >&2; exit 1; }
 cpu=$(grep -m1 '^model name' /proc/cpuinfo | sed 's/^model name[[:space:]]*:[[:space:]]*//' || true)
 rev=$(git describe --always --dirty 2>/dev/null || echo unknown)
 # The summary lines come after the Google Benchmark table, the peers' lines after the build's
 # output; make's echo of its commands is dropped.
-summary() { sed -n '/^Issue 17 targets\|^bench_summary:/,$p' "$tmp/bench.txt"; }
+summary() { sed -n '/^Issue 17 targets\|^bench_summary:/,$p' "${1:-$tmp/bench.txt}"; }
+studies() { sed -n '/^Per stage/,/^Wall time/p' "$tmp/bench.txt"; }
 peers() { sed -n '/^bench-peers:/,$p' "$tmp/peers.txt"; }
 table() { sed -n '/^Run on\|^---\|^Benchmark\|^BM_\|^CPU Caches\|^  L[123]\|^Load Average/p' "$tmp/bench.txt"; }
 {
@@ -34,6 +37,19 @@ table() { sed -n '/^Run on\|^---\|^Benchmark\|^BM_\|^CPU Caches\|^  L[123]\|^Loa
   echo
   echo '```'
   summary
+  echo '```'
+  echo
+  echo "The study lines (STUDY_*) are wall times of one run each (scripts/bench_studies.sh,"
+  echo "tests/bench/study_targets.tsv); the study phase per stage:"
+  echo
+  echo '```'
+  studies
+  echo '```'
+  echo
+  echo "## The same benchmarks built with -march=native (\`make bench-native\`, opt-in, not portable)"
+  echo
+  echo '```'
+  summary "$tmp/native.txt"
   echo '```'
   echo
   echo "## Peers (\`make bench-peers\`)"

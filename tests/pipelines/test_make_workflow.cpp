@@ -55,6 +55,36 @@ TEST(MakeWorkflow, ASecondRunWithNothingChangedRunsNoStage) {
   fs::remove_all(dir);
 }
 
+// Every library folder (lib*, found in the source tree, so a new library is covered without
+// editing this test) and pipelines/ feed the stage executables: an edited source in any of them
+// makes `make` rebuild the stages before a study runs (the Makefile's SOURCES once left libplants
+// out, and a changed truth loop did not rerun the studies).
+TEST(MakeWorkflow, AnEditedSourceInAnyLibraryRebuildsTheStageExecutables) {
+  const auto dir = FreshTempDir("make_sources");
+  const fs::path stamp = fs::path(SPM_BIN_DIR).parent_path() / "stages.stamp";
+  std::vector<fs::path> folders = {fs::path(SPM_SOURCE_DIR) / "pipelines"};
+  for (const auto& entry : fs::directory_iterator(SPM_SOURCE_DIR)) {
+    if (entry.is_directory() && entry.path().filename().string().rfind("lib", 0) == 0) folders.push_back(entry.path());
+  }
+  ASSERT_GE(folders.size(), 5u) << "expected libsim, libident, libdesign, libplants and pipelines";
+  for (const auto& folder : folders) {
+    fs::path source;
+    for (const auto& entry : fs::recursive_directory_iterator(folder)) {
+      if (entry.path().extension() == ".cpp") {
+        source = entry.path();
+        break;
+      }
+    }
+    ASSERT_FALSE(source.empty()) << "no .cpp in " << folder;
+    // The Makefile names its sources relative to the source folder; -W must use the same name.
+    const std::string name = fs::relative(source, SPM_SOURCE_DIR).string();
+    const auto plan = RunCommand(Make(dir / "results", "-n -W " + name + " " + stamp.string()), dir);
+    ASSERT_EQ(plan.exit_code, 0) << plan.err;
+    EXPECT_TRUE(Contains(plan.out, "cmake --build")) << name << " edited, yet make would not rebuild:\n" << plan.out;
+  }
+  fs::remove_all(dir);
+}
+
 // Each recipe of `make -n`'s plan is there, and each after the one before it (make -n prints the
 // recipes in the order make would run them).
 void ExpectRecipesInOrder(const std::string& plan, const std::vector<std::string>& recipes) {

@@ -20,6 +20,10 @@ sample = {"benchmarks": [
     # One iteration run of 8000 us = 8 ms; 8 / 32 = 0.25 x today; NOT met (> 6).
     {"name": "BM_B/2/real_time", "run_name": "BM_B/2/real_time", "run_type": "iteration",
      "real_time": 8000.0, "cpu_time": 100.0, "time_unit": "us", "target_ms": 6.0, "today_ms": 32.0},
+    # A study timing of scripts/bench_studies.sh (ms, >= 10^4): printed without an exponent, 25000 ms;
+    # 25000.4 / 53000 = 0.472 x today; NOT met (> 20000).
+    {"name": "STUDY_x", "run_name": "STUDY_x", "run_type": "iteration", "real_time": 25000.4,
+     "cpu_time": 25000.4, "time_unit": "ms", "target_ms": 20000.0, "today_ms": 53000.0},
     # No counters: not a target line.
     {"name": "BM_C", "run_name": "BM_C", "run_type": "iteration", "real_time": 1.0, "cpu_time": 1.0,
      "time_unit": "ms"},
@@ -44,11 +48,26 @@ with tempfile.TemporaryDirectory() as d:
             fails.append("BM_A line: %s" % " ".join(a))
         if (b[1], b[4], b[7], b[10], " ".join(b[-2:])) != ("8", "6", "32", "0.250", "NOT met"):
             fails.append("BM_B line: %s" % " ".join(b))
-    if "1 of 2 targets met" not in run.stdout:
+    study = [l.split() for l in run.stdout.splitlines() if l.startswith("  STUDY_x")]
+    if not study or (study[0][1], study[0][4], study[0][7], study[0][10], " ".join(study[0][-2:])) != (
+            "25000", "20000", "53000", "0.472", "NOT met"):
+        fails.append("STUDY_x line: %s" % study)
+    if "1 of 3 targets met" not in run.stdout:
         fails.append("summary line missing")
     check = subprocess.run([sys.executable, script, "--check", path], capture_output=True, text=True)
     if check.returncode != 1:
         fails.append("--check exit %d, expected 1 (BM_B not met)" % check.returncode)
+    # The same runs split over two files (make bench: the benchmarks' JSON and the study timings'):
+    # the same two target lines.
+    first, second = os.path.join(d, "first.json"), os.path.join(d, "second.json")
+    with open(first, "w") as f:
+        json.dump({"benchmarks": sample["benchmarks"][:4]}, f)
+    with open(second, "w") as f:
+        json.dump({"benchmarks": sample["benchmarks"][4:]}, f)
+    split = subprocess.run([sys.executable, script, first, second], capture_output=True, text=True)
+    split_lines = [l.split() for l in split.stdout.splitlines() if l.startswith("  BM_")]
+    if split.returncode != 0 or split_lines != lines:
+        fails.append("two files: exit %d, lines %s" % (split.returncode, split_lines))
     missing = subprocess.run([sys.executable, script, os.path.join(d, "none.json")], capture_output=True, text=True)
     if missing.returncode != 2 or "bench_summary: error: cannot read" not in missing.stderr:
         fails.append("missing file: exit %d, stderr %r" % (missing.returncode, missing.stderr))
