@@ -9,8 +9,6 @@
 
 namespace spm::sim {
 
-namespace {
-
 // Sample times must agree to this relative tolerance (the same ts_s written with different
 // rounding, e.g. 1/25e3 vs 4e-5).
 constexpr double kSampleTimeRelTol = 1e-12;
@@ -21,6 +19,8 @@ void RequireSameSampleTime(const StateSpace& g1, const StateSpace& g2, const cha
     throw InputError("sample times differ", where, fmt::format("{} s vs {} s", a, b));
   }
 }
+
+namespace {
 
 // Input delays as states, so that the interconnection formulas below are exact.
 StateSpace WithoutDelay(const StateSpace& g) {

@@ -8,6 +8,7 @@
 
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/interconnect.h"
 
 namespace spm::sim {
 
@@ -191,6 +192,21 @@ LoopMargins LoopMarginsOfModel(const StateSpace& loop, const Eigen::VectorXd& fr
           std::to_string(loop.NumInputs()) + "x" + std::to_string(loop.NumOutputs()), "SISO loop");
   return LoopMarginsOfResponse(
       [&loop](const Eigen::VectorXd& f_hz) { return FrequencyResponseSiso(loop, 2.0 * std::numbers::pi * f_hz); },
+      freq_hz);
+}
+
+LoopMargins LoopMarginsOfSeries(const StateSpace& g1, const StateSpace& g2, const Eigen::VectorXd& freq_hz) {
+  for (const StateSpace* g : {&g1, &g2}) {
+    Validate(*g, "LoopMarginsOfSeries");
+    Require(g->NumInputs() == 1 && g->NumOutputs() == 1, "LoopMarginsOfSeries",
+            std::to_string(g->NumInputs()) + "x" + std::to_string(g->NumOutputs()), "SISO models");
+  }
+  RequireSameSampleTime(g1, g2, "LoopMarginsOfSeries");
+  return LoopMarginsOfResponse(
+      [&g1, &g2](const Eigen::VectorXd& f_hz) -> Eigen::VectorXcd {
+        const Eigen::VectorXd w = 2.0 * std::numbers::pi * f_hz;
+        return FrequencyResponseSiso(g2, w).cwiseProduct(FrequencyResponseSiso(g1, w));
+      },
       freq_hz);
 }
 

@@ -136,6 +136,41 @@ TEST(LoopMarginsOfResponse, OfAModelsResponseIsLoopMarginsOfModelBitForBit) {
                spm::InputError);
 }
 
+// k / (s + 1)^3 as the series of k / (s + 1) and a badly scaled realization of 1 / (s + 1)^2
+// (B 1e-9, C 1e9: the transfer function is the same): the product of the two responses gives
+// the cube lag's closed-form margins.
+TEST(LoopMarginsOfSeries, GivesTheClosedFormMarginsOfACubeLagSplitIntoABadlyScaledSeries) {
+  const double k = 2.0;
+  Eigen::MatrixXd a1(1, 1), b1(1, 1), c1(1, 1);
+  a1 << -1;
+  b1 << 1;
+  c1 << k;
+  Eigen::MatrixXd a2(2, 2), b2(2, 1), c2(1, 2);
+  a2 << 0, 1, -1, -2;
+  b2 << 0, 1e-9;
+  c2 << 1e9, 0;
+  const auto m = spm::sim::LoopMarginsOfSeries(MakeStateSpace(a1, b1, c1, Eigen::MatrixXd::Zero(1, 1)),
+                                               MakeStateSpace(a2, b2, c2, Eigen::MatrixXd::Zero(1, 1)),
+                                               LogGridHz(1e-3, 1.0, 50));
+  ASSERT_TRUE(m.gain_margin_db && m.phase_crossover_hz && m.phase_margin_deg && m.gain_crossover_hz);
+  EXPECT_NEAR(*m.gain_margin_db, 20.0 * std::log10(8.0 / k), kRefinedTol);
+  EXPECT_NEAR(*m.phase_crossover_hz, std::sqrt(3.0) / (2 * kPi), kRefinedTol);
+  const double wc = std::sqrt(std::pow(k, 2.0 / 3.0) - 1.0);
+  EXPECT_NEAR(*m.phase_margin_deg, 180.0 - 3.0 * std::atan(wc) * kDeg, kRefinedTol);
+  EXPECT_NEAR(*m.gain_crossover_hz, wc / (2 * kPi), kRefinedTol);
+}
+
+TEST(LoopMarginsOfSeries, RefusesAContinuousControllerInSeriesWithADiscretePlant) {
+  Eigen::MatrixXd a(1, 1), b(1, 1), c(1, 1);
+  a << 0.5;
+  b << 1;
+  c << 1;
+  StateSpace discrete = MakeStateSpace(a, b, c, Eigen::MatrixXd::Zero(1, 1));
+  discrete.ts_s = 1e-3;
+  EXPECT_THROW(spm::sim::LoopMarginsOfSeries(CubeLag(1.0), discrete, LogGridHz(1e-3, 1.0, 50)),
+               spm::InputError);
+}
+
 TEST(MarginsViolated, FlagsANegativeGainMarginAndAPeakAboveTheLimitButNotASafeLoop) {
   const Eigen::VectorXd f = LogGridHz(1e-3, 1.0, 400);
   const auto safe = spm::sim::LoopMarginsOfModel(CubeLag(2.0), f);

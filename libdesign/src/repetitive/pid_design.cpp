@@ -11,7 +11,6 @@
 #include "spm/design/repetitive/rc_analysis.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/errors.h"
-#include "spm/sim/interconnect.h"
 #include "spm/sim/nlopt_run.h"
 
 namespace spm::design {
@@ -80,7 +79,7 @@ struct Problem {
     LoopAt e;
     e.pid = Scaled(*given, std::pow(10.0, x));
     e.spectral_radius = CheckAssumption2(PidLoopStateSpace(*plant, e.pid)).spectral_radius;
-    e.margins = sim::LoopMarginsOfModel(sim::Series(PidToStateSpace(e.pid), *plant), *grid_hz);
+    e.margins = sim::LoopMarginsOfSeries(PidToStateSpace(e.pid), *plant, *grid_hz);
     const double pm = e.margins.phase_margin_deg.value_or(kNoGainCrossoverPmDeg);
     e.pm_slack_deg = pm - options->target_phase_margin_deg;
     e.gm_slack_db = e.margins.gain_margin_db.value_or(kNoPhaseCrossoverGmDb) - options->min_gain_margin_db;

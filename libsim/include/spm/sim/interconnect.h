@@ -4,6 +4,10 @@
 
 namespace spm::sim {
 
+/// Throws InputError("sample times differ", where) unless g1 and g2 have the same ts_s to 1e-12
+/// relative (both 0: both continuous). The rule every interconnection of two models checks.
+void RequireSameSampleTime(const StateSpace& g1, const StateSpace& g2, const char* where);
+
 /// y = G2 (G1 u): state [x1; x2]. Sample times must match; input delays of discrete models are
 /// first appended as states (AppendDelayStates). Sample times must agree to 1e-12 relative.
 /// Throws InputError on size/sample-time mismatch or invalid models.

@@ -60,6 +60,14 @@ using LoopResponse = std::function<Eigen::VectorXcd(const Eigen::VectorXd& freq_
 /// Throws InputError (empty function, a response of another size than freq_hz, bad grid).
 LoopMargins LoopMarginsOfResponse(const LoopResponse& loop, const Eigen::VectorXd& freq_hz);
 
+/// LoopMarginsOfModel of the series loop L = G_2 G_1 (controller G_1, plant G_2; both SISO, both
+/// continuous or both discrete at one sample time) from the product of the two responses,
+/// FrequencyResponseSiso(G_2) FrequencyResponseSiso(G_1), without forming Series(G_1, G_2): the
+/// same margins in exact arithmetic, and right where the series realization is badly scaled (a
+/// ZPK plant with |C| ~ 1e18 and |B| ~ 0.04 gave a wrong resolvent in its Hessenberg solve).
+/// Throws InputError (non-SISO, invalid models, mismatched sample times, bad grid).
+LoopMargins LoopMarginsOfSeries(const StateSpace& g1, const StateSpace& g2, const Eigen::VectorXd& freq_hz);
+
 /// Whether the margins say the loop is unsafe: a phase or gain margin <= 0 or a peak of |S| above
 /// peak_sensitivity_limit_db (e.g. 6 dB, |S| = 2). A stable loop's margins on the model and this
 /// flag on measured points disagreeing is what a stage reports.
