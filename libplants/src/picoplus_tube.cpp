@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -14,6 +15,7 @@
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/nlopt_run.h"
+#include "spm/sim/parallel.h"
 #include "spm/sim/pade.h"
 
 namespace spm::plants {
@@ -121,28 +123,46 @@ void RcPlantCalibrationOptions::Validate() const {
   Require(table1_margin >= 0.0, "RcPlantCalibrationOptions::table1_margin", table1_margin, ">= 0");
 }
 
-RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::PidOptions& pid,
-                                      const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
-                                      bool exact) {
-  targets.Validate();
-  options.Validate();
-  return EvaluateRcModelFacts(RcPlantDiscrete(plant), pid, targets, options, exact);
+namespace {
+
+// The PID triangles of the facts (Sec. 4.3, Fig. 7(c)): unit triangles at 1 Hz and 25 Hz over
+// options.pid_periods periods, prefiltered. They depend on T_s and the options only, not on the
+// plant, so a calibration builds them once for all its evaluations.
+struct PidTriangles {
+  std::array<int, 2> samples_per_period{};  // N of each rate
+  std::array<Eigen::VectorXd, 2> r;         // the references, pid_periods N samples each
+};
+constexpr std::array<double, 2> kPidTriangleHz = {1.0, 25.0};
+
+PidTriangles MakePidTriangles(double ts, const RcPlantCalibrationOptions& options) {
+  PidTriangles t;
+  for (size_t i = 0; i < kPidTriangleHz.size(); ++i) {
+    t.samples_per_period[i] = design::SamplesPerPeriod(kPidTriangleHz[i], ts);
+    t.r[i] = design::PrefilteredTriangle(1.0, kPidTriangleHz[i], ts, options.pid_periods, options.prefilter_cutoff_hz);
+  }
+  return t;
 }
 
-RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOptions& pid,
-                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options, bool exact) {
-  targets.Validate();
-  options.Validate();
-  const sim::StateSpace T = design::PidLoopStateSpace(gp, pid);
-  RcPlantFacts facts;
-  facts.pid_loop_stable = design::CheckAssumption2(T).holds;
-  if (!facts.pid_loop_stable) return facts;
-  const double ts = gp.ts_s;
-  const double nyquist_hz = 0.5 / ts;
-  const Eigen::VectorXd omega = design::NyquistGrid(ts, options.grid_points);
-  // T on the grid once for the crossovers and every Table 1 cell (bit-identical to evaluating
-  // it per call; most of an evaluation's cost before, issue 17).
-  const design::TOnGrid t_grid = design::MakeTOnGrid(T, omega);
+// e_max (%) of eq. (16) over the last two periods of the PID loop's response to r from zero
+// state: LastPeriodsErrors(SimulatePidLoop(gp, pid, r).y, r, n, 2).e_max_pct bit for bit (the
+// same RcLoop steps), keeping only the last 2 n outputs, in `y_tail` (reused: the 1 Hz record
+// is 40 000 samples, whose four fresh trajectory vectors per evaluation cost more in page faults
+// than the loop itself, issue 17). r is finite (a PrefilteredTriangle).
+double PidTriangleEmaxPct(const sim::StateSpace& gp, const design::PidOptions& pid, const Eigen::VectorXd& r, int n,
+                          Eigen::VectorXd& y_tail) {
+  const Eigen::Index len = 2 * static_cast<Eigen::Index>(n);
+  const Eigen::Index first = r.size() - len;  // pid_periods >= 3: first >= n
+  design::RcLoop loop(gp, pid);
+  for (Eigen::Index k = 0; k < first; ++k) loop.Step(r(k));
+  y_tail.resize(len);
+  for (Eigen::Index k = 0; k < len; ++k) y_tail(k) = loop.Step(r(first + k));
+  return design::LastPeriodsErrors(y_tail, r.tail(len), n, 2).e_max_pct;
+}
+
+// The crossovers of Fig. 8 for m2 = 0..crossover_m2_max (Nyquist where none) and the first
+// m2 of their maximum (1e-9 relative), from T on the grid.
+void AddCrossovers(const design::TOnGrid& t_grid, const RcPlantTargets& targets, RcPlantFacts& facts) {
+  const double nyquist_hz = 0.5 / t_grid.T.ts_s;
   const auto cross = design::CrossoverVsM2(t_grid, targets.crossover_m2_max);
   for (const auto& c : cross) facts.crossover_hz.push_back(c.freq_hz.value_or(nyquist_hz));
   facts.crossover_peak_m2 = 0;
@@ -151,42 +171,108 @@ RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOp
       facts.crossover_peak_m2 = static_cast<int>(m);
     }
   }
-  // PID errors on the linear loop (eq. (16), last two periods).
-  for (double f : {1.0, 25.0}) {
-    const int n = design::SamplesPerPeriod(f, ts);
-    const Eigen::VectorXd r = design::PrefilteredTriangle(1.0, f, ts, options.pid_periods, options.prefilter_cutoff_hz);
-    const design::LoopTrajectory tr = design::SimulatePidLoop(gp, pid, r);
-    const double e = design::LastPeriodsErrors(tr.y, r, n, 2).e_max_pct;
-    (f == 1.0 ? facts.pid_emax_1hz_pct : facts.pid_emax_25hz_pct) = e;
-  }
-  // Table 1 cells: not needed by a calibration evaluation (exact = false) that is not fitted on
-  // them (weight_table1 = 0, studies/afm_rc): RcPlantObjective's Table 1 terms are then 0 x h^2
-  // = 0 each, so leaving them out gives the same objective, bit for bit, at ~60 % less cost.
-  if (!exact && options.weight_table1 == 0.0) return facts;
-  const int n_table = design::SamplesPerPeriod(targets.table1_scan_hz, ts);
-  size_t cell = 0;
+}
+
+// The RcParameters of Table 1 cell (m2, fc): k_rc of the targets, m1 = 0, N of its scan rate.
+design::RcParameters Table1Cell(const RcPlantTargets& targets, int m2, double fc, double ts) {
+  design::RcOptions rc;
+  rc.krc = targets.table1_krc;
+  rc.m1 = 0;
+  rc.m2 = m2;
+  rc.q_cutoff_hz = fc;
+  return design::MakeRcParameters(rc, design::SamplesPerPeriod(targets.table1_scan_hz, ts), ts);
+}
+
+// Table 1 (row-major m2 x cutoff): the small-gain margin of each cell and, when `exact`, its
+// exact stability and spectral radius (ExactStability from one RcStabilityCache of T, bit for bit
+// the plain call's result; the cells on `threads` workers, each writing its own slot).
+void AddTable1(const sim::StateSpace& T, const design::TOnGrid& t_grid, const RcPlantTargets& targets, bool exact,
+               int threads, RcPlantFacts& facts) {
+  std::vector<design::RcParameters> cells;
   for (int m2 : targets.table1_m2) {
-    for (double fc : targets.table1_cutoff_hz) {
-      design::RcOptions rc;
-      rc.krc = targets.table1_krc;
-      rc.m1 = 0;
-      rc.m2 = m2;
-      rc.q_cutoff_hz = fc;
-      const design::RcParameters par = design::MakeRcParameters(rc, n_table, ts);
-      const double margin = design::SmallGainMarginOver(t_grid, par).min_margin;
-      facts.table1_margin.push_back(margin);
-      const bool paper_stable = targets.table1_stable[cell] == 1;
-      facts.table1_small_gain_matches += ((margin > 0.0) == paper_stable) ? 1 : 0;
-      if (exact) {
-        const design::RcStability st = design::ExactStability(T, par);
-        facts.table1_exact_stable.push_back(st.stable ? 1 : 0);
-        facts.table1_spectral_radius.push_back(st.spectral_radius);
-        facts.table1_exact_matches += (st.stable == paper_stable) ? 1 : 0;
-      }
-      ++cell;
-    }
+    for (double fc : targets.table1_cutoff_hz) cells.push_back(Table1Cell(targets, m2, fc, T.ts_s));
   }
-  return facts;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const double margin = design::SmallGainMarginOver(t_grid, cells[i]).min_margin;
+    facts.table1_margin.push_back(margin);
+    facts.table1_small_gain_matches += ((margin > 0.0) == (targets.table1_stable[i] == 1)) ? 1 : 0;
+  }
+  if (!exact) return;
+  const design::RcStabilityCache cache(T);
+  std::vector<design::RcStability> st(cells.size());
+  sim::ParallelFor(static_cast<long>(cells.size()), threads,
+                   [&](long i) { st[static_cast<size_t>(i)] = design::ExactStability(cache, cells[static_cast<size_t>(i)]); });
+  for (size_t i = 0; i < cells.size(); ++i) {
+    facts.table1_exact_stable.push_back(st[i].stable ? 1 : 0);
+    facts.table1_spectral_radius.push_back(st[i].spectral_radius);
+    facts.table1_exact_matches += (st[i].stable == (targets.table1_stable[i] == 1)) ? 1 : 0;
+  }
+}
+
+// What the evaluations of one calibration share (a class for that state): the PID triangles
+// (built at the first evaluation, again only when T_s changes) and the scratch of their loop runs.
+// Evaluate(gp, ...) is EvaluateRcModelFacts' result, bit for bit, for any thread count: the
+// frequency-domain facts and the PID triangles run as two jobs.
+class RcFactsEvaluator {
+ public:
+  RcFactsEvaluator(const RcPlantTargets& targets, const RcPlantCalibrationOptions& options, int threads)
+      : targets_(targets), options_(options), threads_(threads) {}
+
+  RcPlantFacts Evaluate(const sim::StateSpace& gp, const design::PidOptions& pid, bool exact) {
+    const sim::StateSpace T = design::PidLoopStateSpace(gp, pid);  // checks gp
+    if (!(triangles_ts_ == gp.ts_s)) {
+      triangles_ = MakePidTriangles(gp.ts_s, options_);
+      triangles_ts_ = gp.ts_s;
+    }
+    RcPlantFacts facts;
+    facts.pid_loop_stable = design::CheckAssumption2(T).holds;
+    if (!facts.pid_loop_stable) return facts;
+    design::TOnGrid t_grid;
+    sim::ParallelFor(2, threads_, [&](long job) {
+      if (job == 0) {
+        // T on the grid once for the crossovers and every Table 1 cell (bit-identical to
+        // evaluating it per call).
+        t_grid = design::MakeTOnGrid(T, design::NyquistGrid(gp.ts_s, options_.grid_points));
+        AddCrossovers(t_grid, targets_, facts);
+      } else {
+        // PID errors on the linear loop (eq. (16), last two periods).
+        facts.pid_emax_1hz_pct = PidTriangleEmaxPct(gp, pid, triangles_.r[0], triangles_.samples_per_period[0], y_tail_);
+        facts.pid_emax_25hz_pct = PidTriangleEmaxPct(gp, pid, triangles_.r[1], triangles_.samples_per_period[1], y_tail_);
+      }
+    });
+    // Table 1 cells: not needed by a calibration evaluation (exact = false) that is not fitted on
+    // them (weight_table1 = 0, studies/afm_rc): RcPlantObjective's Table 1 terms are then 0 x h^2
+    // = 0 each, so leaving them out gives the same objective, bit for bit, at ~60 % less cost.
+    if (!exact && options_.weight_table1 == 0.0) return facts;
+    AddTable1(T, t_grid, targets_, exact, threads_, facts);
+    return facts;
+  }
+
+ private:
+  const RcPlantTargets& targets_;
+  const RcPlantCalibrationOptions& options_;
+  int threads_ = 1;
+  double triangles_ts_ = std::numeric_limits<double>::quiet_NaN();  // T_s of triangles_ (NaN: none yet)
+  PidTriangles triangles_;
+  Eigen::VectorXd y_tail_;
+};
+
+}  // namespace
+
+RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::PidOptions& pid,
+                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options, bool exact,
+                                  int threads) {
+  targets.Validate();
+  options.Validate();
+  return EvaluateRcModelFacts(RcPlantDiscrete(plant), pid, targets, options, exact, threads);
+}
+
+RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOptions& pid,
+                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options, bool exact,
+                                  int threads) {
+  targets.Validate();
+  options.Validate();
+  return RcFactsEvaluator(targets, options, threads).Evaluate(gp, pid, exact);
 }
 
 bool IsFittedRcFact(const RcPlantCalibrationOptions& options, const std::string& target_key) {
@@ -343,6 +429,7 @@ struct CalibrationData {
   const design::PidOptions* pid = nullptr;
   const RcPlantTargets* targets = nullptr;
   const RcPlantCalibrationOptions* options = nullptr;
+  RcFactsEvaluator* evaluator = nullptr;  // the facts, with what the evaluations share
   int evaluations = 0;
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
@@ -362,8 +449,7 @@ double CalibrationObjective(const std::vector<double>& x, std::vector<double>& g
   double j = 1e6;
   try {
     const RcPlantOptions p = d->Plant(x);
-    j = RcPlantObjective(EvaluateRcPlantFacts(p, *d->pid, *d->targets, *d->options, false), *d->targets,
-                           *d->options);
+    j = RcPlantObjective(d->evaluator->Evaluate(RcPlantDiscrete(p), *d->pid, false), *d->targets, *d->options);
   } catch (const InputError&) {
     j = 1e6;  // a parameter set outside the model's domain (e.g. a resonance above Nyquist)
   }
@@ -378,7 +464,8 @@ double CalibrationObjective(const std::vector<double>& x, std::vector<double>& g
 }  // namespace
 
 RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::PidOptions& pid,
-                                        const RcPlantTargets& targets, const RcPlantCalibrationOptions& options) {
+                                    const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                    int threads) {
   start.Validate();
   pid.Validate();
   targets.Validate();
@@ -417,6 +504,8 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::P
   data.pid = &pid;
   data.targets = &targets;
   data.options = &options;
+  RcFactsEvaluator evaluator(targets, options, threads);
+  data.evaluator = &evaluator;
   RcPlantCalibration out;
   {
     std::vector<double> g;
@@ -435,7 +524,7 @@ RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::P
   out.evaluations = data.evaluations;
   out.plant = data.Plant(data.best_x.empty() ? x : data.best_x);
   out.objective = data.best;
-  out.facts = EvaluateRcPlantFacts(out.plant, pid, targets, options, true);
+  out.facts = evaluator.Evaluate(RcPlantDiscrete(out.plant), pid, true);
   return out;
 }
 

@@ -221,11 +221,12 @@ void RunMain(const pipeline::CommonOptions& options, const std::string& shard_te
   // model file or with truth.surrogate, and the calibration table is the surrogate's.
   const bool surrogate_plant = !models.given || in.truth_model.surrogate;
   const plants::RcPlantFacts facts =
-      models.given ? plants::EvaluateRcModelFacts(models.gp, in.pid, in.targets, in.calibration, true)
-                   : plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true);
+      models.given ? plants::EvaluateRcModelFacts(models.gp, in.pid, in.targets, in.calibration, true, threads)
+                   : plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true, threads);
   if (surrogate_plant) {
     results["calibration"] = CalibrationTable(
-        models.given ? plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true) : facts,
+        models.given ? plants::EvaluateRcPlantFacts(in.plant, in.pid, in.targets, in.calibration, true, threads)
+                     : facts,
         in.targets, in.calibration);
   }
   results["stability"] = StabilityResults(in, facts, n.analysis, surrogate_plant);
@@ -254,7 +255,8 @@ void RunCalibrate(const pipeline::CommonOptions& options) {
     std::fprintf(stderr, "spm-rc: calibrate, up to %d evaluations (a few minutes)\n", in.calibration.max_evaluations);
   }
   const plants::RcPlantCalibration cal =
-      plants::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration);
+      plants::CalibrateRcPlant(in.calibration_start.value_or(in.plant), in.pid, in.targets, in.calibration,
+                               options.Threads());
   Json c = Json::object();
   c["nlopt_status"] = cal.solver.native_code;
   c["nlopt_status_name"] = cal.solver.native_name;

@@ -17,6 +17,7 @@
 #include "spm/plants/picoplus_tube.h"
 #include "spm/plants/truth_loop.h"
 #include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/tracking_error.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
@@ -239,6 +240,47 @@ TEST(EvaluateRcPlantFacts, LeavesOutTheTable1CellsOfACalibrationNotFittedOnThemW
   EXPECT_TRUE(loop.table1_margin.empty());
   EXPECT_EQ(full.table1_margin.size(), PaperRcTargets().table1_stable.size());
   EXPECT_EQ(RcPlantObjective(loop, PaperRcTargets(), o), RcPlantObjective(full, PaperRcTargets(), o));
+}
+
+// The facts from the evaluator a calibration shares (PID triangles built once, only the last two
+// periods kept, one RcStabilityCache for the Table 1 cells, jobs on worker threads) are the facts
+// of the plain primitives, bit for bit, for 1 and 2 threads: SimulatePidLoop + LastPeriodsErrors,
+// CrossoverVsM2 on T, ExactStability(T, cell) without a cache (the path before issue 17's work).
+TEST(EvaluateRcPlantFacts, EqualsThePlainPrimitivesToTheBitForOneAndTwoThreads) {
+  RcPlantCalibrationOptions o;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  RcPlantTargets t = PaperRcTargets();
+  t.table1_m2 = {8};  // two cells of Table 1 (each ExactStability ~0.1 s)
+  t.table1_cutoff_hz = {250.0, 4000.0};
+  t.table1_stable = {1, 1};
+  const sim::StateSpace gp = RcPlantDiscrete(StudyPlant());
+  const PidOptions pid;
+  const sim::StateSpace T = PidLoopStateSpace(gp, pid);
+  const auto cross = CrossoverVsM2(T, t.crossover_m2_max, NyquistGrid(gp.ts_s, o.grid_points));
+  const auto emax = [&](double f) {
+    const Eigen::VectorXd r = PrefilteredTriangle(1.0, f, gp.ts_s, o.pid_periods, o.prefilter_cutoff_hz);
+    return LastPeriodsErrors(SimulatePidLoop(gp, pid, r).y, r, SamplesPerPeriod(f, gp.ts_s), 2).e_max_pct;
+  };
+  std::vector<double> radius;
+  for (int m2 : t.table1_m2) {
+    for (double fc : t.table1_cutoff_hz) {
+      RcOptions rc;
+      rc.krc = t.table1_krc;
+      rc.m2 = m2;
+      rc.q_cutoff_hz = fc;
+      radius.push_back(ExactStability(T, MakeRcParameters(rc, SamplesPerPeriod(t.table1_scan_hz, gp.ts_s), gp.ts_s))
+                           .spectral_radius);
+    }
+  }
+  for (int threads : {1, 2}) {
+    const RcPlantFacts f = EvaluateRcPlantFacts(StudyPlant(), pid, t, o, true, threads);
+    ASSERT_EQ(f.crossover_hz.size(), cross.size());
+    for (size_t m = 0; m < cross.size(); ++m) EXPECT_EQ(f.crossover_hz[m], cross[m].freq_hz.value()) << m;
+    EXPECT_EQ(f.pid_emax_1hz_pct, emax(1.0));
+    EXPECT_EQ(f.pid_emax_25hz_pct, emax(25.0));
+    EXPECT_EQ(f.table1_spectral_radius, radius);
+  }
 }
 
 TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {

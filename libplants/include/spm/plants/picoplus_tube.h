@@ -185,18 +185,21 @@ struct RcPlantFacts {
 
 /// Evaluates every fact for a plant. exact = false skips ExactStability (calibration loop) and,
 /// when options.weight_table1 is 0, the Table 1 cells altogether (table1_* empty and 0: they do
-/// not enter RcPlantObjective then).
+/// not enter RcPlantObjective then). `threads` workers (sim::ParallelFor: 0 = all cores) run the
+/// frequency-domain facts beside the PID triangles and the exact Table 1 cells side by side; the
+/// facts do not depend on the thread count (bit for bit).
 /// Throws InputError (invalid options).
 RcPlantFacts EvaluateRcPlantFacts(const RcPlantOptions& plant, const design::PidOptions& pid,
-                                      const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
-                                      bool exact = true);
+                                  const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                  bool exact = true, int threads = 1);
 
 /// The same facts of a given discrete SISO design model G_p(z) (delay-free: its delay appended as
 /// states; ts_s = pid.sample_time_s): what EvaluateRcPlantFacts computes after RcPlantDiscrete.
+/// `threads` as EvaluateRcPlantFacts.
 /// Throws InputError (invalid options, model not discrete SISO at the PID's sample time).
 RcPlantFacts EvaluateRcModelFacts(const sim::StateSpace& gp, const design::PidOptions& pid,
                                   const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
-                                  bool exact = true);
+                                  bool exact = true, int threads = 1);
 
 /// Weighted least-squares objective of the calibration: sum of w r^2 with relative residuals of
 /// the crossovers and PID errors, the peak residual sum_{m < peak} max(0, c_m - c_{m+1}) / f_N +
@@ -231,10 +234,12 @@ struct RcPlantCalibration {
 /// pole/zero frequency on a log scale within freq_range of the start, and damping, pole zeta in
 /// [0.01, 0.9], zero zeta in [-0.9, 0.9]) by NLopt's derivative-free Sbplx (LN_SBPLX) on
 /// RcPlantObjective (the PID, the targets, the structure - Pade order, numbers of pairs - and
-/// the other parameters are fixed). Deterministic. Throws InputError (invalid options, an unknown
-/// or repeated free parameter, more free parameters than FittedFactCount); NLopt failures are
-/// returned in solver (not thrown).
+/// the other parameters are fixed). Deterministic; each evaluation on `threads` workers as
+/// EvaluateRcPlantFacts (the result does not depend on the thread count, bit for bit). Throws
+/// InputError (invalid options, an unknown or repeated free parameter, more free parameters than
+/// FittedFactCount); NLopt failures are returned in solver (not thrown).
 RcPlantCalibration CalibrateRcPlant(const RcPlantOptions& start, const design::PidOptions& pid,
-                                        const RcPlantTargets& targets, const RcPlantCalibrationOptions& options);
+                                    const RcPlantTargets& targets, const RcPlantCalibrationOptions& options,
+                                    int threads = 1);
 
 }  // namespace spm::plants
