@@ -9,5 +9,6 @@ target_link_libraries(spm_sim PUBLIC ${OpenCV_LIBS})
 target_link_libraries(spm_sim PUBLIC Eigen3::Eigen fmt::fmt Threads::Threads  # Threads: sim::ParallelFor
   NLopt::nlopt  # sim::RunNlopt (spm/sim/nlopt_run.h includes nlopt.hpp), the one NLopt runner of libdesign and libplants
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial
+  LAPACK::LAPACK  # dgebal: the balancing of MakeModalSiso
   # dense direct linear solver of ContinuousSimulator (SUNLinSol_Dense, SUNDenseMatrix)
   SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)

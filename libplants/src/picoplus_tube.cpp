@@ -14,6 +14,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/modal_response.h"
 #include "spm/sim/nlopt_run.h"
 #include "spm/sim/parallel.h"
 #include "spm/sim/pade.h"
@@ -159,6 +160,28 @@ double PidTriangleEmaxPct(const sim::StateSpace& gp, const design::PidOptions& p
   return design::LastPeriodsErrors(y_tail, r.tail(len), n, 2).e_max_pct;
 }
 
+// Bound on the modal response's relative error estimate (sim::ModalFrequencyResponse) under
+// which FactsTOnGrid uses it: 1e-10, the bound issue 17 sets for an exact realization against the
+// dense one. On the study's loop the estimate is 4e-11 and the actual difference 3e-12, at the
+// top of the band where |T| is small; near the crossovers (|T| ~ 1) it is ~1e-14: the calibrated
+// [plant] of studies/afm_rc is unchanged to the bit, the crossovers move by ~1e-13 relative.
+constexpr double kModalRelTol = 1e-10;
+
+// T on the grid for the facts: from T's modal form (n complex divisions a point instead of an
+// O(n^2) Hessenberg solve, most of an evaluation's frequency-domain cost, issue 17) when its
+// error estimate is below kModalRelTol; else design::MakeTOnGrid (the Hessenberg path; also for
+// a T with an input delay). The crossovers' bisections evaluate T on the Hessenberg path either way.
+design::TOnGrid FactsTOnGrid(const sim::StateSpace& T, const Eigen::VectorXd& omega) {
+  if (T.input_delay_samples == 0) {
+    const sim::ModalSisoResult modal = sim::MakeModalSiso(T);
+    if (modal.Ok()) {
+      sim::ModalResponse r = sim::ModalFrequencyResponse(modal.model, omega);
+      if (r.max_rel_error <= kModalRelTol) return design::TOnGrid{T, omega, std::move(r.response)};
+    }
+  }
+  return design::MakeTOnGrid(T, omega);
+}
+
 // The crossovers of Fig. 8 for m2 = 0..crossover_m2_max (Nyquist where none) and the first
 // m2 of their maximum (1e-9 relative), from T on the grid.
 void AddCrossovers(const design::TOnGrid& t_grid, const RcPlantTargets& targets, RcPlantFacts& facts) {
@@ -230,9 +253,8 @@ class RcFactsEvaluator {
     design::TOnGrid t_grid;
     sim::ParallelFor(2, threads_, [&](long job) {
       if (job == 0) {
-        // T on the grid once for the crossovers and every Table 1 cell (bit-identical to
-        // evaluating it per call).
-        t_grid = design::MakeTOnGrid(T, design::NyquistGrid(gp.ts_s, options_.grid_points));
+        // T on the grid once for the crossovers and every Table 1 cell.
+        t_grid = FactsTOnGrid(T, design::NyquistGrid(gp.ts_s, options_.grid_points));
         AddCrossovers(t_grid, targets_, facts);
       } else {
         // PID errors on the linear loop (eq. (16), last two periods).

@@ -21,6 +21,7 @@
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/modal_response.h"
 #include "spm/sim/pade.h"
 
 namespace spm::plants {
@@ -243,10 +244,15 @@ TEST(EvaluateRcPlantFacts, LeavesOutTheTable1CellsOfACalibrationNotFittedOnThemW
 }
 
 // The facts from the evaluator a calibration shares (PID triangles built once, only the last two
-// periods kept, one RcStabilityCache for the Table 1 cells, jobs on worker threads) are the facts
-// of the plain primitives, bit for bit, for 1 and 2 threads: SimulatePidLoop + LastPeriodsErrors,
-// CrossoverVsM2 on T, ExactStability(T, cell) without a cache (the path before issue 17's work).
-TEST(EvaluateRcPlantFacts, EqualsThePlainPrimitivesToTheBitForOneAndTwoThreads) {
+// periods kept, T on the grid in modal form, one RcStabilityCache for the Table 1 cells, jobs on
+// worker threads) are the facts of the plain primitives (the path before issue 17's work) for 1
+// and 2 threads: SimulatePidLoop + LastPeriodsErrors and ExactStability(T, cell) without a cache
+// bit for bit, CrossoverVsM2 on T (the Hessenberg path on the grid) within kModalCrossoverTol.
+TEST(EvaluateRcPlantFacts, EqualsThePlainPrimitivesForOneAndTwoThreads) {
+  // The grid response enters a crossover only through the phase at the grid point before it
+  // (the bisection evaluates T on the Hessenberg path): |T| ~ 1 there, the modal form's error a
+  // few eps kappa(V) ~ 1e-13 (kappa 90).
+  constexpr double kModalCrossoverTol = 1e-12;
   RcPlantCalibrationOptions o;
   o.grid_points = 1000;
   o.pid_periods = 3;
@@ -276,11 +282,34 @@ TEST(EvaluateRcPlantFacts, EqualsThePlainPrimitivesToTheBitForOneAndTwoThreads) 
   for (int threads : {1, 2}) {
     const RcPlantFacts f = EvaluateRcPlantFacts(StudyPlant(), pid, t, o, true, threads);
     ASSERT_EQ(f.crossover_hz.size(), cross.size());
-    for (size_t m = 0; m < cross.size(); ++m) EXPECT_EQ(f.crossover_hz[m], cross[m].freq_hz.value()) << m;
+    for (size_t m = 0; m < cross.size(); ++m) {
+      EXPECT_NEAR(f.crossover_hz[m], cross[m].freq_hz.value(), kModalCrossoverTol * cross[m].freq_hz.value()) << m;
+    }
     EXPECT_EQ(f.pid_emax_1hz_pct, emax(1.0));
     EXPECT_EQ(f.pid_emax_25hz_pct, emax(25.0));
     EXPECT_EQ(f.table1_spectral_radius, radius);
   }
+}
+
+// The modal response the facts use for T on the grid (sim::ModalFrequencyResponse) against the
+// Hessenberg path (FrequencyResponseSiso) on the study's PID loop: within 1e-10 relative (the
+// brief's bound for a faster exact realization), within its own estimate, and the estimate under
+// the 1e-10 at which the facts accept it (else they fall back to the Hessenberg path).
+TEST(ModalFrequencyResponse, OfTheStudyPidLoopMatchesTheHessenbergPath) {
+  const sim::StateSpace gp = RcPlantDiscrete(StudyPlant());
+  const sim::StateSpace T = PidLoopStateSpace(gp, PidOptions{});
+  const Eigen::VectorXd omega = NyquistGrid(gp.ts_s, 4000);
+  const sim::ModalSisoResult m = sim::MakeModalSiso(T);
+  ASSERT_TRUE(m.Ok()) << m.message;
+  const sim::ModalResponse r = sim::ModalFrequencyResponse(m.model, omega);
+  const Eigen::VectorXcd h = sim::FrequencyResponseSiso(T, omega);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < omega.size(); ++i) worst = std::max(worst, std::abs(r.response(i) - h(i)) / std::abs(h(i)));
+  // Recorded: kappa_1(V) 90 (after balancing), estimate 4.1e-11, actual 3.4e-12 (at the top of
+  // the band, where |T| is small and the terms cancel).
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_LE(worst, r.max_rel_error);
+  EXPECT_LT(r.max_rel_error, 1e-10);
 }
 
 TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {
