@@ -177,8 +177,11 @@ plants::RcPlantTargets StudyTargets() {
 // profile before issue 17's work): the calibration ~220 s for 1500 evaluations, 147 ms each;
 // the 20 s study phase of issue 17 would need ~100 times less (about 1.5 ms). That figure is
 // derived, not one of the issue's targets, so the benchmark carries no target counters (the
-// summary lists the issue's targets only).
+// summary lists the issue's targets only). Arg: threads (the frequency facts beside the PID
+// triangles); wall time. Each call also builds the PID triangle references, which a calibration
+// builds once for all its evaluations.
 void BM_RcCalibrationEvaluation(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
   const plants::RcPlantOptions p = spm::test::AfmRcStudyPlant();
   const plants::RcPlantTargets t = StudyTargets();
   plants::RcPlantCalibrationOptions o;
@@ -186,11 +189,11 @@ void BM_RcCalibrationEvaluation(benchmark::State& state) {
   o.weight_table1 = 0.0;
   double j = 0.0;
   for (auto _ : state) {
-    j += plants::RcPlantObjective(plants::EvaluateRcPlantFacts(p, design::PidOptions{}, t, o, false), t, o);
+    j += plants::RcPlantObjective(plants::EvaluateRcPlantFacts(p, design::PidOptions{}, t, o, false, threads), t, o);
   }
   benchmark::DoNotOptimize(j);
 }
-BENCHMARK(BM_RcCalibrationEvaluation)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RcCalibrationEvaluation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The margins of the PID + RC open loop at N = 400 on the 4000-point [margins] grid, as spm-rc
 // computes them (pipeline::LoopMarginsRow with the closed-form design::RcControllerResponse);
