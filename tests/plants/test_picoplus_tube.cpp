@@ -17,9 +17,11 @@
 #include "spm/plants/picoplus_tube.h"
 #include "spm/plants/truth_loop.h"
 #include "spm/design/repetitive/scan_reference.h"
+#include "spm/design/repetitive/tracking_error.h"
 #include "spm/design/repetitive/rc_loop.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/modal_response.h"
 #include "spm/sim/pade.h"
 
 namespace spm::plants {
@@ -239,6 +241,75 @@ TEST(EvaluateRcPlantFacts, LeavesOutTheTable1CellsOfACalibrationNotFittedOnThemW
   EXPECT_TRUE(loop.table1_margin.empty());
   EXPECT_EQ(full.table1_margin.size(), PaperRcTargets().table1_stable.size());
   EXPECT_EQ(RcPlantObjective(loop, PaperRcTargets(), o), RcPlantObjective(full, PaperRcTargets(), o));
+}
+
+// The facts from the evaluator a calibration shares (PID triangles built once, only the last two
+// periods kept, T on the grid in modal form, one RcStabilityCache for the Table 1 cells, jobs on
+// worker threads) are the facts of the plain primitives (the path before issue 17's work) for 1
+// and 2 threads: SimulatePidLoop + LastPeriodsErrors and ExactStability(T, cell) without a cache
+// bit for bit, CrossoverVsM2 on T (the Hessenberg path on the grid) within kModalCrossoverTol.
+TEST(EvaluateRcPlantFacts, EqualsThePlainPrimitivesForOneAndTwoThreads) {
+  // The grid response enters a crossover only through the phase at the grid point before it
+  // (the bisection evaluates T on the Hessenberg path): |T| ~ 1 there, the modal form's error a
+  // few eps kappa(V) ~ 1e-13 (kappa 90).
+  constexpr double kModalCrossoverTol = 1e-12;
+  RcPlantCalibrationOptions o;
+  o.grid_points = 1000;
+  o.pid_periods = 3;
+  RcPlantTargets t = PaperRcTargets();
+  t.table1_m2 = {8};  // two cells of Table 1 (each ExactStability ~0.1 s)
+  t.table1_cutoff_hz = {250.0, 4000.0};
+  t.table1_stable = {1, 1};
+  const sim::StateSpace gp = RcPlantDiscrete(StudyPlant());
+  const PidOptions pid;
+  const sim::StateSpace T = PidLoopStateSpace(gp, pid);
+  const auto cross = CrossoverVsM2(T, t.crossover_m2_max, NyquistGrid(gp.ts_s, o.grid_points));
+  const auto emax = [&](double f) {
+    const Eigen::VectorXd r = PrefilteredTriangle(1.0, f, gp.ts_s, o.pid_periods, o.prefilter_cutoff_hz);
+    return LastPeriodsErrors(SimulatePidLoop(gp, pid, r).y, r, SamplesPerPeriod(f, gp.ts_s), 2).e_max_pct;
+  };
+  std::vector<double> radius;
+  for (int m2 : t.table1_m2) {
+    for (double fc : t.table1_cutoff_hz) {
+      RcOptions rc;
+      rc.krc = t.table1_krc;
+      rc.m2 = m2;
+      rc.q_cutoff_hz = fc;
+      radius.push_back(ExactStability(T, MakeRcParameters(rc, SamplesPerPeriod(t.table1_scan_hz, gp.ts_s), gp.ts_s))
+                           .spectral_radius);
+    }
+  }
+  for (int threads : {1, 2}) {
+    const RcPlantFacts f = EvaluateRcPlantFacts(StudyPlant(), pid, t, o, true, threads);
+    ASSERT_EQ(f.crossover_hz.size(), cross.size());
+    for (size_t m = 0; m < cross.size(); ++m) {
+      EXPECT_NEAR(f.crossover_hz[m], cross[m].freq_hz.value(), kModalCrossoverTol * cross[m].freq_hz.value()) << m;
+    }
+    EXPECT_EQ(f.pid_emax_1hz_pct, emax(1.0));
+    EXPECT_EQ(f.pid_emax_25hz_pct, emax(25.0));
+    EXPECT_EQ(f.table1_spectral_radius, radius);
+  }
+}
+
+// The modal response the facts use for T on the grid (sim::ModalFrequencyResponse) against the
+// Hessenberg path (FrequencyResponseSiso) on the study's PID loop: within 1e-10 relative (the
+// brief's bound for a faster exact realization), within its own estimate, and the estimate under
+// the 1e-10 at which the facts accept it (else they fall back to the Hessenberg path).
+TEST(ModalFrequencyResponse, OfTheStudyPidLoopMatchesTheHessenbergPath) {
+  const sim::StateSpace gp = RcPlantDiscrete(StudyPlant());
+  const sim::StateSpace T = PidLoopStateSpace(gp, PidOptions{});
+  const Eigen::VectorXd omega = NyquistGrid(gp.ts_s, 4000);
+  const sim::ModalSisoResult m = sim::MakeModalSiso(T);
+  ASSERT_TRUE(m.Ok()) << m.message;
+  const sim::ModalResponse r = sim::ModalFrequencyResponse(m.model, omega);
+  const Eigen::VectorXcd h = sim::FrequencyResponseSiso(T, omega);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < omega.size(); ++i) worst = std::max(worst, std::abs(r.response(i) - h(i)) / std::abs(h(i)));
+  // Recorded: kappa_1(V) 90 (after balancing), estimate 4.1e-11, actual 3.4e-12 (at the top of
+  // the band, where |T| is small and the terms cancel).
+  EXPECT_LT(worst, 1e-10);
+  EXPECT_LE(worst, r.max_rel_error);
+  EXPECT_LT(r.max_rel_error, 1e-10);
 }
 
 TEST(CalibrateRcPlant, MovesOnlyTheFreeParametersAndKeepsTheOthersToTheBit) {
