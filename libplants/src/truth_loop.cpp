@@ -7,7 +7,8 @@
 namespace spm::plants {
 
 TruthLoopResult SimulateTruthLoop(const sim::StateSpace& plant_continuous, const sim::Actuator* actuator,
-                                  const sim::ContinuousSimulatorOptions& cvode, const design::PidOptions& pid,
+                                  const sim::ContinuousSimulatorOptions& cvode, sim::ContinuousIntegrator integrator,
+                                  const design::PidOptions& pid,
                                   const design::RcOptions* rc, int samples_per_period, const Eigen::VectorXd& r) {
   sim::Validate(plant_continuous, "SimulateTruthLoop plant");
   Require(plant_continuous.NumInputs() == 1 && plant_continuous.NumOutputs() == 1, "SimulateTruthLoop plant",
@@ -25,7 +26,7 @@ TruthLoopResult SimulateTruthLoop(const sim::StateSpace& plant_continuous, const
   tr.e.resize(n);
   tr.u.resize(n);
   tr.c = Eigen::VectorXd::Zero(n);
-  sim::ContinuousSimulator simulator(plant_continuous, actuator, cvode);
+  sim::ContinuousSimulator simulator(plant_continuous, actuator, cvode, integrator);
   const auto law = [&](Eigen::Index k, const Eigen::VectorXd& y, Eigen::VectorXd& u) {
     const double e = r(k) - y(0);
     const double c = rc ? rc_law.Correction() : 0.0;

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
+
+#include "spm/sim/interconnect.h"
 
 namespace spm::sim {
 
@@ -9,6 +12,42 @@ namespace {
 double Play(double u, double r, double p) { return std::max(u - r, std::min(u + r, p)); }
 double Sign(double x) { return (x > 0.0) - (x < 0.0); }
 }  // namespace
+
+// ---------------------------------------------------------------------------- Actuator
+StateSpace Actuator::LinearRealization() const {
+  throw InputError("actuator element is not linear", fmt::format("{} LinearRealization", Name()),
+                   "a linear element (creep)");
+}
+
+double ZeroOrderHoldSplit::HeldOutput(double t, double u, const double* z) const {
+  for (size_t i = 0; i < held.size(); ++i) u = held[i]->Output(t, u, z + held_offsets[i]);
+  return u;
+}
+
+ZeroOrderHoldSplit SplitForZeroOrderHold(const Actuator& actuator) {
+  ZeroOrderHoldSplit split;
+  split.linear = StaticGain(Eigen::MatrixXd::Identity(1, 1));
+  bool in_linear = false;
+  int offset = 0;
+  for (const Actuator* e : actuator.Elements()) {
+    const HeldIntervalForm form = e->HeldForm();
+    const std::string where = fmt::format("exact_zoh actuator element {}", e->Name());
+    Require(form != HeldIntervalForm::kNone, where, "output varies within a held interval",
+            "held-constant or linear elements (no finite slew rate)");
+    Require(!(in_linear && form == HeldIntervalForm::kConstant), where, "after a linear element",
+            "held-constant elements before the linear ones (hysteresis before creep)");
+    if (form == HeldIntervalForm::kConstant) {
+      split.held.push_back(e);
+      split.held_offsets.push_back(offset);
+      split.held_states += e->NumStates();
+    } else {
+      split.linear = Series(split.linear, e->LinearRealization());
+      in_linear = true;
+    }
+    offset += e->NumStates();
+  }
+  return split;
+}
 
 // ---------------------------------------------------------------------------- Saturation
 Saturation::Saturation(const SaturationOptions& options) : options_(options) { options_.Validate(); }
@@ -65,6 +104,10 @@ double SlewRateLimit::OutputRate(double t, double u, double u_dot, const double*
   const double v = Output(t, u, nullptr);
   if (v != u) return rate * Sign(u - v);
   return std::clamp(u_dot, -rate, rate);
+}
+
+HeldIntervalForm SlewRateLimit::HeldForm() const {
+  return std::isinf(options_.max_rate_v_per_s) ? HeldIntervalForm::kConstant : HeldIntervalForm::kNone;
 }
 
 // ---------------------------------------------------------------------------- Bouc-Wen
@@ -257,6 +300,20 @@ void LogCreep::Derivatives(double, double u, double, const double* z, double* z_
   for (size_t i = 0; i < tau_s_.size(); ++i) z_dot[i] = (u - z[i]) / tau_s_[i];
 }
 
+StateSpace LogCreep::LinearRealization() const {
+  const int n = NumStates();
+  StateSpace out;
+  out.A = Eigen::MatrixXd::Zero(n, n);
+  out.B.resize(n, 1);
+  out.C = Eigen::MatrixXd::Constant(1, n, gain_);
+  out.D = Eigen::MatrixXd::Identity(1, 1);
+  for (int i = 0; i < n; ++i) {
+    out.A(i, i) = -1.0 / tau_s_[i];
+    out.B(i, 0) = 1.0 / tau_s_[i];
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------- ActuatorChain
 ActuatorChain::ActuatorChain(std::vector<std::unique_ptr<Actuator>> elements)
     : elements_(std::move(elements)) {
@@ -332,6 +389,31 @@ void ActuatorChain::Derivatives(double t, double u, double u_dot, const double* 
       u_dot = rate;
     }
   }
+}
+
+HeldIntervalForm ActuatorChain::HeldForm() const {
+  const std::vector<const Actuator*> all = Elements();
+  const auto every = [&all](HeldIntervalForm f) {
+    return std::all_of(all.begin(), all.end(), [f](const Actuator* e) { return e->HeldForm() == f; });
+  };
+  if (every(HeldIntervalForm::kConstant)) return HeldIntervalForm::kConstant;
+  if (every(HeldIntervalForm::kLinear)) return HeldIntervalForm::kLinear;
+  return HeldIntervalForm::kNone;
+}
+
+StateSpace ActuatorChain::LinearRealization() const {
+  StateSpace out = StaticGain(Eigen::MatrixXd::Identity(1, 1));
+  for (const Actuator* e : Elements()) out = Series(out, e->LinearRealization());
+  return out;
+}
+
+std::vector<const Actuator*> ActuatorChain::Elements() const {
+  std::vector<const Actuator*> out;
+  for (const auto& e : elements_) {
+    const std::vector<const Actuator*> inner = e->Elements();
+    out.insert(out.end(), inner.begin(), inner.end());
+  }
+  return out;
 }
 
 std::unique_ptr<Actuator> MakeSaturationSlewChain(double u_max_v, double slew_max_v_per_sample) {

@@ -10,6 +10,9 @@
 #include <cstdlib>
 #include <fmt/format.h>
 
+#include "spm/sim/discretize.h"
+#include "spm/sim/interconnect.h"
+
 namespace spm::sim {
 
 namespace {
@@ -59,6 +62,37 @@ struct RhsData {
   Eigen::VectorXd v;                          // work: actuator outputs
 };
 
+// Where the actuator states of each channel sit in the state [x; z].
+struct StateLayout {
+  std::vector<int> offsets;  // z offset of each channel
+  int nz = 0;                // actuator states in total
+  int total = 0;             // n + nz
+};
+
+StateLayout MakeLayout(int n, const std::vector<std::unique_ptr<Actuator>>& actuators) {
+  StateLayout layout;
+  for (const auto& a : actuators) {
+    layout.offsets.push_back(layout.nz);
+    layout.nz += a->NumStates();
+  }
+  layout.total = n + layout.nz;
+  return layout;
+}
+
+// The exact sampled-data step of ContinuousIntegrator::kExactZoh: w = the state entries `index`
+// (linear actuator states, then x), w <- ad w + bd s.
+struct ExactZohStep {
+  Eigen::MatrixXd ad, bd;
+  std::vector<int> index;
+  Eigen::VectorXd w, next;  // work
+  void Apply(const Eigen::VectorXd& s, Eigen::VectorXd& state) {
+    for (size_t i = 0; i < index.size(); ++i) w(static_cast<Eigen::Index>(i)) = state(index[i]);
+    next.noalias() = ad * w;
+    next.noalias() += bd * s;
+    for (size_t i = 0; i < index.size(); ++i) state(index[i]) = next(static_cast<Eigen::Index>(i));
+  }
+};
+
 int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<RhsData*>(user_data);
   const StateSpace& plant = *data->plant;
@@ -86,17 +120,134 @@ int Rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   return 0;
 }
 
+ContinuousSimulationResult EmptyResult(Eigen::Index num_samples, int n, int m, int p, int nz) {
+  ContinuousSimulationResult result;
+  result.solver_flag_name = "CV_SUCCESS";
+  result.t_s.resize(num_samples);
+  result.y.resize(num_samples, p);
+  result.x.resize(num_samples, n);
+  result.v.resize(num_samples, m);
+  result.z.resize(num_samples, nz);
+  return result;
+}
+
+void TruncateResult(Eigen::Index recorded, ContinuousSimulationResult& result) {
+  result.t_s.conservativeResize(recorded);
+  result.y.conservativeResize(recorded, result.y.cols());
+  result.x.conservativeResize(recorded, result.x.cols());
+  result.v.conservativeResize(recorded, result.v.cols());
+  result.z.conservativeResize(recorded, result.z.cols());
+}
+
+// CVODE BDF with the dense matrix and linear solver, started from `state` at t = 0.
+void SetUpCvode(CvodeResources& cv, RhsData& data, const Eigen::VectorXd& state,
+                const ContinuousSimulatorOptions& options, std::string* message) {
+  const auto total = static_cast<sunindextype>(state.size());
+  CheckSetup(SUNContext_Create(nullptr, &cv.ctx), "SUNContext_Create");
+  cv.y = N_VNew_Serial(total, cv.ctx);
+  if (!cv.y) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator N_VNew_Serial", "null");
+  cv.mem = CVodeCreate(CV_BDF, cv.ctx);
+  if (!cv.mem) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator CVodeCreate", "null");
+  std::copy(state.data(), state.data() + total, N_VGetArrayPointer(cv.y));
+  CheckSetup(CVodeSetErrHandlerFn(cv.mem, StoreErrorMessage, message), "CVodeSetErrHandlerFn");
+  CheckSetup(CVodeInit(cv.mem, Rhs, 0.0, cv.y), "CVodeInit");
+  CheckSetup(CVodeSStolerances(cv.mem, options.rel_tol, options.abs_tol), "CVodeSStolerances");
+  CheckSetup(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData");
+  CheckSetup(CVodeSetMaxNumSteps(cv.mem, options.max_steps_per_sample), "CVodeSetMaxNumSteps");
+  CheckSetup(CVodeSetMaxOrd(cv.mem, options.max_order), "CVodeSetMaxOrd");
+  cv.J = SUNDenseMatrix(total, total, cv.ctx);
+  if (!cv.J) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator SUNDenseMatrix", "null");
+  cv.ls = SUNLinSol_Dense(cv.y, cv.J, cv.ctx);
+  if (!cv.ls) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator SUNLinSol_Dense", "null");
+  CheckSetup(CVodeSetLinearSolver(cv.mem, cv.ls, cv.J), "CVodeSetLinearSolver");
+}
+
+// One CVODE interval [t_k, t_next] from `state` (re-initialised: the right-hand side jumps at
+// the edge); adds the steps taken to *steps. Returns CVODE's flag (< 0: failure, state unchanged).
+int IntegrateInterval(CvodeResources& cv, double t_k, double t_next, Eigen::VectorXd& state, long* steps) {
+  sunrealtype* ys = N_VGetArrayPointer(cv.y);
+  std::copy(state.data(), state.data() + state.size(), ys);
+  int flag = CVodeReInit(cv.mem, t_k, cv.y);
+  if (flag >= 0) flag = CVodeSetStopTime(cv.mem, t_next);
+  sunrealtype t_ret = t_k;
+  if (flag >= 0) flag = CVode(cv.mem, t_next, cv.y, &t_ret, CV_NORMAL);
+  long taken = 0;
+  if (CVodeGetNumSteps(cv.mem, &taken) >= 0) *steps += taken;
+  if (flag >= 0) std::copy(ys, ys + state.size(), state.data());
+  return flag;
+}
+
+// The continuous linear part of kExactZoh: w = [z_l of every channel; x], input s (one per
+// channel), i.e. the block-diagonal linear suffixes in series with the plant.
+StateSpace HeldLinearPart(const StateSpace& plant, const std::vector<ZeroOrderHoldSplit>& splits) {
+  const int m = plant.NumInputs();
+  if (splits.empty()) return plant;  // no actuator: s = v = u
+  int nl = 0;
+  for (const auto& s : splits) nl += s.linear.NumStates();
+  StateSpace lin;
+  lin.A = Eigen::MatrixXd::Zero(nl, nl);
+  lin.B = Eigen::MatrixXd::Zero(nl, m);
+  lin.C = Eigen::MatrixXd::Zero(m, nl);
+  lin.D = Eigen::MatrixXd::Zero(m, m);
+  for (int j = 0, at = 0; j < m; ++j) {
+    const StateSpace& l = splits[j].linear;
+    const int k = l.NumStates();
+    lin.A.block(at, at, k, k) = l.A;
+    lin.B.block(at, j, k, 1) = l.B;
+    lin.C.block(j, at, 1, k) = l.C;
+    lin.D(j, j) = l.D(0, 0);
+    at += k;
+  }
+  return Series(lin, plant);
+}
+
+ExactZohStep MakeExactZohStep(const StateSpace& plant, const std::vector<ZeroOrderHoldSplit>& splits,
+                              const std::vector<int>& offsets, double ts_s) {
+  const StateSpace d = C2dZoh(HeldLinearPart(plant, splits), ts_s);
+  ExactZohStep step;
+  step.ad = d.A;
+  step.bd = d.B;
+  const int n = plant.NumStates();
+  for (size_t j = 0; j < splits.size(); ++j) {
+    const int first = n + offsets[j] + splits[j].held_states;
+    for (int i = 0; i < splits[j].linear.NumStates(); ++i) step.index.push_back(first + i);
+  }
+  for (int i = 0; i < n; ++i) step.index.push_back(i);
+  step.w.resize(static_cast<Eigen::Index>(step.index.size()));
+  step.next.resize(step.w.size());
+  return step;
+}
+
+// Row k of the result at t_k, after the edge: x, z, v = N[u_k] and y = C x + D v.
+void RecordSample(const StateSpace& plant, const std::vector<std::unique_ptr<Actuator>>& actuators, Eigen::Index k,
+                  double t_k, const Eigen::VectorXd& u_k, const Eigen::VectorXd& state, const StateLayout& layout,
+                  ContinuousSimulationResult& result) {
+  const int n = plant.NumStates(), m = plant.NumInputs();
+  Eigen::VectorXd v(m);
+  for (int j = 0; j < m; ++j) {
+    v(j) = actuators.empty() ? u_k(j) : actuators[j]->Output(t_k, u_k(j), state.data() + n + layout.offsets[j]);
+  }
+  result.t_s(k) = t_k;
+  result.x.row(k) = state.head(n).transpose();
+  result.z.row(k) = state.tail(layout.nz).transpose();
+  result.v.row(k) = v.transpose();
+  result.y.row(k) = (plant.C * state.head(n) + plant.D * v).transpose();
+}
+
 }  // namespace
 
 ContinuousSimulator::ContinuousSimulator(const StateSpace& plant, const Actuator* actuator,
-                                         const ContinuousSimulatorOptions& options)
-    : plant_(plant), options_(options) {
+                                         const ContinuousSimulatorOptions& options, ContinuousIntegrator integrator)
+    : plant_(plant), options_(options), integrator_(integrator) {
   Validate(plant_, "ContinuousSimulator plant");
   Require(!plant_.IsDiscrete(), "ContinuousSimulator plant.ts_s", plant_.ts_s,
           "ts_s == 0 (continuous plant)");
   options_.Validate();
   if (actuator) {
     for (int j = 0; j < plant_.NumInputs(); ++j) actuators_.push_back(actuator->Clone());
+  }
+  if (integrator_ == ContinuousIntegrator::kExactZoh) {
+    for (const auto& a : actuators_) splits_.push_back(SplitForZeroOrderHold(*a));
   }
 }
 
@@ -151,62 +302,32 @@ ContinuousSimulationResult ContinuousSimulator::Run(Eigen::Index num_samples, do
   for (Eigen::Index i = 0; i < x0.size(); ++i) {
     Require(std::isfinite(x0(i)), fmt::format("ContinuousSimulator::Simulate x0[{}]", i), x0(i), "finite");
   }
-
-  std::vector<int> offsets;
-  int nz = 0;
-  for (const auto& a : actuators_) {
-    offsets.push_back(nz);
-    nz += a->NumStates();
-  }
-  const int total = n + nz;
-
-  ContinuousSimulationResult result;
-  result.solver_flag_name = "CV_SUCCESS";
-  result.t_s.resize(num_samples);
-  result.y.resize(num_samples, p);
-  result.x.resize(num_samples, n);
-  result.v.resize(num_samples, m);
-  result.z.resize(num_samples, nz);
+  const StateLayout layout = MakeLayout(n, actuators_);
+  ContinuousSimulationResult result = EmptyResult(num_samples, n, m, p, layout.nz);
 
   // State [x; z] in a plain vector (also when CVODE is not needed: total == 0).
-  Eigen::VectorXd state = Eigen::VectorXd::Zero(total);
+  Eigen::VectorXd state = Eigen::VectorXd::Zero(layout.total);
   if (x0.size() == n) state.head(n) = x0;
   const double rest = options_.rest_input_v;
   for (size_t j = 0; j < actuators_.size(); ++j) {
     actuators_[j]->Reset(rest);
-    actuators_[j]->InitialStates(rest, state.data() + n + offsets[j]);
+    actuators_[j]->InitialStates(rest, state.data() + n + layout.offsets[j]);
   }
 
+  const bool exact = integrator_ == ContinuousIntegrator::kExactZoh;
   CvodeResources cv;
-  RhsData data;
-  data.plant = &plant_;
-  data.actuators = &actuators_;
-  data.offsets = &offsets;
-  data.u = Eigen::VectorXd::Constant(m, rest);
-  data.v = Eigen::VectorXd::Zero(m);
-  if (total > 0 && num_samples > 1) {
-    CheckSetup(SUNContext_Create(nullptr, &cv.ctx), "SUNContext_Create");
-    cv.y = N_VNew_Serial(total, cv.ctx);
-    if (!cv.y) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator N_VNew_Serial", "null");
-    cv.mem = CVodeCreate(CV_BDF, cv.ctx);
-    if (!cv.mem) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator CVodeCreate", "null");
-    std::copy(state.data(), state.data() + total, N_VGetArrayPointer(cv.y));
-    CheckSetup(CVodeSetErrHandlerFn(cv.mem, StoreErrorMessage, &result.solver_message),
-               "CVodeSetErrHandlerFn");
-    CheckSetup(CVodeInit(cv.mem, Rhs, 0.0, cv.y), "CVodeInit");
-    CheckSetup(CVodeSStolerances(cv.mem, options_.rel_tol, options_.abs_tol), "CVodeSStolerances");
-    CheckSetup(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData");
-    CheckSetup(CVodeSetMaxNumSteps(cv.mem, options_.max_steps_per_sample), "CVodeSetMaxNumSteps");
-    CheckSetup(CVodeSetMaxOrd(cv.mem, options_.max_order), "CVodeSetMaxOrd");
-    cv.J = SUNDenseMatrix(total, total, cv.ctx);
-    if (!cv.J) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator SUNDenseMatrix", "null");
-    cv.ls = SUNLinSol_Dense(cv.y, cv.J, cv.ctx);
-    if (!cv.ls) throw NumericalError("SUNDIALS set-up call failed", "ContinuousSimulator SUNLinSol_Dense", "null");
-    CheckSetup(CVodeSetLinearSolver(cv.mem, cv.ls, cv.J), "CVodeSetLinearSolver");
+  RhsData data{&plant_, &actuators_, &layout.offsets, Eigen::VectorXd::Constant(m, rest), Eigen::VectorXd::Zero(m)};
+  ExactZohStep zoh;
+  if (layout.total > 0 && num_samples > 1) {
+    if (exact) {
+      zoh = MakeExactZohStep(plant_, splits_, layout.offsets, ts_s);
+    } else {
+      SetUpCvode(cv, data, state, options_, &result.solver_message);
+    }
   }
 
   Eigen::VectorXd u_prev = Eigen::VectorXd::Constant(m, rest);
-  Eigen::VectorXd y_free(p), u_k(m);
+  Eigen::VectorXd y_free(p), u_k(m), s_k(m);
   Eigen::Index recorded = 0;
   for (Eigen::Index k = 0; k < num_samples; ++k) {
     const double t_k = static_cast<double>(k) * ts_s;
@@ -215,34 +336,23 @@ ContinuousSimulationResult ContinuousSimulator::Run(Eigen::Index num_samples, do
     input(k, y_free, u_k);
     // Sample edge: the actuators take the jump u_prev -> u[k].
     for (int j = 0; j < static_cast<int>(actuators_.size()); ++j) {
-      actuators_[j]->BeginInterval(t_k, u_prev(j), u_k(j), state.data() + n + offsets[j]);
+      actuators_[j]->BeginInterval(t_k, u_prev(j), u_k(j), state.data() + n + layout.offsets[j]);
     }
     data.u = u_k;
-    u_prev = data.u;
-    // Record at t_k (after the edge).
-    Eigen::VectorXd v(m);
-    for (int j = 0; j < m; ++j) {
-      v(j) = actuators_.empty() ? data.u(j)
-                                : actuators_[j]->Output(t_k, data.u(j), state.data() + n + offsets[j]);
-    }
-    result.t_s(k) = t_k;
-    result.x.row(k) = state.head(n).transpose();
-    result.z.row(k) = state.tail(nz).transpose();
-    result.v.row(k) = v.transpose();
-    result.y.row(k) = (plant_.C * state.head(n) + plant_.D * v).transpose();
+    u_prev = u_k;
+    RecordSample(plant_, actuators_, k, t_k, u_k, state, layout, result);
     recorded = k + 1;
-    if (k + 1 == num_samples || total == 0) continue;
+    if (k + 1 == num_samples || layout.total == 0) continue;
 
     // Integrate over [t_k, t_k+1] from the (possibly jumped) state.
-    const double t_next = static_cast<double>(k + 1) * ts_s;
-    sunrealtype* ys = N_VGetArrayPointer(cv.y);
-    std::copy(state.data(), state.data() + total, ys);
-    int flag = CVodeReInit(cv.mem, t_k, cv.y);
-    if (flag >= 0) flag = CVodeSetStopTime(cv.mem, t_next);
-    sunrealtype t_ret = t_k;
-    if (flag >= 0) flag = CVode(cv.mem, t_next, cv.y, &t_ret, CV_NORMAL);
-    long steps = 0;
-    if (CVodeGetNumSteps(cv.mem, &steps) >= 0) result.num_steps += steps;
+    if (exact) {
+      for (int j = 0; j < m; ++j) {
+        s_k(j) = actuators_.empty() ? u_k(j) : splits_[j].HeldOutput(t_k, u_k(j), state.data() + n + layout.offsets[j]);
+      }
+      zoh.Apply(s_k, state);
+      continue;
+    }
+    const int flag = IntegrateInterval(cv, t_k, static_cast<double>(k + 1) * ts_s, state, &result.num_steps);
     if (flag < 0) {
       result.status = SimulationStatus::kSolverFailure;
       result.solver_flag = flag;
@@ -250,16 +360,8 @@ ContinuousSimulationResult ContinuousSimulator::Run(Eigen::Index num_samples, do
       result.failed_interval = static_cast<int>(k);
       break;
     }
-    std::copy(ys, ys + total, state.data());
   }
-
-  if (recorded < num_samples) {
-    result.t_s.conservativeResize(recorded);
-    result.y.conservativeResize(recorded, p);
-    result.x.conservativeResize(recorded, n);
-    result.v.conservativeResize(recorded, m);
-    result.z.conservativeResize(recorded, nz);
-  }
+  if (recorded < num_samples) TruncateResult(recorded, result);
   return result;
 }
 

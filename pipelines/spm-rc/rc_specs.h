@@ -9,6 +9,7 @@
 #include "spm/ident/frf.h"
 #include "spm/pipeline/loop_margins_json.h"
 #include "spm/pipeline/model_spec.h"
+#include "spm/sim/cvode_simulator.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/resample.h"
 
@@ -217,11 +218,17 @@ struct TruthModelSpec {
   /// then stay in [plant] beside the file, which is the design model only (the paper designs on
   /// the model fitted to the FRF measured on the plant: studies/afm_rc/study.mk).
   bool surrogate = false;
+  /// How the truth runs integrate a sample interval: "cvode" (CVODE BDF to [truth.cvode]'s
+  /// tolerances) or "exact_zoh" (the exact sampled-data step: the hysteresis output is constant
+  /// over a held sample and creep and G(s) are linear, so one ZOH discretization is exact;
+  /// [truth.cvode] then only gives rest_input_v).
+  sim::ContinuousIntegrator integrator = sim::ContinuousIntegrator::kCvode;
 
   template <class V>
   void VisitFields(V&& v) {
     file.VisitFileFields(v, "truth plant model file for CVODE; \"\" = surrogate / design model");
     v("surrogate", surrogate, "", "the truth is the surrogate of [plant] beside a design plant.model_file");
+    v("integrator", integrator, "", "truth-run integrator: cvode (BDF, [truth.cvode] tolerances) or exact_zoh (exact sampled-data step)");
   }
   /// Throws InputError (TruthModelSpec::surrogate) when both a truth file and `surrogate` are given.
   void Validate() const {

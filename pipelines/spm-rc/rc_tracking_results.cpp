@@ -96,7 +96,7 @@ TrackingRuns MakeTrackingRuns(const StageInputs& in, const SampleCounts& n, bool
 void RunCase(const StageInputs& in, const RcModels& m, const sim::Actuator& act, TrackingCase& c) {
   const design::RcOptions* rc = c.controller.has_rc ? &c.controller.rc : nullptr;
   if (c.truth) {
-    c.truth_result = plants::SimulateTruthLoop(m.gc, &act, in.cvode, in.pid, rc, c.n, c.r);
+    c.truth_result = plants::SimulateTruthLoop(m.gc, &act, in.cvode, in.truth_model.integrator, in.pid, rc, c.n, c.r);
     c.y = c.truth_result.trajectory.y;
     if (c.truth_result.status != sim::SimulationStatus::kSuccess) {
       throw NumericalError("CVODE failed on the truth plant",
@@ -224,8 +224,8 @@ pipeline::CsvTable PositionsCsv(const StageInputs& in, const std::vector<Trackin
   return t;
 }
 
-/// e_max, e_rms of the last tracking.error_periods periods per controller (and, with_steps,
-/// the CVODE steps).
+/// e_max, e_rms of the last tracking.error_periods periods per controller (and, with_steps and
+/// truth.integrator = "cvode", the CVODE steps).
 Json LastPeriodsRows(const StageInputs& in, const std::vector<TrackingCase>& cases, bool with_steps) {
   Json rows = Json::array();
   for (const auto& c : cases) {
@@ -234,7 +234,9 @@ Json LastPeriodsRows(const StageInputs& in, const std::vector<TrackingCase>& cas
     r["controller"] = c.controller.name;
     r["e_max_pct"] = e.e_max_pct;
     r["e_rms_pct"] = e.e_rms_pct;
-    if (with_steps) r["cvode_steps"] = c.truth_result.cvode_steps;
+    if (with_steps && in.truth_model.integrator == sim::ContinuousIntegrator::kCvode) {
+      r["cvode_steps"] = c.truth_result.cvode_steps;
+    }
     rows.push_back(r);
   }
   return rows;

@@ -1,5 +1,6 @@
 // ContinuousSimulator (CVODE) against the exact ZOH discretization, closed forms of a
-// slew-limited ramp, the exact sample-loop creep and the rate-independent Bouc-Wen path.
+// slew-limited ramp, the exact sample-loop creep and the rate-independent Bouc-Wen path; the
+// exact sampled-data integrator (kExactZoh) against a closed form and against CVODE.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -202,6 +203,120 @@ TEST(ContinuousSimulator, RejectsDiscretePlantsAndBadInputs) {
   ContinuousSimulatorOptions options;
   options.rel_tol = 0.0;
   EXPECT_THROW(options.Validate(), spm::InputError);
+}
+
+// kExactZoh is exact: what is left is round-off of the matrix exponential and of the samples'
+// matrix-vector products (states of size ~1, a few hundred samples).
+constexpr double kExactZohRoundOffTol = 1e-12;
+
+// Prandtl-Ishlinskii plays then creep with one mode: the truth actuator's structure, small.
+std::unique_ptr<Actuator> PlaysThenOneCreepMode(double tau_s, double gamma) {
+  PrandtlIshlinskiiOptions pi;
+  pi.thresholds_v = {0.0, 0.3, 1.5};
+  pi.weights = {0.8, 0.1, 0.1};
+  LogCreepOptions creep;
+  creep.gamma_per_decade = gamma;
+  creep.tau_min_s = tau_s;
+  creep.tau_max_s = tau_s;
+  creep.modes_per_decade = 1;  // one mode, gain g = gamma
+  std::vector<std::unique_ptr<Actuator>> parts;
+  parts.push_back(std::make_unique<PrandtlIshlinskiiHysteresis>(pi));
+  parts.push_back(std::make_unique<LogCreep>(creep));
+  return std::make_unique<ActuatorChain>(std::move(parts));
+}
+
+TEST(ContinuousSimulatorExactZoh, UnitStepThroughPlaysAndCreepIntoAFirstOrderPlantIsTheClosedForm) {
+  // From rest at 0, u = 1: the plays move to p_i = max(1 - r_i, 0), so the hysteresis output is
+  // c = 0.8 + 0.1 * 0.7 = 0.87 (the 1.5 V play does not move); creep v = c (1 + g (1 - e^{-t/tau}));
+  // x' = -a x + a v from 0 gives x = c [(1 + g) + K e^{-t/tau} - (1 + g + K) e^{-a t}],
+  // K = -a g / (a - 1 / tau).
+  const double a = 300.0, tau = 0.02, g = 0.05, ts = 1e-3, c = 0.87;
+  StateSpace sys;
+  sys.A = Eigen::MatrixXd::Constant(1, 1, -a);
+  sys.B = Eigen::MatrixXd::Constant(1, 1, a);
+  sys.C = Eigen::MatrixXd::Ones(1, 1);
+  sys.D = Eigen::MatrixXd::Zero(1, 1);
+  const auto act = PlaysThenOneCreepMode(tau, g);
+  ContinuousSimulator sim(sys, act.get(), {}, ContinuousIntegrator::kExactZoh);
+  const int n = 200;
+  const auto result = sim.Simulate(Eigen::MatrixXd::Ones(n, 1), ts);
+  ASSERT_TRUE(result.Ok());
+  EXPECT_EQ(result.num_steps, 0);
+  const double k_amp = -a * g / (a - 1.0 / tau);
+  for (int k = 0; k < n; ++k) {
+    const double t = k * ts;
+    const double x = c * ((1.0 + g) + k_amp * std::exp(-t / tau) - (1.0 + g + k_amp) * std::exp(-a * t));
+    EXPECT_NEAR(result.y(k, 0), x, kExactZohRoundOffTol) << k;
+    EXPECT_NEAR(result.v(k, 0), c * (1.0 + g * -std::expm1(-t / tau)), kExactZohRoundOffTol) << k;
+  }
+}
+
+TEST(ContinuousSimulatorExactZoh, AgreesWithCvodeOnAResonantTwoInputPlantBehindHysteresisAndCreep) {
+  // Independent algorithms on the same model: BDF with error control (tight tolerances) and the
+  // matrix exponential. Saturation -> Bouc-Wen -> creep covers every held-constant kind and the
+  // plant's feedthrough D.
+  const double ts = 1e-3;
+  const int n = 300;
+  Eigen::MatrixXd u(n, 2);
+  for (int k = 0; k < n; ++k) {
+    u(k, 0) = 3.0 * std::sin(2.0 * M_PI * k / 70.0) + ((k / 50) % 2 ? 0.5 : -0.5);
+    u(k, 1) = k < 120 ? 1.5 : -2.5;
+  }
+  SaturationOptions sat;
+  sat.u_max_v = 2.0;
+  BoucWenOptions bw;
+  bw.alpha = 0.3;
+  bw.beta = 0.2;
+  bw.gamma = 0.05;
+  LogCreepOptions creep;
+  creep.gamma_per_decade = 0.05;
+  creep.tau_min_s = 0.01;
+  creep.tau_max_s = 1.0;
+  std::vector<std::unique_ptr<Actuator>> parts;
+  parts.push_back(std::make_unique<Saturation>(sat));
+  parts.push_back(std::make_unique<BoucWenHysteresis>(bw));
+  parts.push_back(std::make_unique<LogCreep>(creep));
+  const ActuatorChain chain(std::move(parts));
+  Eigen::VectorXd x0(3);
+  x0 << 0.1, -2.0, 0.05;
+  ContinuousSimulator cvode(ResonantPlant(), &chain, TightOptions());
+  ContinuousSimulator exact(ResonantPlant(), &chain, TightOptions(), ContinuousIntegrator::kExactZoh);
+  const auto a = cvode.Simulate(u, ts, x0);
+  const auto b = exact.Simulate(u, ts, x0);
+  ASSERT_TRUE(a.Ok() && b.Ok());
+  EXPECT_TRUE(CompareMatrices(b.y, a.y, kCvodeAgreementTol));
+  EXPECT_TRUE(CompareMatrices(b.x, a.x, kCvodeAgreementTol));
+  EXPECT_TRUE(CompareMatrices(b.z, a.z, kCvodeAgreementTol));
+  EXPECT_TRUE(CompareMatrices(b.v, a.v, kCvodeAgreementTol));
+  // Not a copy of each other: CVODE's error is there and larger than the round-off.
+  EXPECT_GT((b.y - a.y).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+TEST(ContinuousSimulatorExactZoh, WithoutActuatorEqualsTheZohLsim) {
+  Eigen::MatrixXd u(100, 2);
+  for (int k = 0; k < 100; ++k) u.row(k) << std::cos(0.1 * k), (k % 30) < 15 ? 1.0 : 0.0;
+  ContinuousSimulator exact(ResonantPlant(), nullptr, {}, ContinuousIntegrator::kExactZoh);
+  const auto b = exact.Simulate(u, 1e-3);
+  ASSERT_TRUE(b.Ok());
+  EXPECT_TRUE(CompareMatrices(b.y, LsimZoh(ResonantPlant(), u, 1e-3).y, kExactZohRoundOffTol));
+}
+
+TEST(ContinuousSimulatorExactZoh, RefusesAnActuatorWhoseOutputMovesWithinAHeldSample) {
+  SlewRateLimitOptions slew;
+  slew.max_rate_v_per_s = 100.0;  // a ramp within the sample: not a constant
+  const SlewRateLimit ramp(slew);
+  EXPECT_THROW(ContinuousSimulator(ResonantPlant(), &ramp, {}, ContinuousIntegrator::kExactZoh), spm::InputError);
+  ContinuousSimulator with_cvode(ResonantPlant(), &ramp, {});  // CVODE takes it
+  // A held-constant element after a linear one: its input would vary within the sample.
+  std::vector<std::unique_ptr<Actuator>> parts;
+  parts.push_back(std::make_unique<LogCreep>());
+  parts.push_back(std::make_unique<PrandtlIshlinskiiHysteresis>());
+  const ActuatorChain creep_first(std::move(parts));
+  EXPECT_THROW(ContinuousSimulator(ResonantPlant(), &creep_first, {}, ContinuousIntegrator::kExactZoh),
+               spm::InputError);
+  // Without a rate limit the slew element is the identity: accepted.
+  const SlewRateLimit none{SlewRateLimitOptions{}};
+  ContinuousSimulator identity(ResonantPlant(), &none, {}, ContinuousIntegrator::kExactZoh);
 }
 
 }  // namespace

@@ -16,14 +16,30 @@
 // interval) and PrandtlIshlinskiiHysteresis (input monotone within an interval) hold for a
 // zero-order-hold command fed through Saturation / SlewRateLimit. In an ActuatorChain put the
 // elements in the order saturation -> slew -> hysteresis -> creep.
+//
+// Exact sampled-data mode (ContinuousIntegrator::kExactZoh): over an interval with the input held,
+// an element either keeps its output and ODE states constant (HeldIntervalForm::kConstant:
+// saturation, slew without a rate limit, both hysteresis models, whose derivatives vanish for
+// du/dt = 0) or is linear time-invariant (kLinear: creep, LinearRealization). A chain of constant
+// elements followed by linear ones is then, between two edges, a constant s into a linear system,
+// whose sampled state is the ZOH discretization (SplitForZeroOrderHold).
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "spm/sim/errors.h"
+#include "spm/sim/state_space.h"
 
 namespace spm::sim {
+
+/// How an element behaves over a sample interval with its input held (zero-order hold).
+enum class HeldIntervalForm {
+  kNone,      ///< neither below (a finite slew rate: the output ramps within the interval)
+  kConstant,  ///< output and ODE states constant over the interval (z' = 0 for du/dt = 0)
+  kLinear,    ///< linear time-invariant from its input to its output (LinearRealization)
+};
 
 /// Common interface of the actuator elements (see the file comment for the two uses).
 class Actuator {
@@ -57,7 +73,37 @@ class Actuator {
   virtual void Derivatives(double t, double u, double u_dot, const double* z, double* z_dot) const {
     (void)t; (void)u; (void)u_dot; (void)z; (void)z_dot;
   }
+
+  /// Exact sampled-data mode: the element's form over a held interval (default kNone).
+  virtual HeldIntervalForm HeldForm() const { return HeldIntervalForm::kNone; }
+  /// For HeldForm() == kLinear: the continuous SISO realization z' = A z + B u, v = C z + D u
+  /// with the NumStates() states in the order of z. Throws InputError for other elements.
+  virtual StateSpace LinearRealization() const;
+  /// The elements in series order: {this} for an element, the flattened chain for ActuatorChain
+  /// (pointers into this object, valid while it lives).
+  virtual std::vector<const Actuator*> Elements() const { return {this}; }
+  /// A short name for messages ("saturation", "creep", ...).
+  virtual std::string Name() const = 0;
 };
+
+/// The zero-order-hold split of one actuator (SplitForZeroOrderHold): a held-constant prefix of
+/// elements (output s constant over a held interval, their states frozen), then a linear suffix
+///   z_l' = A z_l + B s,  v = C z_l + D s      (`linear`, continuous SISO)
+/// whose states z_l are the last linear.NumStates() entries of the actuator's z.
+struct ZeroOrderHoldSplit {
+  std::vector<const Actuator*> held;   ///< the prefix in series order (empty: s = u)
+  std::vector<int> held_offsets;       ///< z offset of each prefix element
+  int held_states = 0;                 ///< ODE states of the prefix (z[0, held_states))
+  StateSpace linear;                   ///< the suffix; 0 states and D = 1 without one
+
+  /// s for the input u held from time t (after the edge's BeginInterval): the prefix's output.
+  double HeldOutput(double t, double u, const double* z) const;
+};
+
+/// Splits `actuator` (its Elements()) for the exact sampled-data integrator. The result's
+/// pointers refer into `actuator`. Throws InputError naming the element when one is kNone (e.g.
+/// a finite max_rate_v_per_s) or when a kConstant element follows a kLinear one.
+ZeroOrderHoldSplit SplitForZeroOrderHold(const Actuator& actuator);
 
 // ---------------------------------------------------------------------------------------------
 /// Options of Saturation.
@@ -85,6 +131,8 @@ class Saturation final : public Actuator {
   void BeginInterval(double, double, double, double*) override {}
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
+  HeldIntervalForm HeldForm() const override { return HeldIntervalForm::kConstant; }
+  std::string Name() const override { return "saturation"; }
 
  private:
   SaturationOptions options_;
@@ -130,6 +178,9 @@ class SlewRateLimit final : public Actuator {
   void BeginInterval(double t0, double u_before, double u_after, double* z) override;
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
+  /// kConstant without a rate limit (max_rate_v_per_s = inf: v = u), else kNone (v ramps).
+  HeldIntervalForm HeldForm() const override;
+  std::string Name() const override { return "slew-rate limit"; }
 
  private:
   SlewRateLimitOptions options_;
@@ -187,6 +238,9 @@ class BoucWenHysteresis final : public Actuator {
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
   void Derivatives(double t, double u, double u_dot, const double* z, double* z_dot) const override;
+  /// kConstant: dh/dt = 0 for du/dt = 0 (the jump is applied at the edge).
+  HeldIntervalForm HeldForm() const override { return HeldIntervalForm::kConstant; }
+  std::string Name() const override { return "Bouc-Wen hysteresis"; }
 
   /// Sample-loop state h after the last Step.
   double HysteresisState() const { return h_; }
@@ -247,6 +301,9 @@ class PrandtlIshlinskiiHysteresis final : public Actuator {
   void BeginInterval(double t0, double u_before, double u_after, double* z) override;
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
+  /// kConstant: the plays do not move for a constant input.
+  HeldIntervalForm HeldForm() const override { return HeldIntervalForm::kConstant; }
+  std::string Name() const override { return "Prandtl-Ishlinskii hysteresis"; }
 
  private:
   void Advance(double u);
@@ -303,6 +360,10 @@ class LogCreep final : public Actuator {
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
   void Derivatives(double t, double u, double u_dot, const double* z, double* z_dot) const override;
+  HeldIntervalForm HeldForm() const override { return HeldIntervalForm::kLinear; }
+  /// z' = diag(-1/tau_i) z + (1/tau_i) u, v = g 1' z + u (M + 1 states, the modes w_i).
+  StateSpace LinearRealization() const override;
+  std::string Name() const override { return "creep"; }
 
   /// Mode time constants tau_i (s) and the common mode gain g.
   const std::vector<double>& ModeTimeConstants() const { return tau_s_; }
@@ -333,6 +394,13 @@ class ActuatorChain final : public Actuator {
   double Output(double t, double u, const double* z) const override;
   double OutputRate(double t, double u, double u_dot, const double* z) const override;
   void Derivatives(double t, double u, double u_dot, const double* z, double* z_dot) const override;
+  /// kConstant when every element is, kLinear when every element is, else kNone.
+  HeldIntervalForm HeldForm() const override;
+  /// The series realization of the elements (all kLinear; throws InputError otherwise).
+  StateSpace LinearRealization() const override;
+  /// The elements, nested chains flattened.
+  std::vector<const Actuator*> Elements() const override;
+  std::string Name() const override { return "actuator chain"; }
 
  private:
   std::vector<std::unique_ptr<Actuator>> elements_;

@@ -1,17 +1,37 @@
 #pragma once
 // Continuous-time simulation of a linear plant driven through actuator nonlinearities, with
-// SUNDIALS CVODE (BDF, dense direct linear solver).
+// SUNDIALS CVODE (BDF, dense direct linear solver) or, when the actuator allows it, the exact
+// sampled-data step of the linear part between the sample edges.
 #include <Eigen/Dense>
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "spm/sim/actuators.h"
+#include "spm/sim/enum_names.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/state_space.h"
 
 namespace spm::sim {
+
+/// How ContinuousSimulator integrates a sample interval [t_k, t_k+1] (the edge handling and the
+/// recorded rows are the same for both).
+enum class ContinuousIntegrator {
+  /// CVODE BDF from the edge's state to t_k+1, to options' tolerances; any actuator.
+  kCvode,
+  /// Exact sampled-data step: with u held, the actuator's held-constant prefix outputs a constant
+  /// s_k and its other states are frozen, while w = [x; z_l] (plant and linear-suffix states,
+  /// SplitForZeroOrderHold) obeys w' = A_w w + B_w s_k, so w(t_k+1) = Ad w(t_k) + Bd s_k with
+  /// [Ad Bd] = C2dZoh of (A_w, B_w) over ts_s (one matrix exponential per run). Exact up to
+  /// round-off and the exponential's accuracy; needs every actuator element held-constant or
+  /// linear (no finite slew rate). CVODE options are not used.
+  kExactZoh,
+};
+constexpr std::array<EnumName<ContinuousIntegrator>, 2> EnumNames(ContinuousIntegrator) {
+  return {{{ContinuousIntegrator::kCvode, "cvode"}, {ContinuousIntegrator::kExactZoh, "exact_zoh"}}};
+}
 
 /// Options of ContinuousSimulator (CVODE tolerances and limits).
 struct ContinuousSimulatorOptions {
@@ -54,7 +74,7 @@ struct ContinuousSimulationResult {
   std::string solver_flag_name;      ///< CVodeGetReturnFlagName of it ("CV_SUCCESS" on success)
   std::string solver_message;        ///< CVODE's last error message (not printed), empty if none
   int failed_interval = -1;          ///< k of the interval [t_k, t_k+1] that failed, -1 if none
-  long num_steps = 0;                ///< CVODE steps taken in total
+  long num_steps = 0;                ///< CVODE steps taken in total (0 with kExactZoh)
   Eigen::VectorXd t_s;               ///< N sample instants, s
   Eigen::MatrixXd y;                 ///< N x p, y(t_k) = C x(t_k) + D v(t_k+)
   Eigen::MatrixXd x;                 ///< N x n plant states x(t_k)
@@ -66,17 +86,20 @@ struct ContinuousSimulationResult {
 /// Simulates x' = A x + B v, y = C x + D v with v_j = N_j[u_j](t) for a continuous plant
 /// (ts_s = 0; its time unit must be seconds), where N_j is a copy of the actuator for input j
 /// (or v = u without one) and u is given as samples held by zero-order hold at ts_s.
-/// At each sample edge t_k the actuators apply the input jump (Actuator::BeginInterval), CVODE
-/// is re-initialized (CVodeReInit: the right-hand side is discontinuous there) and integrates to
-/// the stop time t_k+1 (CVodeSetStopTime), BDF with SUNDenseMatrix / SUNLinSol_Dense and a
-/// difference-quotient Jacobian. The integrated state is [x; z] (z: actuator ODE states).
-/// Actuators start at rest for options.rest_input_v.
+/// At each sample edge t_k the actuators apply the input jump (Actuator::BeginInterval); then,
+/// with ContinuousIntegrator::kCvode, CVODE is re-initialized (CVodeReInit: the right-hand side
+/// is discontinuous there) and integrates to the stop time t_k+1 (CVodeSetStopTime), BDF with
+/// SUNDenseMatrix / SUNLinSol_Dense and a difference-quotient Jacobian; with kExactZoh the
+/// interval is the exact discrete step of ContinuousIntegrator::kExactZoh. The state is [x; z]
+/// (z: actuator ODE states). Actuators start at rest for options.rest_input_v.
 class ContinuousSimulator {
  public:
   /// actuator may be null (v = u); it is cloned once per plant input.
-  /// Throws InputError for an invalid or discrete plant or invalid options.
+  /// Throws InputError for an invalid or discrete plant, invalid options, or with kExactZoh an
+  /// actuator SplitForZeroOrderHold refuses (named element).
   explicit ContinuousSimulator(const StateSpace& plant, const Actuator* actuator = nullptr,
-                               const ContinuousSimulatorOptions& options = {});
+                               const ContinuousSimulatorOptions& options = {},
+                               ContinuousIntegrator integrator = ContinuousIntegrator::kCvode);
 
   /// Runs the simulation for u (N x m samples, finite), sample time ts_s (> 0, s), initial plant
   /// state x0 (n entries, or empty for zero). CVODE integration failures are returned as
@@ -106,6 +129,8 @@ class ContinuousSimulator {
   StateSpace plant_;
   std::vector<std::unique_ptr<Actuator>> actuators_;  // empty or one per input
   ContinuousSimulatorOptions options_;
+  ContinuousIntegrator integrator_ = ContinuousIntegrator::kCvode;
+  std::vector<ZeroOrderHoldSplit> splits_;  // kExactZoh: one per actuator, pointing into actuators_
 };
 
 }  // namespace spm::sim
