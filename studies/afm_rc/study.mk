@@ -6,7 +6,7 @@
 #   3. spm-rc             the PID + RC designed and analysed on ident/ model_g1 (Sec. 4.2: the paper
 #                         designs on the 12th-order model fitted to the measured FRF), Tables 1-2,
 #                         Figs. 7-10, 12, the grid sweep; the truth rows on the surrogate of [plant]
-#                         (truth.surrogate: G(s) behind hysteresis and creep, CVODE); the margins also
+#                         (truth.surrogate: G(s) behind hysteresis and creep, exact ZOH step); the margins also
 #                         on the measured points (plant.frf_file)                        -> rc/
 # rc/tracking_trajectories_25hz.csv feeds spm-image afm (Fig. 14, image.mk). The calibration itself
 # (about 20 s) reruns into calibration/, so that the report checks that the [plant] written in

@@ -425,6 +425,8 @@ const std::vector<BadInput>& Catalogue() {
       {"AnRcExperimentGivenADesignModel", "gave spm-rc experiment a plant.model_file (the design stage's input)",
        RC_EXPERIMENT " --set plant.model_file={dir}/g.json --set truth.surrogate=true", {{"g.json", RC_GIVEN_MODEL}}, 2,
        "empty for spm-rc experiment (it measures the surrogate of [plant]"},
+      {"ARcTruthIntegratorOfAnUnknownName", "asked for a truth integrator that is neither cvode nor exact_zoh",
+       RC " --set truth.integrator=rk4", {}, 2, "unknown value, expected cvode or exact_zoh, --set truth.integrator, rk4"},
       {"ARcTruthSurrogateBesideATruthFile", "asked for the surrogate as truth and gave a truth.model_file too",
        RC " --set truth.surrogate=true --set truth.model_file={dir}/t.json", {{"t.json", RC_GIVEN_MODEL}}, 2,
        "either truth.model_file or truth.surrogate, not both"},
