@@ -43,7 +43,7 @@ void RunExperiment(const pipeline::CommonOptions& options) {
   // sines of an analyzer measurement, without the hysteresis and creep of the truth runs.
   const sim::StateSpace truth = plants::RcPlantDiscrete(in.plant);
   const ExperimentInputs& e = *in.experiment;
-  const ident::FrfEstimate estimate = ident::SweptSineExperiment(truth, e.grid, e.sine, e.estimate);
+  const ident::FrfEstimate estimate = ident::SweptSineExperiment(truth, e.grid, e.sine, e.estimate, options.Threads());
   out.AddCsv("frf.csv", pipeline::FrfCsvTable(estimate.frf));
   out.AddFile("truth_model.json", pipeline::ModelToJson(truth).dump(2) + "\n");
   results["truth_model"] = pipeline::ModelToJson(truth);

@@ -101,6 +101,33 @@ TEST(SweptSine, SameSeedGivesIdenticalRecordsAndAnotherSeedDoesNot) {
   EXPECT_NE((first[0].y - first[0].y_clean).head(50), (first[1].y - first[1].y_clean).head(50));
 }
 
+TEST(SweptSine, RecordsDoNotDependOnTheThreadCount) {
+  // Each frequency is run on its own (noise seeded by {seed, index}), longest first: two
+  // workers give the one-worker records bit for bit, in the frequencies' order.
+  SweptSineOptions options;
+  options.snr_db = 30.0;
+  Eigen::VectorXd freqs(5);
+  freqs << 80.0, 5.0, 40.0, 20.0, 10.0;
+  const StateSpace sys = FirstOrderWithDelay(0.9, 0.1, 1e-3, 2);
+  const auto one = SweptSine(sys, freqs, options, nullptr, 1);
+  const auto two = SweptSine(sys, freqs, options, nullptr, 2);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].freq_hz, two[i].freq_hz);
+    EXPECT_EQ(one[i].y, two[i].y);
+    EXPECT_EQ(one[i].y_clean, two[i].y_clean);
+  }
+  EXPECT_NEAR(two[1].freq_hz, 5.0, 1e-9);
+  // A bad frequency anywhere fails before any record is simulated, with its index.
+  freqs(3) = 600.0;
+  try {
+    SweptSine(sys, freqs, options, nullptr, 2);
+    ADD_FAILURE() << "no throw";
+  } catch (const spm::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("freq_hz[3]"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SweptSine, ActuatorNonlinearityIsAppliedBeforeTheModel) {
   StateSpace gain;
   gain.A.resize(0, 0);

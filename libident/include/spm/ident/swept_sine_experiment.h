@@ -46,8 +46,10 @@ Eigen::VectorXd ExcitationFrequencies(const ExcitationGrid& grid);
 /// estimate). Deterministic (sine.seed). Returns the FRF with coherence (estimate.num_blocks >= 2)
 /// and rel_std, one point per frequency, sorted. Throws InputError: grid, sine or estimate
 /// options invalid, grid.freq_max_hz at or above Nyquist 1 / (2 truth.ts_s) (where
-/// "ExcitationGrid::freq_max_hz"), a continuous or non-SISO truth (sim::SweptSine).
+/// "ExcitationGrid::freq_max_hz"), a continuous or non-SISO truth (sim::SweptSine). `threads`:
+/// the workers of sim::SweptSine (0 = all cores; the result does not depend on it).
 FrfEstimate SweptSineExperiment(const sim::StateSpace& truth, const ExcitationGrid& grid,
-                                const sim::SweptSineOptions& sine, const FrfEstimateOptions& estimate);
+                                const sim::SweptSineOptions& sine, const FrfEstimateOptions& estimate,
+                                int threads = 1);
 
 }  // namespace spm::ident

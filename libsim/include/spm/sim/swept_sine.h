@@ -70,11 +70,14 @@ struct SweptSineRecord {
 /// per frequency) drives the model. White Gaussian noise (Box-Muller on the mt19937_64 stream
 /// seeded by std::seed_seq{seed, index of the frequency}) of standard deviation
 /// RMS(y_clean) / 10^(snr_db / 20) is added to y. Deterministic: same inputs, same records.
+/// The frequencies run on `threads` workers (sim::ParallelFor; 0 = all cores): each record
+/// depends on its own frequency and index only, so the records do not depend on the count.
 /// Preconditions: 0 < f < 1 / (2 ts_s) (below Nyquist), N >= 2.
 /// Throws InputError for a continuous or non-SISO model, a frequency out of range, a record
-/// shorter than 2 samples, or invalid options.
+/// shorter than 2 samples (every frequency is checked before any is simulated), threads < 0, or
+/// invalid options.
 std::vector<SweptSineRecord> SweptSine(const StateSpace& sys, const Eigen::VectorXd& freq_hz,
                                        const SweptSineOptions& options = {},
-                                       const Actuator* actuator = nullptr);
+                                       const Actuator* actuator = nullptr, int threads = 1);
 
 }  // namespace spm::sim
