@@ -278,34 +278,48 @@ TEST(CalibrateRcPlant, RejectsAnUnknownFreeParameterAndMoreFreeParametersThanFit
   EXPECT_EQ(v[9], StudyPlant().zero_zeta[0]);
 }
 
+// The loop of the truth-loop tests: the study's G(s), the PID of eq. (14), RC with leads
+// (m1 = 6), a +-25 um triangle (0.26 V at 96 um/V) at 25 Hz (N = 400) over 3 periods; CVODE at
+// rel 1e-10, abs 1e-13.
+struct TruthLoopCase {
+  RcPlantOptions plant = StudyPlant();
+  PidOptions pid;
+  RcOptions rc = [] {
+    RcOptions o;
+    o.m1 = 6;
+    return o;
+  }();
+  int n = 400;
+  Eigen::VectorXd r = PrefilteredTriangle(0.26, 25.0, 1e-4, 3, 250.0);
+  sim::ContinuousSimulatorOptions cv = [] {
+    sim::ContinuousSimulatorOptions o;
+    o.rel_tol = 1e-10;
+    o.abs_tol = 1e-13;
+    return o;
+  }();
+  TruthLoopResult Run(const sim::Actuator& act, sim::ContinuousIntegrator integrator) const {
+    TruthLoopResult t = SimulateTruthLoop(RcPlantContinuous(plant), &act, cv, integrator, pid, &rc, n, r);
+    EXPECT_EQ(t.status, sim::SimulationStatus::kSuccess);
+    EXPECT_EQ(t.trajectory.y.size(), r.size());
+    return t;
+  }
+};
+
 TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {
-  const RcPlantOptions p = StudyPlant();
-  const PidOptions pid;
-  RcOptions rc;
-  rc.m1 = 6;
-  const int n = 400;
-  const Eigen::VectorXd r = PrefilteredTriangle(0.26, 25.0, 1e-4, 3, 250.0);
+  const TruthLoopCase loop;
   sim::PrandtlIshlinskiiOptions identity;  // a single play of threshold 0 and weight 1: v = u
   identity.thresholds_v = {0.0};
   identity.weights = {1.0};
   const sim::PrandtlIshlinskiiHysteresis act(identity);
-  sim::ContinuousSimulatorOptions cv;
-  cv.rel_tol = 1e-10;
-  cv.abs_tol = 1e-13;
-  const TruthLoopResult t =
-      SimulateTruthLoop(RcPlantContinuous(p), &act, cv, sim::ContinuousIntegrator::kCvode, pid, &rc, n, r);
-  ASSERT_EQ(t.status, sim::SimulationStatus::kSuccess);
-  const LoopTrajectory d = SimulateRcLoop(RcPlantDiscrete(p), pid, rc, n, r);
-  ASSERT_EQ(t.trajectory.y.size(), d.y.size());
+  const TruthLoopResult t = loop.Run(act, sim::ContinuousIntegrator::kCvode);
+  const LoopTrajectory d = SimulateRcLoop(RcPlantDiscrete(loop.plant), loop.pid, loop.rc, loop.n, loop.r);
   // ZOH is exact for a held input: the only difference is CVODE's tolerance (1e-10 relative on
   // states of size ~0.3 V, accumulated over 1200 samples of a stable loop).
   EXPECT_LT((t.trajectory.y - d.y).cwiseAbs().maxCoeff(), 1e-7);
   EXPECT_LT((t.trajectory.c - d.c).cwiseAbs().maxCoeff(), 1e-7);
   // The exact sampled-data integrator is that loop up to round-off (RcPlantDiscrete's own ZOH of
   // the same G(s), the loop run by design::RcLoop instead of the simulator's sample loop).
-  const TruthLoopResult e =
-      SimulateTruthLoop(RcPlantContinuous(p), &act, cv, sim::ContinuousIntegrator::kExactZoh, pid, &rc, n, r);
-  ASSERT_EQ(e.status, sim::SimulationStatus::kSuccess);
+  const TruthLoopResult e = loop.Run(act, sim::ContinuousIntegrator::kExactZoh);
   EXPECT_EQ(e.cvode_steps, 0);
   EXPECT_LT((e.trajectory.y - d.y).cwiseAbs().maxCoeff(), 1e-11);
   EXPECT_LT((e.trajectory.c - d.c).cwiseAbs().maxCoeff(), 1e-11);
@@ -313,29 +327,11 @@ TEST(SimulateTruthLoop, WithALinearActuatorEqualsTheExactZohLoop) {
 
 TEST(SimulateTruthLoop, ExactZohAgreesWithCvodeBehindTheStudysHysteresisAndCreep) {
   // The actuator of studies/afm_rc/rc.toml [truth.hysteresis], [truth.creep] (plays of 0.15-0.5 V,
-  // 1 % creep per decade over 13 modes) on the study's G(s), RC with leads, a +-25 um triangle
-  // (0.26 V at 96 um/V) at 25 Hz over 3 periods. Two independent integrations of one model.
-  const RcPlantOptions p = StudyPlant();
-  const PidOptions pid;
-  RcOptions rc;
-  rc.m1 = 6;
-  const int n = 400;
-  const Eigen::VectorXd r = PrefilteredTriangle(0.26, 25.0, 1e-4, 3, 250.0);
-  sim::PrandtlIshlinskiiOptions pi;
-  pi.thresholds_v = {0.0, 0.15, 0.3, 0.5};
-  pi.weights = {0.85, 0.06, 0.05, 0.04};
-  std::vector<std::unique_ptr<sim::Actuator>> parts;
-  parts.push_back(std::make_unique<sim::PrandtlIshlinskiiHysteresis>(pi));
-  parts.push_back(std::make_unique<sim::LogCreep>(sim::LogCreepOptions{}));
-  const sim::ActuatorChain act(std::move(parts));
-  sim::ContinuousSimulatorOptions cv;
-  cv.rel_tol = 1e-10;
-  cv.abs_tol = 1e-13;
-  const sim::StateSpace g = RcPlantContinuous(p);
-  const TruthLoopResult c = SimulateTruthLoop(g, &act, cv, sim::ContinuousIntegrator::kCvode, pid, &rc, n, r);
-  const TruthLoopResult e = SimulateTruthLoop(g, &act, cv, sim::ContinuousIntegrator::kExactZoh, pid, &rc, n, r);
-  ASSERT_TRUE(c.status == sim::SimulationStatus::kSuccess && e.status == sim::SimulationStatus::kSuccess);
-  ASSERT_EQ(c.trajectory.y.size(), e.trajectory.y.size());
+  // 1 % creep per decade over 13 modes): two independent integrations of one model.
+  const TruthLoopCase loop;
+  const sim::ActuatorChain act = spm::test::AfmRcStudyTruthActuator();
+  const TruthLoopResult c = loop.Run(act, sim::ContinuousIntegrator::kCvode);
+  const TruthLoopResult e = loop.Run(act, sim::ContinuousIntegrator::kExactZoh);
   // CVODE's global error at 1e-10 relative over 1200 restarts, as in the linear case above.
   EXPECT_LT((e.trajectory.y - c.trajectory.y).cwiseAbs().maxCoeff(), 1e-7);
   EXPECT_LT((e.trajectory.u - c.trajectory.u).cwiseAbs().maxCoeff(), 1e-7);
