@@ -44,6 +44,15 @@ StateSpace ResonantPlant() {
   return sys;
 }
 
+// A Bouc-Wen loop of visible width (alpha 0.3, beta 0.2, gamma 0.05, n = 1).
+BoucWenOptions WideBoucWen() {
+  BoucWenOptions options;
+  options.alpha = 0.3;
+  options.beta = 0.2;
+  options.gamma = 0.05;
+  return options;
+}
+
 StateSpace StaticUnitGain() {
   StateSpace sys;
   sys.A.resize(0, 0);
@@ -154,10 +163,7 @@ TEST(ContinuousSimulator, BoucWenOdeStateAgreesWithTheRateIndependentPathIntegra
   // A fast slew (1000 V/s, steps <= 0.4 V: reached within 0.4 ms < ts) turns each ZOH jump into
   // a ramp, so CVODE integrates h as an ODE state with du/dt = +-1000 V/s. By rate independence
   // h(t_{k+1}) equals the sample loop's h after the jump to u[k].
-  BoucWenOptions bw_options;
-  bw_options.alpha = 0.3;
-  bw_options.beta = 0.2;
-  bw_options.gamma = 0.05;
+  const BoucWenOptions bw_options = WideBoucWen();
   SlewRateLimitOptions slew_options;
   slew_options.max_rate_v_per_s = 1000.0;
   std::vector<std::unique_ptr<Actuator>> parts;
@@ -264,17 +270,13 @@ TEST(ContinuousSimulatorExactZoh, AgreesWithCvodeOnAResonantTwoInputPlantBehindH
   }
   SaturationOptions sat;
   sat.u_max_v = 2.0;
-  BoucWenOptions bw;
-  bw.alpha = 0.3;
-  bw.beta = 0.2;
-  bw.gamma = 0.05;
   LogCreepOptions creep;
   creep.gamma_per_decade = 0.05;
   creep.tau_min_s = 0.01;
   creep.tau_max_s = 1.0;
   std::vector<std::unique_ptr<Actuator>> parts;
   parts.push_back(std::make_unique<Saturation>(sat));
-  parts.push_back(std::make_unique<BoucWenHysteresis>(bw));
+  parts.push_back(std::make_unique<BoucWenHysteresis>(WideBoucWen()));
   parts.push_back(std::make_unique<LogCreep>(creep));
   const ActuatorChain chain(std::move(parts));
   Eigen::VectorXd x0(3);
