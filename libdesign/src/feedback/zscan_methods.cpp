@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 
+#include "spm/design/feedback/rc_predicted_radius.h"
 #include "spm/design/inversion/discrete_optimal_inverse.h"
 #include "spm/design/inversion/discrete_preview.h"
 #include "spm/design/inversion/optimal_inverse_split.h"
@@ -52,7 +53,7 @@ sim::ZScanResult SimulateRcZScan(const sim::StateSpace& plant, const PidOptions&
                                  const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing, int samples_per_line) {
   rc.ValidateFor(samples_per_line, plant.ts_s);
   const sim::StateSpace T = PidLoopStateSpace(plant, pid);
-  const RcStability st = ExactStability(T, MakeRcParameters(rc, samples_per_line, plant.ts_s));
+  const RcStability st = ExactStabilityFromPrediction(T, MakeRcParameters(rc, samples_per_line, plant.ts_s));
   if (!st.stable) {
     sim::ZScanResult res;
     res.samples_per_line = samples_per_line;

@@ -60,7 +60,8 @@ sim::ZScanFeedforward PreviewFromPreviousLine(const sim::StateSpace& plant, cons
 
 /// The scan of method feedback+rc: RcLoop (plant, PID G_c, RC with period N = samples_per_line)
 /// sample by sample over the whole scan, one continuous run. Stability by ExactStability of the
-/// RC loop on T = PidLoopStateSpace(plant, pid) (the N - m1 delay states never built); an
+/// RC loop on T = PidLoopStateSpace(plant, pid) (the N - m1 delay states never built), its
+/// spectral radius by ExactStabilityFromPrediction (rc_predicted_radius.h: 3 counts); an
 /// unstable loop is not simulated (stable false, statistics NaN). The scan starts at rest on the
 /// first pixel: the loop is linear and at rest under a constant r_0 = height(0, 0) with y = r_0
 /// (the RC's internal model has its pole at z = 1 and G_c integrates: zero steady-state error),
