@@ -127,6 +127,30 @@ Eigen::VectorXd RestState(const StateSpace& loop, const Eigen::VectorXd& u0) {
   return (Eigen::MatrixXd::Identity(n, n) - loop.A).partialPivLu().solve(loop.B * u0);
 }
 
+// y[k] = C x[k] + D u[k], x[k+1] = A x[k] + B u[k] over the rows k = 0..K-1 of u (a loop without
+// input delay: SimulateZScan appends it as states), x = x[0] on entry and x[keep_state_at] on
+// return (keep_state_at <= K - 1: the next line starts from x[N] of this line's N + 1 samples).
+// The expressions and Eigen types of sim::Lsim (the same kernels: bit-identical outputs, as
+// tests/sim/test_afm_zscan.cpp checks) without Lsim's K x n state trajectory, its transpose and
+// their allocations per line (issue 17: those were half of the zscan stage's time).
+// Throws InputError for a non-finite input.
+Eigen::VectorXd StepLoop(const StateSpace& loop, const Eigen::MatrixXd& u, Eigen::VectorXd& x,
+                         Eigen::Index keep_state_at) {
+  Require(u.allFinite(), "z scan: loop input", "non-finite", "finite inputs");
+  const Eigen::MatrixXd ut = u.transpose();
+  const Eigen::Index samples = u.rows();
+  Eigen::VectorXd y(samples), yk(loop.NumOutputs()), x_next(loop.NumStates()), kept;
+  for (Eigen::Index k = 0; k < samples; ++k) {
+    if (k == keep_state_at) kept = x;
+    yk.noalias() = loop.C * x + loop.D * ut.col(k);
+    y(k) = yk(0);
+    x_next.noalias() = loop.A * x + loop.B * ut.col(k);
+    x.swap(x_next);
+  }
+  x = kept;
+  return y;
+}
+
 ZScanResult UnstableResult(int samples_per_line, double spectral_radius) {
   ZScanResult res;
   res.samples_per_line = samples_per_line;
@@ -172,11 +196,7 @@ ZScanResult SimulateZScan(const StateSpace& loop_in, const Eigen::MatrixXd& heig
   const double radius = SpectralRadius(loop.A);
   if (!(radius < 1.0)) return UnstableResult(samples_per_line, radius);
   Eigen::VectorXd x = RestState(loop, Eigen::VectorXd::Constant(1, height(0, 0)));
-  auto line = [&](int, const Eigen::VectorXd& r) -> Eigen::VectorXd {
-    const LsimResult sim = Lsim(loop, r, x);
-    if (x.size() > 0) x = sim.x.row(samples_per_line).transpose();
-    return sim.y.col(0);
-  };
+  auto line = [&](int, const Eigen::VectorXd& r) -> Eigen::VectorXd { return StepLoop(loop, r, x, samples_per_line); };
   return ScanWithLineSimulator(line, height, missing, samples_per_line, radius);
 }
 
@@ -198,9 +218,7 @@ ZScanResult SimulateZScanWithFeedforward(const StateSpace& loop_in, const Eigen:
     if (l == 0) x = RestState(loop, (Eigen::VectorXd(2) << r(0), u_ff(0)).finished());
     Eigen::MatrixXd u(r.size(), 2);
     u << r, u_ff;
-    const LsimResult sim = Lsim(loop, u, x);
-    if (x.size() > 0) x = sim.x.row(samples_per_line).transpose();
-    return sim.y.col(0);
+    return StepLoop(loop, u, x, samples_per_line);
   };
   return ScanWithLineSimulator(line, height, missing, samples_per_line, radius);
 }

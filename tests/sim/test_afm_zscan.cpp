@@ -13,7 +13,9 @@
 
 #include "spm/sim/afm_zscan.h"
 #include "spm/sim/errors.h"
+#include "spm/sim/discretize.h"
 #include "spm/sim/interconnect.h"
+#include "spm/sim/simulate.h"
 
 namespace spm::sim {
 namespace {
@@ -137,6 +139,53 @@ TEST(SimulateZScanWithFeedforward, WithZeroFeedforwardRecordsWhatSimulateZScanRe
   ASSERT_TRUE(plain.stable && ff.stable);
   EXPECT_NEAR((ff.recorded.trace - plain.recorded.trace).cwiseAbs().maxCoeff(), 0.0, kRoundTol);
   EXPECT_NEAR((ff.recorded.retrace - plain.recorded.retrace).cwiseAbs().maxCoeff(), 0.0, kRoundTol);
+}
+
+// The scan by sim::Lsim line by line (the implementation before issue 17's lean stepping): the
+// state at sample N of each line's Lsim trajectory starts the next line.
+ZScanResult ScanByLsim(const StateSpace& loop_in, const Eigen::MatrixXd& h, const Eigen::MatrixXi& missing, int n,
+                       const ZScanFeedforward& ff) {
+  const StateSpace loop = AppendDelayStates(loop_in);
+  Eigen::VectorXd x;
+  auto line = [&](int l, const Eigen::VectorXd& r) -> Eigen::VectorXd {
+    Eigen::MatrixXd u(r.size(), loop.NumInputs());
+    u.col(0) = r;
+    if (ff) u.col(1) = ff(l);
+    if (l == 0) {
+      const Eigen::VectorXd u0 = u.row(0).transpose();
+      x = (Eigen::MatrixXd::Identity(loop.NumStates(), loop.NumStates()) - loop.A).partialPivLu().solve(loop.B * u0);
+    }
+    const LsimResult sim = Lsim(loop, u, x);
+    x = sim.x.row(n).transpose();
+    return sim.y.col(0);
+  };
+  return ScanWithLineSimulator(line, h, missing, n, 0.0);
+}
+
+TEST(SimulateZScan, RecordsBitForBitWhatALineByLineLsimRecords) {
+  // A 2-state plant with a 2-sample input delay under a PI law: 6 loop states.
+  StateSpace g{(Eigen::MatrixXd(2, 2) << 1.2, -0.5, 1.0, 0.0).finished(), (Eigen::MatrixXd(2, 1) << 1.0, 0.0).finished(),
+               (Eigen::MatrixXd(1, 2) << 0.08, 0.06).finished(), Eigen::MatrixXd::Zero(1, 1), kTs, 2};
+  StateSpace c{Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Constant(1, 1, kTs), Eigen::MatrixXd::Constant(1, 1, 500.0),
+               Eigen::MatrixXd::Constant(1, 1, 0.2 + 500.0 * kTs), kTs, 0};
+  Eigen::MatrixXd h = Ramp(6, 13, 1.5);
+  h(2, 5) = -4.0;  // a step inside a line
+  const Eigen::MatrixXi missing = Eigen::MatrixXi::Zero(6, 13);
+  const StateSpace loop = TrackingLoop(g, ErrorFeedbackLaw(c));
+  const ZScanResult fast = SimulateZScan(loop, h, missing, 48);
+  const ZScanResult ref = ScanByLsim(loop, h, missing, 48, nullptr);
+  ASSERT_TRUE(fast.stable);
+  EXPECT_TRUE(fast.recorded.trace == ref.recorded.trace);
+  EXPECT_TRUE(fast.recorded.retrace == ref.recorded.retrace);
+  EXPECT_EQ(fast.e_rms, ref.e_rms);
+
+  const StateSpace loop_ff = TrackingLoopWithFeedforward(g, ErrorFeedbackLaw(c));
+  const ZScanFeedforward ff = [](int l) { return Eigen::VectorXd::LinSpaced(49, 0.1 * l, -0.2 * l).eval(); };
+  const ZScanResult fast_ff = SimulateZScanWithFeedforward(loop_ff, h, missing, 48, ff);
+  const ZScanResult ref_ff = ScanByLsim(loop_ff, h, missing, 48, ff);
+  ASSERT_TRUE(fast_ff.stable);
+  EXPECT_TRUE(fast_ff.recorded.trace == ref_ff.recorded.trace);
+  EXPECT_TRUE(fast_ff.recorded.retrace == ref_ff.recorded.retrace);
 }
 
 }  // namespace

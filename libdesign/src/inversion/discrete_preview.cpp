@@ -36,9 +36,14 @@ Eigen::MatrixXd PeriodicAnticausalStates(const Eigen::MatrixXd& A, const Eigen::
   const Eigen::MatrixXd psi = lu.inverse();
   const Eigen::VectorXd b = B.col(0);
   Eigen::MatrixXd x(A.rows(), n_samples);
+  // Preallocated: `next = psi * (next - b u_k)` allocated two temporaries per sample (issue 17:
+  // with PeriodicDiscreteResponse's, most of the z scan's feedback+preview time). The same
+  // products in the same order: bit-identical.
+  Eigen::VectorXd diff(A.rows());
   auto sweep = [&](Eigen::VectorXd next) {  // from x_N = next down to x_0
     for (long k = n_samples - 1; k >= 0; --k) {
-      next = psi * (next - b * u(k));
+      diff = next - b * u(k);
+      next.noalias() = psi * diff;
       x.col(k) = next;
     }
   };
@@ -54,10 +59,18 @@ Eigen::MatrixXd PeriodicAnticausalStates(const Eigen::MatrixXd& A, const Eigen::
 Eigen::VectorXd PeriodicDiscreteResponse(const sim::StateSpace& sys, const Eigen::VectorXd& u) {
   const long n_samples = u.size();
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(sys.NumStates(), sys.NumStates());
+  // Preallocated products (no temporaries per sample; the same gemv kernels and sums as
+  // `(C x)(0) + D u_k` and `x = A x + B u_k`: bit-identical).
+  const Eigen::VectorXd b = sys.B.col(0);
+  Eigen::VectorXd ax(sys.NumStates()), cx(sys.NumOutputs());
   auto run = [&](Eigen::VectorXd x, Eigen::VectorXd* y) {
     for (long k = 0; k < n_samples; ++k) {
-      if (y) (*y)(k) = (sys.C * x)(0) + sys.D(0, 0) * u(k);
-      x = sys.A * x + sys.B.col(0) * u(k);
+      if (y) {
+        cx.noalias() = sys.C * x;
+        (*y)(k) = cx(0) + sys.D(0, 0) * u(k);
+      }
+      ax.noalias() = sys.A * x;
+      x = ax + b * u(k);
     }
     return x;
   };
