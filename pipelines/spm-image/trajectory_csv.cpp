@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <string_view>
 #include <sstream>
 
 #include "spm/pipeline/text.h"
@@ -21,6 +23,31 @@ using pipeline::Trim;
 
 // A uniform step: every t_{k+1} - t_k within this fraction of the mean step.
 constexpr double kUniformStepTol = 1e-6;
+
+// The lines of a text one at a time as std::getline gives them (split at '\n', no empty line
+// after a final '\n'), as views into it: no copy of the file (a trajectories.csv is tens of MB).
+class LineCursor {
+ public:
+  explicit LineCursor(const std::string& text) : text_(text) {}
+  bool Next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    const size_t end = std::min(text_.find('\n', pos_), text_.size());
+    line = std::string_view(text_).substr(pos_, end - pos_);
+    pos_ = end + 1;
+    return true;
+  }
+
+ private:
+  const std::string& text_;
+  size_t pos_ = 0;
+};
+
+// `s` without leading and trailing blanks, tabs and carriage returns (pipeline::Trim on a view).
+std::string_view TrimView(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
@@ -61,15 +88,16 @@ NumericCsv ReadNumericCsv(const std::string& path, const std::string& time_colum
   std::ifstream probe(path);
   if (!probe) throw InputError("cannot read trajectory file", path, "missing or unreadable");
   // Checked against the manifest of the run that wrote it, when a results.json is beside it.
-  std::istringstream in(pipeline::ReadRunFile(path));
+  const std::string text = pipeline::ReadRunFile(path);
+  LineCursor in(text);
   NumericCsv csv;
   csv.path = path;
-  std::string line;
+  std::string_view line;
   int line_no = 0;
   // Header: the first non-empty line.
-  while (std::getline(in, line)) {
+  while (in.Next(line)) {
     ++line_no;
-    if (!Trim(line).empty()) { csv.header = SplitCsvLine(line); break; }
+    if (!TrimView(line).empty()) { csv.header = SplitCsvLine(std::string(line)); break; }
   }
   if (csv.header.empty()) throw InputError("empty trajectory file", path, "no header row");
   csv.header_line = line_no;
@@ -84,22 +112,27 @@ NumericCsv ReadNumericCsv(const std::string& path, const std::string& time_colum
 
   csv.columns.assign(csv.header.size(), {});
   double t_prev = 0.0;
-  while (std::getline(in, line)) {
+  std::string cell;  // the trimmed cell, NUL-terminated for strtod (reused: no allocation per cell)
+  while (in.Next(line)) {
     ++line_no;
-    if (Trim(line).empty()) continue;
-    const auto cells = SplitCsvLine(line);
-    const std::string where = fmt::format("{} line {}", path, line_no);
-    if (cells.size() != csv.header.size()) {
-      throw InputError(fmt::format("row has {} values, header has {}", cells.size(), csv.header.size()), where,
-                       Trim(line).substr(0, 80));
+    if (TrimView(line).empty()) continue;
+    auto where = [&] { return fmt::format("{} line {}", path, line_no); };
+    const size_t cells = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;  // as SplitCsvLine
+    if (cells != csv.header.size()) {
+      throw InputError(fmt::format("row has {} values, header has {}", cells, csv.header.size()), where(),
+                       std::string(TrimView(line).substr(0, 80)));
     }
-    for (size_t c = 0; c < cells.size(); ++c) {
-      const char* s = cells[c].c_str();
+    size_t start = 0;
+    for (size_t c = 0; c < cells; ++c) {
+      const size_t comma = std::min(line.find(',', start), line.size());
+      cell.assign(TrimView(line.substr(start, comma - start)));
+      start = comma + 1;
+      const char* s = cell.c_str();
       char* end = nullptr;
       errno = 0;
       const double v = std::strtod(s, &end);
-      if (cells[c].empty() || end == s || *end != '\0' || !std::isfinite(v)) {
-        throw InputError("not a finite number", where + ", column " + csv.header[c], cells[c]);
+      if (cell.empty() || end == s || *end != '\0' || !std::isfinite(v)) {
+        throw InputError("not a finite number", where() + ", column " + csv.header[c], cell);
       }
       csv.columns[c].push_back(v);
     }
@@ -107,7 +140,7 @@ NumericCsv ReadNumericCsv(const std::string& path, const std::string& time_colum
       const double t = csv.columns[time_index].back();
       if (!csv.row_lines.empty() && !(t > t_prev)) {
         throw InputError("Violated constraint: " + time_column + " strictly increasing",
-                         where + ", column " + time_column, ErrorValue(t));
+                         where() + ", column " + time_column, ErrorValue(t));
       }
       t_prev = t;
     }
