@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -36,11 +37,20 @@ std::string FormatCsv(const CsvTable& table) {
     if (c.size() != rows) throw std::logic_error("CsvTable columns of unequal length");
   }
   if (table.columns.size() != table.header.size()) throw std::logic_error("CsvTable header/columns");
+  // std::to_chars(general, 17) writes what fmt's "{:.17g}" (and printf's "%.17g") writes, byte
+  // for byte (tests/pipelines/test_output_csv.cpp), without a std::string per value (issue 17:
+  // the tens of MB of stm_preview's trajectories were a third of that stage).
+  char buf[64];
   for (size_t i = 0; i < rows; ++i) {
     for (size_t j = 0; j < table.columns.size(); ++j) {
       if (j) out += ',';
       const double x = table.columns[j][i];
-      out += std::isnan(x) ? std::string("nan") : fmt::format("{:.17g}", x);
+      if (std::isnan(x)) {
+        out += "nan";
+        continue;
+      }
+      const auto r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 17);
+      out.append(buf, r.ptr);
     }
     out += '\n';
   }
