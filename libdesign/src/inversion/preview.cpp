@@ -333,8 +333,17 @@ std::vector<PreviewSweepPoint> SweepPreview(const PreviewEngine& engine, const s
 
 namespace {
 
+// One FFT object per thread: Eigen's kissfft keeps its plans (the twiddles of each length and
+// direction, computed the same way every time) in the object, so a new one per transform
+// recomputed them (issue 17: a quarter of the transforms' time in the stm_preview sweep). The
+// same plans give the same results, bit for bit.
+Eigen::FFT<double>& ThreadFft() {
+  thread_local Eigen::FFT<double> fft;
+  return fft;
+}
+
 Eigen::VectorXd RealIfft(const std::vector<Cd>& spectrum) {
-  Eigen::FFT<double> fft;
+  Eigen::FFT<double>& fft = ThreadFft();
   std::vector<Cd> time;
   fft.inv(time, spectrum);
   Eigen::VectorXd out(static_cast<Eigen::Index>(time.size()));
@@ -393,8 +402,7 @@ FrequencyDomainPreview::FrequencyDomainPreview(const sim::StateSpace& g, const s
   }
   std::vector<Cd> yt(N);
   for (int k = 0; k < N; ++k) yt[k] = y_d.values(k);
-  Eigen::FFT<double> fft;
-  fft.fwd(Y_, yt);
+  ThreadFft().fwd(Y_, yt);
   std::vector<Cd> U(N), Yo(N);
   for (int k = 0; k < N; ++k) {
     U[k] = Gopt[k] * Y_[k];
