@@ -93,6 +93,17 @@ extern "C" void dhgeqz_(const char* job, const char* compq, const char* compz, c
                         double* alphai, double* beta, double* q, const int* ldq, double* z, const int* ldz,
                         double* work, const int* lwork, int* info, size_t, size_t, size_t);
 
+// LAPACK's QR iteration on an upper Hessenberg matrix (eigenvalues only; Eigen's RealSchur
+// would redo the Hessenberg reduction). Trailing size_t: the hidden lengths of job and compz.
+extern "C" void dhseqr_(const char* job, const char* compz, const int* n, const int* ilo, const int* ihi, double* h,
+                        const int* ldh, double* wr, double* wi, double* z, const int* ldz, double* work,
+                        const int* lwork, int* info, size_t, size_t);
+
+// The infinite eigenvalue of the reduced pencil is deflated in closed form (below) only when the
+// cosine of its rotation is at least this; below it (D -> 0, a zero running off to infinity)
+// the QZ iteration on the whole pencil handles the scale.
+constexpr double kMinDeflationCosine = 1e-6;
+
 /// The n finite generalized eigenvalues of smallest modulus from (alpha, beta) of a pencil with p
 /// infinite (or running off to infinity) ones: beta = 0 is reported as kInfinitePole.
 sim::ComplexVector SmallestFinite(const Eigen::VectorXcd& alphas, const Eigen::VectorXd& betas, int n) {
@@ -129,9 +140,15 @@ class GrqFamily {
   // ([A B c; C D c], diag(I, 0)), with the input column scaled by c = 1/(1 + rho) so that
   // every entry stays O(1) for rho -> 0 (where A - B D^-1 C would need D^-1 ~ 1/rho) and
   // rho -> inf. The p generalized eigenvalues with the largest |alpha/beta| (infinite or
-  // running off to infinity) are dropped: n finite zeros remain. SISO: the QZ iteration on the
-  // Hessenberg-triangular form of ReduceOnce; otherwise Eigen's QZ on the pencil itself.
+  // running off to infinity) are dropped: n finite zeros remain. SISO: the infinite eigenvalue
+  // of ReduceOnce's Hessenberg-triangular form deflated by one rotation and the QR iteration on
+  // the n x n Hessenberg rest (ZerosReduced; QZ where that deflation would be ill-scaled);
+  // otherwise Eigen's QZ on the pencil itself. The same zeros as ZerosByQz to ~1e-11 relative
+  // over rho = 1e-8..1e4 on the STM models (tests/design/inversion/test_root_locus.cpp).
   sim::ComplexVector Zeros(double rho) const { return reduced_ ? ZerosReduced(rho) : ZerosGeneral(rho); }
+  // Zeros by the QZ iteration on the whole pencil (SISO or not), in its order of increasing
+  // modulus: the first row of a locus, whose order numbers the branches.
+  sim::ComplexVector ZerosByQz(double rho) const { return reduced_ ? ZerosReducedQz(rho) : ZerosGeneral(rho); }
 
  private:
   // SISO: an orthogonal Q1 (n x n) with Q1^T A Q1 = H upper Hessenberg and C Q1 = gamma e_n^T
@@ -160,13 +177,52 @@ class GrqFamily {
   }
 
   sim::ComplexVector ZerosReduced(double rho) const {
+    const int n = base_.NumStates();
+    const double c = 1.0 / (1.0 + rho);
+    const Eigen::VectorXd m = (qb0_ + rho * qb1_) * c;  // the rho-dependent column
+    const double d = (rho * dr_(0, 0) + dgqg_(0, 0)) * c;
+    const double r = std::hypot(gamma_, d), cs = d / r, sn = gamma_ / r;
+    if (!(std::abs(cs) >= kMinDeflationCosine)) return ZerosReducedQz(rho);
+    // A rotation of the last two columns, [col_{n-1}, col_n] [cs, sn; -sn, cs], zeroes the last
+    // row's gamma against d: the pencil becomes block upper triangular with the 1 x 1 block
+    // (r, 0) (the infinite eigenvalue) and the n x n block (H', E') below, H' = H with its last
+    // column cs h_{n-1} - sn m, E' = diag(1, ..., 1, cs). Its eigenvalues are those of
+    // E'^-1 H' (last row / cs), upper Hessenberg: the same finite eigenvalues as the QZ of the
+    // whole pencil, by one orthogonal rotation and a diagonal scaling (the last row and column
+    // balanced by a diagonal similarity), at about a third of the QZ's cost (issue 17).
+    Eigen::MatrixXd S = h_;
+    S.col(n - 1) = cs * h_.col(n - 1) - sn * m;
+    S.row(n - 1) /= cs;
+    const double row = S.row(n - 1).head(n - 1).norm(), col = S.col(n - 1).head(n - 1).norm();
+    if (row > 0.0 && col > 0.0) {
+      const double s_bal = std::sqrt(col / row);
+      S.row(n - 1) *= s_bal;
+      S.col(n - 1) /= s_bal;
+    }
+    Eigen::VectorXd wr(n), wi(n), work(n);
+    const int one = 1, lwork = n;
+    int info = 0;
+    double dummy = 0.0;
+    dhseqr_("E", "N", &n, &one, &n, S.data(), &n, wr.data(), wi.data(), &dummy, &one, work.data(), &lwork, &info, 1, 1);
+    if (info != 0) return ZerosReducedQz(rho);
+    sim::ComplexVector out(n);
+    for (int i = 0; i < n; ++i) out[i] = sim::Complex(wr(i), wi(i));
+    std::sort(out.begin(), out.end(), [](const sim::Complex& x, const sim::Complex& y) { return std::abs(x) < std::abs(y); });
+    return out;
+  }
+
+  // The QZ iteration on the whole (n + 1) x (n + 1) Hessenberg-triangular pencil
+  // ([H, m; gamma e_n^T, d], diag(I, 0)).
+  sim::ComplexVector ZerosReducedQz(double rho) const {
     const int n = base_.NumStates(), N = n + 1;
     const double c = 1.0 / (1.0 + rho);
+    const Eigen::VectorXd m = (qb0_ + rho * qb1_) * c;
+    const double d = (rho * dr_(0, 0) + dgqg_(0, 0)) * c;
     Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N), E = Eigen::MatrixXd::Zero(N, N);
     M.topLeftCorner(n, n) = h_;
-    M.col(n).head(n) = (qb0_ + rho * qb1_) * c;
+    M.col(n).head(n) = m;
     M(n, n - 1) = gamma_;
-    M(n, n) = (rho * dr_(0, 0) + dgqg_(0, 0)) * c;
+    M(n, n) = d;
     E.topLeftCorner(n, n).setIdentity();
     Eigen::VectorXd ar(N), ai(N), beta(N), work(N);
     const int one = 1, lwork = N;
@@ -301,11 +357,14 @@ RootLocus TraceLocus(const GrqFamily& fam, const RootLocusOptions& options) {
   base.front() = options.rho_min;
   base.back() = options.rho_max;
   out.rho.push_back(base[0]);
-  poles.push_back(fam.Zeros(base[0]));
+  poles.push_back(fam.ZerosByQz(base[0]));
   Refiner ref{fam, options, out.rho, poles, 0, options.max_points - options.num_rho};
   for (int k = 1; k < options.num_rho; ++k) {
     const sim::ComplexVector pa = poles.back();
-    ref.Interval(base[k - 1], pa, base[k], fam.Zeros(base[k]), 0);
+    // The grid ends by QZ (the rows the Lemma 4 checks read), the points between by the
+    // deflated QR of GrqFamily::Zeros.
+    const bool end = k == options.num_rho - 1;
+    ref.Interval(base[k - 1], pa, base[k], end ? fam.ZerosByQz(base[k]) : fam.Zeros(base[k]), 0);
   }
   out.num_refined = ref.refined;
   const int nb = static_cast<int>(poles.front().size());
@@ -353,15 +412,15 @@ void SetLemma4Limits(const GrqFamily& fam, const RootLocusOptions& options, cons
   Append(end, sim::TransmissionZerosQz(weights.R_o));
   out.start = CheckLimit(out.rho.front(), LocusRow(out, 0), start);
   out.end = CheckLimit(out.rho.back(), LocusRow(out, out.poles.rows() - 1), end);
-  out.start_limit = CheckLimit(options.lemma4_rho_small, fam.Zeros(options.lemma4_rho_small), start);
-  out.end_limit = CheckLimit(options.lemma4_rho_large, fam.Zeros(options.lemma4_rho_large), end);
+  out.start_limit = CheckLimit(options.lemma4_rho_small, fam.ZerosByQz(options.lemma4_rho_small), start);
+  out.end_limit = CheckLimit(options.lemma4_rho_large, fam.ZerosByQz(options.lemma4_rho_large), end);
 }
 
 }  // namespace
 
 sim::ComplexVector OptimalInversePolesAt(const sim::StateSpace& g, const InverseWeights& weights, double rho) {
   Require(std::isfinite(rho) && rho > 0.0, "weights.rho", rho, "rho > 0");
-  return GrqFamily(g, weights, sim::ParaConjugate(g)).Zeros(rho);
+  return GrqFamily(g, weights, sim::ParaConjugate(g)).ZerosByQz(rho);
 }
 
 RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,

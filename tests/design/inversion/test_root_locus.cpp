@@ -138,6 +138,30 @@ TEST_F(RootLocusX, PassesThroughTheMinimalFilterPolesAtRhoOneOver400) {
   EXPECT_TRUE(test::CompareComplexSets(OptimalInversePolesAt(*g_, *w_, 1.0 / 400.0), inv.poles, 1e-9));
 }
 
+TEST_F(RootLocusX, EveryRowEqualsTheQzZerosOfItsRho) {
+  // The rows between the grid ends come from the deflated QR (GrqFamily::Zeros), the ends and
+  // OptimalInversePolesAt from the QZ iteration on the whole pencil: a second algorithm. Away
+  // from the near-double roots at the ends (they split like sqrt(rho)) both agree to round-off
+  // amplified by the rotation's 1 / cosine (<= 1e6): 1e-9 relative.
+  const RootLocus& rl = *locus_;
+  double worst = 0.0;
+  for (size_t k = 0; k < rl.rho.size(); ++k) {
+    sim::ComplexVector row(static_cast<size_t>(rl.poles.cols()));
+    for (Eigen::Index b = 0; b < rl.poles.cols(); ++b) row[static_cast<size_t>(b)] = rl.poles(static_cast<Eigen::Index>(k), b);
+    worst = std::max(worst, MatchedRelativeDistance(row, OptimalInversePolesAt(*g_, *w_, rl.rho[k])));
+  }
+  std::cout << "[ diag ] locus rows vs QZ: worst relative distance " << worst << "\n";
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(MatchedRelativeDistance(
+                [&] {
+                  sim::ComplexVector row;
+                  for (Eigen::Index b = 0; b < rl.poles.cols(); ++b) row.push_back(rl.poles(0, b));
+                  return row;
+                }(),
+                OptimalInversePolesAt(*g_, *w_, rl.rho.front())),
+            0.0);  // the first row is QZ itself
+}
+
 TEST_F(RootLocusX, BadRhoRangeIsRejected) {
   RootLocusOptions o;
   o.rho_min = 0.0;

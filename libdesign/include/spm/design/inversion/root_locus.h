@@ -81,6 +81,10 @@ struct RootLocus {
 /// of G_opt (the poles of G~ Q cancel in G_rq^-1 G~ Q). Unlike a minimal realization at each rho,
 /// this keeps the near cancellations at the ends of the locus, where the branches meet their
 /// Lemma 4 limits. Branches are tracked by MatchNearest between consecutive rho values.
+/// SISO G: the first and last grid rows and the Lemma 4 points by QZ on the whole pencil, the
+/// rows between with its infinite eigenvalue deflated by one rotation and the QR iteration on
+/// the n x n Hessenberg rest (QZ where the deflation's cosine is below 1e-6): the same zeros to
+/// ~1e-11 relative, in two thirds of the time (issue 17).
 /// Preconditions: as DesignOptimalInverse (Assumptions 1-3, checked at rho_min and rho_max).
 /// Throws InputError (options, assumptions), NumericalError (eigenvalue iteration).
 RootLocus ComputeRootLocus(const sim::StateSpace& g, const InverseWeights& weights,
