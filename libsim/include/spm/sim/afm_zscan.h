@@ -78,7 +78,8 @@ struct ZScanResult {
 
 /// Simulates the scan of `height` (rows x cols) by the SISO discrete loop r -> y (TrackingLoop;
 /// its own input delay, if any, appended as states): line by line, r = ZScanLineReference, y by
-/// Lsim over the line's N + 1 samples, the next line started from the state at sample N (so
+/// Lsim's recursion over the line's N + 1 samples (the same arithmetic, without storing the
+/// state trajectory), the next line started from the state at sample N (so
 /// the scan is one continuous run); the first line started in the steady state of the constant
 /// r(0), x0 = (I - A)^{-1} B r(0) (at rest on the first pixel); images = ReadZScanLine, error = recorded - height, statistics over the pixels where
 /// `missing` (rows x cols) is 0 (a filled pixel is no measurement). A loop with spectral radius
