@@ -42,8 +42,8 @@ sim::ZScanFeedforward PreviewFromPreviousLine(const sim::StateSpace& plant, cons
     y_d.h_ms = plant.ts_s;  // the engine's time unit is the model's (seconds here)
     y_d.values = sim::ZScanLineReference(height, line - 1, n).head(n);
     y_d.periodic = true;
-    const DiscretePreviewEngine engine(plant, *split, y_d);
-    u_ff.head(n) = engine.Evaluate(m).u;
+    const DiscretePreviewEngine engine(plant, *split, y_d, /*with_output=*/false);  // u~ only
+    u_ff.head(n) = engine.Input(m);
     u_ff(n) = u_ff(0);
     return u_ff;
   };

@@ -82,8 +82,8 @@ Eigen::VectorXd PeriodicDiscreteResponse(const sim::StateSpace& sys, const Eigen
 }
 
 DiscretePreviewEngine::DiscretePreviewEngine(const sim::StateSpace& g, const StableUnstableSplit& split,
-                                             const SampledSignal& y_d)
-    : g1_(g), split_(split), y_d_(y_d), n_d_(g.input_delay_samples), h_(g.ts_s) {
+                                             const SampledSignal& y_d, bool with_output)
+    : g1_(g), split_(split), y_d_(y_d), n_d_(g.input_delay_samples), h_(g.ts_s), with_output_(with_output) {
   sim::Validate(g, "DiscretePreviewEngine(g)");
   Require(g.IsDiscrete() && g.NumInputs() == 1 && g.NumOutputs() == 1, "DiscretePreviewEngine(g)", g.ts_s,
           "a discrete SISO model");
@@ -107,7 +107,11 @@ DiscretePreviewEngine::DiscretePreviewEngine(const sim::StateSpace& g, const Sta
   }
   u_opt_.resize(n);
   for (long k = 0; k < n; ++k) u_opt_(k) = v(Wrap(k + n_d_, n));
-  y_opt_ = PeriodicOutput(u_opt_);
+  if (with_output_) y_opt_ = PeriodicOutput(u_opt_);
+}
+
+void DiscretePreviewEngine::RequireOutput(const char* where) const {
+  Require(with_output_, where, "with_output = false", "an engine built with its outputs");
 }
 
 Eigen::VectorXd DiscretePreviewEngine::PeriodicOutput(const Eigen::VectorXd& u) const {
@@ -163,12 +167,16 @@ Eigen::VectorXd DiscretePreviewEngine::InputCorrection(int tp_samples) const {
   return du;
 }
 
+Eigen::VectorXd DiscretePreviewEngine::Input(int tp_samples) const { return u_opt_ + InputCorrection(tp_samples); }
+
 PreviewEngine::Finite DiscretePreviewEngine::Evaluate(int tp_samples) const {
+  RequireOutput("DiscretePreviewEngine::Evaluate");
   const Eigen::VectorXd du = InputCorrection(tp_samples);
   return PreviewEngine::Finite{tp_samples * h_, u_opt_ + du, y_opt_ + PeriodicOutput(du)};
 }
 
 DiscretePreviewPoint DiscretePreviewEngine::Errors(int tp_samples) const {
+  RequireOutput("DiscretePreviewEngine::Errors");
   const Eigen::VectorXd du = InputCorrection(tp_samples);
   const double u_inf = u_opt_.cwiseAbs().maxCoeff(), y_inf = y_opt_.cwiseAbs().maxCoeff();
   return DiscretePreviewPoint{tp_samples, tp_samples * h_, du.cwiseAbs().maxCoeff() / std::max(1e-300, u_inf),

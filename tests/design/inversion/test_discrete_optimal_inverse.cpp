@@ -154,6 +154,19 @@ TEST(DiscretePreviewEngine, TheDelayAddsItsSamplesToThePreviewTheInverseNeeds) {
   EXPECT_LT(e0.Errors(400).e_i, e0.Errors(10).e_i);  // more preview, less error
 }
 
+TEST(DiscretePreviewEngine, WithoutOutputsGivesTheSameInputsAndRefusesOutputs) {
+  const Fixture f(2);
+  const SampledSignal y = Cosine(5);
+  const DiscretePreviewEngine full(f.g, f.split, y), lean(f.g, f.split, y, /*with_output=*/false);
+  for (int m : {0, 1, 2, 3, 10, 60}) {  // m < n_d and m >= n_d take the two branches
+    EXPECT_TRUE(lean.Input(m) == full.Evaluate(m).u) << m;
+    EXPECT_TRUE(full.Input(m) == full.Evaluate(m).u) << m;
+  }
+  EXPECT_EQ(lean.YOpt().size(), 0);
+  EXPECT_THROW(lean.Evaluate(10), InputError);
+  EXPECT_THROW(lean.Errors(10), InputError);
+}
+
 TEST(DiscretePreviewEngine, TheFirTapsAndTheCausalPartGiveTheFinitePreviewInput) {
   const Fixture f(2);
   const SampledSignal y = Cosine(5);

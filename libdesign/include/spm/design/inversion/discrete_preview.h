@@ -33,7 +33,10 @@ class DiscretePreviewEngine {
   /// g: the plant G = G_1 z^-n_d (discrete SISO, stable), split: of G_1,opt
   /// (SplitInsideOutsideUnitCircle), y_d: periodic, y_d.h_ms equal to g.ts_s (relative 1e-9).
   /// Throws InputError (aperiodic y_d, sample times differ, g unstable, sizes).
-  DiscretePreviewEngine(const sim::StateSpace& g, const StableUnstableSplit& split, const SampledSignal& y_d);
+  /// with_output = false leaves y_opt out (one periodic response of G_1 less, for a caller that
+  /// needs the inputs only: Input); YOpt() is then empty and Evaluate, Errors throw.
+  DiscretePreviewEngine(const sim::StateSpace& g, const StableUnstableSplit& split, const SampledSignal& y_d,
+                        bool with_output = true);
 
   const Eigen::VectorXd& UOpt() const { return u_opt_; }
   const Eigen::VectorXd& YOpt() const { return y_opt_; }
@@ -43,14 +46,19 @@ class DiscretePreviewEngine {
   const Eigen::MatrixXd& AnticausalStates() const { return x_u_; }  ///< x_k of G_u, n_u x N
   const sim::StateSpace& DelayFreePlant() const { return g1_; }      ///< G_1 of G = G_1 z^-n_d
 
-  /// u~ and y~ at a preview of m >= 0 samples. Throws InputError for m < 0.
+  /// u~ and y~ at a preview of m >= 0 samples. Throws InputError for m < 0 and for an engine
+  /// built without outputs.
   PreviewEngine::Finite Evaluate(int tp_samples) const;
+  /// u~ alone at m >= 0 samples: Evaluate(m).u, bit for bit, without y~ (one periodic response
+  /// of G_1 less). Throws InputError for m < 0.
+  Eigen::VectorXd Input(int tp_samples) const;
   /// E_i, E_o of eq. (30) at m samples.
   DiscretePreviewPoint Errors(int tp_samples) const;
 
  private:
   Eigen::VectorXd InputCorrection(int tp_samples) const;  // u~ - u_opt
   Eigen::VectorXd PeriodicOutput(const Eigen::VectorXd& u) const;
+  void RequireOutput(const char* where) const;  // throws InputError for with_output = false
 
   sim::StateSpace g1_;
   StableUnstableSplit split_;
@@ -59,6 +67,7 @@ class DiscretePreviewEngine {
   double h_ = 0.0;
   Eigen::MatrixXd x_u_;
   Eigen::VectorXd u_opt_, y_opt_;
+  bool with_output_ = true;
 };
 
 /// The preview-time analysis in discrete time (analogue of Remark 12 and Lemma 7). With p = m - n_d
