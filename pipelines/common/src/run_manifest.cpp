@@ -18,9 +18,23 @@ namespace {
 std::string ReadWhole(const fs::path& path, const char* what) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(what, path.string(), "no such file or unreadable");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  // Read in one piece into a string of the file's size (a stringstream copied the tens of MB of a
+  // trajectories.csv twice: issue 17); what the size does not cover (a file still growing) is
+  // appended by the stream copy as before.
+  std::string content;
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > 0) {
+    content.resize(static_cast<size_t>(size));
+    in.read(content.data(), static_cast<std::streamsize>(size));
+    content.resize(static_cast<size_t>(in.gcount()));
+  }
+  if (in) {
+    std::ostringstream rest;
+    rest << in.rdbuf();
+    content += rest.str();
+  }
+  return content;
 }
 
 // results.json of a run folder, parsed; nullopt-like empty object when there is none.
