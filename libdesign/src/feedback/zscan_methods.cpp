@@ -4,6 +4,7 @@
 #include <limits>
 #include <memory>
 
+#include "spm/design/feedback/rc_predicted_radius.h"
 #include "spm/design/inversion/discrete_optimal_inverse.h"
 #include "spm/design/inversion/discrete_preview.h"
 #include "spm/design/inversion/optimal_inverse_split.h"
@@ -41,8 +42,8 @@ sim::ZScanFeedforward PreviewFromPreviousLine(const sim::StateSpace& plant, cons
     y_d.h_ms = plant.ts_s;  // the engine's time unit is the model's (seconds here)
     y_d.values = sim::ZScanLineReference(height, line - 1, n).head(n);
     y_d.periodic = true;
-    const DiscretePreviewEngine engine(plant, *split, y_d);
-    u_ff.head(n) = engine.Evaluate(m).u;
+    const DiscretePreviewEngine engine(plant, *split, y_d, /*with_output=*/false);  // u~ only
+    u_ff.head(n) = engine.Input(m);
     u_ff(n) = u_ff(0);
     return u_ff;
   };
@@ -52,7 +53,7 @@ sim::ZScanResult SimulateRcZScan(const sim::StateSpace& plant, const PidOptions&
                                  const Eigen::MatrixXd& height, const Eigen::MatrixXi& missing, int samples_per_line) {
   rc.ValidateFor(samples_per_line, plant.ts_s);
   const sim::StateSpace T = PidLoopStateSpace(plant, pid);
-  const RcStability st = ExactStability(T, MakeRcParameters(rc, samples_per_line, plant.ts_s));
+  const RcStability st = ExactStabilityFromPrediction(T, MakeRcParameters(rc, samples_per_line, plant.ts_s));
   if (!st.stable) {
     sim::ZScanResult res;
     res.samples_per_line = samples_per_line;

@@ -36,9 +36,14 @@ Eigen::MatrixXd PeriodicAnticausalStates(const Eigen::MatrixXd& A, const Eigen::
   const Eigen::MatrixXd psi = lu.inverse();
   const Eigen::VectorXd b = B.col(0);
   Eigen::MatrixXd x(A.rows(), n_samples);
+  // Preallocated: `next = psi * (next - b u_k)` allocated two temporaries per sample (issue 17:
+  // with PeriodicDiscreteResponse's, most of the z scan's feedback+preview time). The same
+  // products in the same order: bit-identical.
+  Eigen::VectorXd diff(A.rows());
   auto sweep = [&](Eigen::VectorXd next) {  // from x_N = next down to x_0
     for (long k = n_samples - 1; k >= 0; --k) {
-      next = psi * (next - b * u(k));
+      diff = next - b * u(k);
+      next.noalias() = psi * diff;
       x.col(k) = next;
     }
   };
@@ -54,10 +59,18 @@ Eigen::MatrixXd PeriodicAnticausalStates(const Eigen::MatrixXd& A, const Eigen::
 Eigen::VectorXd PeriodicDiscreteResponse(const sim::StateSpace& sys, const Eigen::VectorXd& u) {
   const long n_samples = u.size();
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(sys.NumStates(), sys.NumStates());
+  // Preallocated products (no temporaries per sample; the same gemv kernels and sums as
+  // `(C x)(0) + D u_k` and `x = A x + B u_k`: bit-identical).
+  const Eigen::VectorXd b = sys.B.col(0);
+  Eigen::VectorXd ax(sys.NumStates()), cx(sys.NumOutputs());
   auto run = [&](Eigen::VectorXd x, Eigen::VectorXd* y) {
     for (long k = 0; k < n_samples; ++k) {
-      if (y) (*y)(k) = (sys.C * x)(0) + sys.D(0, 0) * u(k);
-      x = sys.A * x + sys.B.col(0) * u(k);
+      if (y) {
+        cx.noalias() = sys.C * x;
+        (*y)(k) = cx(0) + sys.D(0, 0) * u(k);
+      }
+      ax.noalias() = sys.A * x;
+      x = ax + b * u(k);
     }
     return x;
   };
@@ -69,8 +82,8 @@ Eigen::VectorXd PeriodicDiscreteResponse(const sim::StateSpace& sys, const Eigen
 }
 
 DiscretePreviewEngine::DiscretePreviewEngine(const sim::StateSpace& g, const StableUnstableSplit& split,
-                                             const SampledSignal& y_d)
-    : g1_(g), split_(split), y_d_(y_d), n_d_(g.input_delay_samples), h_(g.ts_s) {
+                                             const SampledSignal& y_d, bool with_output)
+    : g1_(g), split_(split), y_d_(y_d), n_d_(g.input_delay_samples), h_(g.ts_s), with_output_(with_output) {
   sim::Validate(g, "DiscretePreviewEngine(g)");
   Require(g.IsDiscrete() && g.NumInputs() == 1 && g.NumOutputs() == 1, "DiscretePreviewEngine(g)", g.ts_s,
           "a discrete SISO model");
@@ -94,7 +107,11 @@ DiscretePreviewEngine::DiscretePreviewEngine(const sim::StateSpace& g, const Sta
   }
   u_opt_.resize(n);
   for (long k = 0; k < n; ++k) u_opt_(k) = v(Wrap(k + n_d_, n));
-  y_opt_ = PeriodicOutput(u_opt_);
+  if (with_output_) y_opt_ = PeriodicOutput(u_opt_);
+}
+
+void DiscretePreviewEngine::RequireOutput(const char* where) const {
+  Require(with_output_, where, "with_output = false", "an engine built with its outputs");
 }
 
 Eigen::VectorXd DiscretePreviewEngine::PeriodicOutput(const Eigen::VectorXd& u) const {
@@ -150,12 +167,16 @@ Eigen::VectorXd DiscretePreviewEngine::InputCorrection(int tp_samples) const {
   return du;
 }
 
+Eigen::VectorXd DiscretePreviewEngine::Input(int tp_samples) const { return u_opt_ + InputCorrection(tp_samples); }
+
 PreviewEngine::Finite DiscretePreviewEngine::Evaluate(int tp_samples) const {
+  RequireOutput("DiscretePreviewEngine::Evaluate");
   const Eigen::VectorXd du = InputCorrection(tp_samples);
   return PreviewEngine::Finite{tp_samples * h_, u_opt_ + du, y_opt_ + PeriodicOutput(du)};
 }
 
 DiscretePreviewPoint DiscretePreviewEngine::Errors(int tp_samples) const {
+  RequireOutput("DiscretePreviewEngine::Errors");
   const Eigen::VectorXd du = InputCorrection(tp_samples);
   const double u_inf = u_opt_.cwiseAbs().maxCoeff(), y_inf = y_opt_.cwiseAbs().maxCoeff();
   return DiscretePreviewPoint{tp_samples, tp_samples * h_, du.cwiseAbs().maxCoeff() / std::max(1e-300, u_inf),
