@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <utility>
 
@@ -221,6 +222,7 @@ void RcLoop::Init(const sim::StateSpace& plant_in, const PidOptions& pid) {
   row_span_.resize(n_);
   for (int i = 0; i < n_; ++i) row_span_[i] = span(&A_[static_cast<size_t>(i) * n_], n_);
   c_span_ = span(C_.data(), n_);
+  PairRows();
   x_.assign(n_, 0.0);
   xn_.assign(n_, 0.0);
   dp_ = plant.D(0, 0);
@@ -241,12 +243,38 @@ RcLoop::RcLoop(const sim::StateSpace& plant, const PidOptions& pid) : pid_(pid),
   Init(plant, pid);
 }
 
+void RcLoop::PairRows() {
+  pairs_.clear();
+  single_rows_.clear();
+  pair_a_.clear();
+  for (int i = 0; i < n_; ++i) {
+    if (i + 1 < n_ && row_span_[i] == row_span_[i + 1]) {
+      const auto [lo, hi] = row_span_[i];
+      pairs_.push_back({i, lo, hi, pair_a_.size()});
+      for (int j = lo; j < hi; ++j) {
+        pair_a_.push_back(A_[static_cast<size_t>(i) * n_ + j]);
+        pair_a_.push_back(A_[static_cast<size_t>(i + 1) * n_ + j]);
+      }
+      ++i;
+    } else {
+      single_rows_.push_back(i);
+    }
+  }
+}
+
+namespace {
+// Two doubles in one SIMD register (GCC/Clang vector extension; plain scalar code elsewhere).
+// Its + and * act on each lane with the rounding of the scalar operation.
+typedef double Lanes2 __attribute__((vector_size(16)));
+}  // namespace
+
 double RcLoop::Step(double r) {
   // y = C x + D u with u = Dc (r - y + c) + f (f: the PID's state part) solved for y.
   // Zero coefficients are skipped: x is finite (a run stops on divergence), so each skipped
   // product is +-0 and leaves the sums unchanged.
+  const double* x = x_.data();
   double cx = 0.0;
-  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x_[i];
+  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x[i];
   c_ = has_rc_ ? rc_.Correction() : 0.0;
   double y = cx;
   if (dp_ != 0.0) {
@@ -255,11 +283,28 @@ double RcLoop::Step(double r) {
   e_ = r - y;
   if (has_rc_) rc_.Step(e_);
   u_ = pid_.Step(e_ + c_);
-  for (int i = 0; i < n_; ++i) {
+  // x[k+1] = A x + B u, row i as acc = B_i u, then acc += A_ij x_j over the row's span in
+  // increasing j. Two rows with the same span are summed side by side in the two lanes of one
+  // register: each lane does the same operations in the same order as the scalar loop, so the
+  // state is the same bit for bit (one dependency chain per pair instead of per row, half the
+  // instructions).
+  double* xn = xn_.data();
+  for (const RowPair& p : pairs_) {
+    Lanes2 acc = {B_[p.row] * u_, B_[p.row + 1] * u_};
+    const double* w = &pair_a_[p.offset];
+    for (int j = p.lo; j < p.hi; ++j, w += 2) {
+      Lanes2 a;
+      std::memcpy(&a, w, sizeof a);
+      acc += a * x[j];
+    }
+    xn[p.row] = acc[0];
+    xn[p.row + 1] = acc[1];
+  }
+  for (int i : single_rows_) {
     const double* a = &A_[static_cast<size_t>(i) * n_];
     double acc = B_[i] * u_;
-    for (int j = row_span_[i].first; j < row_span_[i].second; ++j) acc += a[j] * x_[j];
-    xn_[i] = acc;
+    for (int j = row_span_[i].first; j < row_span_[i].second; ++j) acc += a[j] * x[j];
+    xn[i] = acc;
   }
   x_.swap(xn_);
   return y;

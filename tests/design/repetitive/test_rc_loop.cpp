@@ -16,6 +16,7 @@
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
+#include "spm/sim/interconnect.h"
 #include "spm/sim/simulate.h"
 #include "test_plants.h"
 
@@ -186,6 +187,66 @@ TEST(RcLoop, CircularBufferLoopEqualsTheStateSpaceLoopOnATriangleScan) {
   const sim::LsimResult ref = sim::Lsim(cl, Eigen::MatrixXd(r));
   EXPECT_TRUE(spm::test::CompareMatrices(t.y, Eigen::VectorXd(ref.y.col(0)), kImplTol));
   EXPECT_TRUE(spm::test::CompareMatrices(t.e, Eigen::VectorXd(r - ref.y.col(0)), kImplTol));
+}
+
+// The loop of RcLoop::Step with the plant update written as the plain row sums
+// x_next(i) = B(i) u + sum_j A(i, j) x(j), j = 0..n-1 in order (the arithmetic RcLoop had before
+// it summed rows with the same span in pairs; the zeros it skips add +-0, which leaves a sum's
+// value unchanged). Plant without feedthrough.
+Eigen::VectorXd ScalarRowSumLoop(const sim::StateSpace& plant, const PidOptions& pid, const RcOptions& rc, int N,
+                                 const Eigen::VectorXd& r) {
+  PidController c(pid);
+  RepetitiveController q(rc, N, pid.sample_time_s);
+  const int n = static_cast<int>(plant.NumStates());
+  std::vector<double> x(n, 0.0), xn(n, 0.0);
+  Eigen::VectorXd y(r.size());
+  for (Eigen::Index k = 0; k < r.size(); ++k) {
+    double cx = 0.0;
+    for (int i = 0; i < n; ++i) cx += plant.C(0, i) * x[i];
+    y(k) = cx;
+    const double e = r(k) - cx;
+    const double corr = q.Step(e);
+    const double u = c.Step(e + corr);
+    for (int i = 0; i < n; ++i) {
+      double acc = plant.B(i, 0) * u;
+      for (int j = 0; j < n; ++j) acc += plant.A(i, j) * x[j];
+      xn[i] = acc;
+    }
+    x.swap(xn);
+  }
+  return y;
+}
+
+TEST(RcLoop, PairedRowSumsEqualThePlainRowSumsBitForBit) {
+  // A series realization (block lower triangular, as the studies' modal plants): rows with the
+  // same nonzero span form pairs, the first-order section's row and the 2 x 2 blocks around it
+  // do not, so both of Step's paths run. Exact equality, sample by sample.
+  sim::StateSpace lag;
+  lag.A = Eigen::MatrixXd::Constant(1, 1, -2.0 * kPi * 3000.0);
+  lag.B = Eigen::MatrixXd::Constant(1, 1, 2.0 * kPi * 3000.0);
+  lag.C = Eigen::MatrixXd::Constant(1, 1, 1.0);
+  lag.D = Eigen::MatrixXd::Zero(1, 1);
+  const sim::StateSpace lag_d = sim::C2dZoh(lag, kTs);
+  sim::StateSpace plant = test::RcStandInPlant(900.0, 0.1, kTs);
+  plant = sim::Series(plant, lag_d);
+  plant = sim::Series(plant, test::RcStandInPlant(2100.0, 0.05, kTs));
+  plant = sim::Series(plant, test::RcStandInPlant(3700.0, 0.05, kTs));
+  ASSERT_EQ(plant.NumStates(), 7);
+  const PidOptions pid;
+  RcOptions rc;
+  rc.krc = 0.8;
+  rc.m1 = 4;
+  rc.m2 = 3;
+  rc.q_cutoff_hz = 1000.0;
+  const int N = 100;
+  const Eigen::VectorXd r =
+      ZeroPhaseFilter(ButterworthLowpass2(250.0, kTs), TriangleReference(25.0, 100.0, kTs, 20 * N), true);
+  const LoopTrajectory t = SimulateRcLoop(plant, pid, rc, N, r);
+  const Eigen::VectorXd ref = ScalarRowSumLoop(plant, pid, rc, N, r);
+  ASSERT_GT(ref.cwiseAbs().maxCoeff(), 1.0);  // the loop tracks the +-25 scan
+  long differ = 0;
+  for (Eigen::Index k = 0; k < r.size(); ++k) differ += t.y(k) != ref(k);
+  EXPECT_EQ(differ, 0);
 }
 
 TEST(RcLoop, PlantWithFeedthroughAndInputDelayMatchesTheStateSpaceLoop) {

@@ -175,7 +175,9 @@ sim::StateSpace PidLoopStateSpace(const sim::StateSpace& plant, const PidOptions
 ///   y[k] = C x[k] + D u[k],  e = r - y,  c = RC correction,  u = G_c(e + c),  x[k+1] = A x + B u,
 /// with the algebraic loop of a plant feedthrough D != 0 solved exactly (scalar).
 /// Work per sample O(n^2) for the plant (dense n x n, n = plant states; the zero leading and
-/// trailing entries of each row of A and of C are skipped), O(1) for PID and RC.
+/// trailing entries of each row of A and of C are skipped; two adjacent rows with the same
+/// nonzero span, as the 2 x 2 blocks of a modal plant have, are summed in the two lanes of one
+/// SIMD register, the same arithmetic per row as the scalar sum), O(1) for PID and RC.
 class RcLoop {
  public:
   /// RC loop. Throws InputError (options, plant not discrete SISO, sample time mismatch,
@@ -194,10 +196,21 @@ class RcLoop {
 
  private:
   void Init(const sim::StateSpace& plant, const PidOptions& pid);
+  // pairs_, single_rows_ and pair_a_ from A_ and row_span_ (see Step).
+  void PairRows();
+  // Rows `row` and `row + 1` of A with the same span [lo, hi); their entries interleaved in
+  // pair_a_ from `offset`: A(row, lo), A(row + 1, lo), A(row, lo + 1), ...
+  struct RowPair {
+    int row, lo, hi;
+    size_t offset;
+  };
   int n_ = 0;
   std::vector<double> A_, B_, C_, x_, xn_;  // A_ row-major n x n
   std::vector<std::pair<int, int>> row_span_;  // [first, last + 1) of the nonzeros of row i of A
   std::pair<int, int> c_span_{0, 0};            // the same for C
+  std::vector<RowPair> pairs_;                  // adjacent rows with equal spans
+  std::vector<int> single_rows_;                // the other rows
+  std::vector<double> pair_a_;                  // the pairs' entries, interleaved
   double dp_ = 0.0, inv_loop_ = 1.0;
   PidController pid_;
   bool has_rc_ = false;
