@@ -49,6 +49,36 @@ void RequireGrid(const Eigen::VectorXd& omega, const char* where) {
   }
 }
 
+// Norms (|v|^2) between these are far from over- and underflow: sqrt(norm) is |v| to 1 ulp.
+constexpr double kTinyNorm = 1e-290;
+constexpr double kHugeNorm = 1e290;
+
+// |v| as sqrt(re^2 + im^2): a few cycles where std::abs calls hypot (overflow-safe, ~10 times
+// slower); std::abs where the squares would over- or underflow. Equal to std::abs(v) to 1 ulp:
+// used where a magnitude only enters a comparison (the counting's refinement test), not a result.
+double Magnitude(Complex v) {
+  const double n = std::norm(v);
+  return (n > kTinyNorm && n < kHugeNorm) ? std::sqrt(n) : std::abs(v);
+}
+
+// The branch integer c of one step of the winding sum: for a, b != 0 with principal arguments
+// phi_a, phi_b (std::arg, in (-pi, pi], -pi for a negative real with a -0 imaginary part),
+//   arg(b / a) = phi_b - phi_a + 2 pi c,  c in {-1, 0, 1},
+// so that the sum of the principal increments arg(b / a) over a chain of samples is
+// phi_last - phi_first + 2 pi (sum of c): the winding count without an arctangent per step.
+// c != 0 when the step crosses the cut (the negative real axis): from the upper half (sign bit
+// of Im clear) to the lower turning counterclockwise (Im(b conj(a)) > 0), c = +1; from the
+// lower to the upper turning clockwise, c = -1; a step along the negative real axis from one
+// side of the cut to the other (Im(b conj(a)) = 0, both real parts < 0) crosses it too.
+int CutCrossing(Complex a, Complex b) {
+  const bool a_upper = !std::signbit(a.imag()), b_upper = !std::signbit(b.imag());
+  if (a_upper == b_upper) return 0;
+  const double cross = a.real() * b.imag() - a.imag() * b.real();
+  if (cross == 0.0) return (a.real() < 0.0 && b.real() < 0.0) ? (a_upper ? 1 : -1) : 0;
+  if (a_upper) return cross > 0.0 ? 1 : 0;
+  return cross < 0.0 ? -1 : 0;
+}
+
 double WrapPi(double x) {
   x = std::remainder(x, 2.0 * kPi);
   return x;
@@ -466,19 +496,21 @@ using UnitCirclePowers = std::vector<PowerSample>;
 // or Psi = Phi z^-D for |z| >= 1 (no overflow of z^D).
 class CharacteristicFunction {
  public:
-  CharacteristicFunction(const HessenbergForm& T, const RcParameters& rc)
-      : eval_(T), p_(-rc.q.b), a_(rc.q.a), k_(rc.krc), m2_(rc.m2), d_(rc.samples_per_period - rc.m1) {}
+  // with_scale: Value::scale is computed (the radius search needs it; the count alone does not).
+  CharacteristicFunction(const HessenbergForm& T, const RcParameters& rc, bool with_scale)
+      : eval_(T), p_(-rc.q.b), a_(rc.q.a), k_(rc.krc), m2_(rc.m2), d_(rc.samples_per_period - rc.m1),
+        with_scale_(with_scale) {}
 
   struct Value {
     Complex f;      // Phi or Psi
     Complex df;     // derivative w.r.t. z
-    double scale;   // sum of the magnitudes of the two terms (for "how close to 0")
+    double scale;   // sum of the magnitudes of the two terms (for "how close to 0"); 0 without with_scale
   };
 
   // z = r e^{j theta}; zd = z^D passed in to keep the angle exact. known: T(z), T'(z) if
-  // already evaluated (from a table), else nullptr.
-  // known_pow: z^D, z^-D from a table (on |z| = 1), or nullptr.
-  Value At(Complex z, Complex zd, bool psi, const TSample* known, const PowerSample* known_pow) {
+  // already evaluated (from a table), else nullptr. zmd: z^-D (else 1 / zd), inv_z: 1 / z (else
+  // divisions by z), both given by the counting path (AtPolar), not by Newton (AtPoint).
+  Value At(Complex z, Complex zd, bool psi, const TSample* known, const Complex* zmd_in, const Complex* inv_z) {
     ++evaluations;
     Complex tp;
     Complex t;
@@ -493,32 +525,49 @@ class CharacteristicFunction {
     const Complex g = 1.0 - k_ * zm2 * t;
     const Complex dg = -k_ * (static_cast<double>(m2_) * zm2m1 * t + zm2 * tp);
     Value v;
+    v.scale = 0.0;
     if (!psi) {
-      const Complex zdm1 = zd / z;
+      const Complex zdm1 = inv_z ? zd * *inv_z : zd / z;
       v.f = zd * (z - p_) - a_ * g;
       v.df = zdm1 * (static_cast<double>(d_ + 1) * z - static_cast<double>(d_) * p_) - a_ * dg;
-      v.scale = std::abs(zd * (z - p_)) + std::abs(a_ * g);
+      if (with_scale_) v.scale = Magnitude(zd * (z - p_)) + Magnitude(a_ * g);
     } else {
-      const Complex zmd = known_pow ? known_pow->zmd : 1.0 / zd;
+      const Complex zmd = zmd_in ? *zmd_in : 1.0 / zd;
+      const Complex dgz = static_cast<double>(d_) * g * zmd;
       v.f = (z - p_) - a_ * g * zmd;
-      v.df = 1.0 - a_ * (dg * zmd - static_cast<double>(d_) * g * zmd / z);
-      v.scale = std::abs(z - p_) + std::abs(a_ * g * zmd);
+      v.df = 1.0 - a_ * (dg * zmd - (inv_z ? dgz * *inv_z : dgz / z));
+      if (with_scale_) v.scale = Magnitude(z - p_) + Magnitude(a_ * g * zmd);
     }
     return v;
   }
 
+  // The counting path: z = r e^{j theta} (known->z from a table), z^D and z^-D from known_pow or
+  // from one cosine and sine of D theta (z^D as ZToD, z^-D = r^-D e^{-j D theta}), 1 / z as
+  // conj(z) / r^2: no complex division (the values differ from AtPoint's in rounding only).
   Value AtPolar(double r, double theta, bool psi, const TSample* known, const PowerSample* known_pow) {
     const Complex z = known ? known->z : std::polar(r, theta);
-    const Complex zd = known_pow ? known_pow->zd : ZToD(r, theta);
-    return At(z, zd, psi, known, known_pow);
+    const Complex inv_z = std::conj(z) * (1.0 / (r * r));
+    const PowerSample pow = known_pow ? *known_pow : Powers(r, theta, d_);
+    return At(z, pow.zd, psi, known, &pow.zmd, &inv_z);
   }
 
+  // z^D and z^-D at z = r e^{j theta} from one cosine and sine of D theta: z^D as ZToD
+  // (std::polar's arithmetic), z^-D = r^-D e^{-j D theta} (no division; 0 where r^D overflows).
+  static PowerSample Powers(double r, double theta, int d) {
+    const double angle = static_cast<double>(d) * theta;
+    const double c = std::cos(angle), s = std::sin(angle);
+    const double rd = std::pow(r, d), rmd = std::pow(r, -d);
+    return {Complex(rd * c, rd * s), Complex(rmd * c, -rmd * s)};
+  }
+
+  // The Newton path: z^D = pow(z, D), divisions by z^D and z.
   Value AtPoint(Complex z) {
     const bool psi = std::abs(z) >= 1.0;
-    return At(z, std::pow(z, d_), psi, nullptr, nullptr);
+    return At(z, std::pow(z, d_), psi, nullptr, nullptr, nullptr);
   }
 
   int D() const { return d_; }
+  bool WithScale() const { return with_scale_; }
   // z^D at z = r e^{j theta}, from the polar form (keeps the angle exact).
   Complex ZToD(double r, double theta) const { return ZToD(r, theta, d_); }
   static Complex ZToD(double r, double theta, int d) {
@@ -530,12 +579,13 @@ class CharacteristicFunction {
   ResolventEvaluator eval_;
   double p_, a_, k_;
   int m2_, d_;
+  bool with_scale_;
 };
 
 struct CircleCount {
   bool decided = false;
   int n_out = 0;          // poles with |z| > r (when decided)
-  double theta_min = 0.0;  // angle of the sample closest (relative to scale) to a zero
+  double theta_min = 0.0;  // angle of the sample closest (relative to scale) to a zero (0 when not tracked)
   double rel_min = std::numeric_limits<double>::infinity();
 };
 
@@ -549,7 +599,7 @@ class Counter {
   Counter(CharacteristicFunction& f, const Eigen::VectorXcd& poles_T, int order, int n_t, int m2,
           const RcStabilityOptions& o, const UnitCircleTable* unit_table, const UnitCirclePowers* unit_powers)
       : f_(f), poles_(poles_T), order_(order), o_(o), m0_(InitialSamples(o, f.D(), m2, n_t)),
-        unit_table_(unit_table), unit_powers_(unit_powers) {}
+        unit_table_(unit_table), unit_powers_(unit_powers), track_closest_(f.WithScale()) {}
 
   CircleCount Count(double r) {
     CircleCount out;
@@ -558,20 +608,22 @@ class Counter {
     rel_min_ = std::numeric_limits<double>::infinity();
     theta_min_ = 0.0;
     undecided_ = false;
-    double total = 0.0;
+    long crossings = 0;
     const UnitCircleTable* table = r == 1.0 ? unit_table_ : nullptr;
     const PowerSample* powers = r == 1.0 && unit_powers_ ? unit_powers_->data() : nullptr;
     Sample a = SampleAt(GridAngle(0, m0_), table ? &table->base[0] : nullptr, powers);
+    const Complex f_first = a.v.f;
     if (a.v.f == Complex(0.0, 0.0)) undecided_ = true;
     for (int i = 1; i <= m0_ && !undecided_; ++i) {
       Sample b = SampleAt(GridAngle(i, m0_), table ? &table->base[i] : nullptr, powers ? powers + i : nullptr);
-      total += Segment(a, b, 0, table ? &table->tree[static_cast<size_t>(i - 1) * kTreeNodes] : nullptr, 1);
+      crossings += Segment(a, b, 0, table ? &table->tree[static_cast<size_t>(i - 1) * kTreeNodes] : nullptr, 1);
       a = b;
     }
     out.theta_min = theta_min_;
     out.rel_min = rel_min_;
     if (undecided_) return out;
-    const double w = total / kPi;
+    // The argument's change over the half circle in units of pi (see CutCrossing).
+    const double w = (std::arg(a.v.f) - std::arg(f_first)) / kPi + 2.0 * static_cast<double>(crossings);
     const double wr = std::round(w);
     if (std::abs(w - wr) > 0.25) return out;  // should not happen: f(0), f(pi) are real
     int inside = static_cast<int>(wr) + (psi_ ? f_.D() : 0);
@@ -596,30 +648,33 @@ class Counter {
     Sample s;
     s.theta = th;
     s.v = f_.AtPolar(r_, th, psi_, known, known_pow);
-    s.f_abs = std::abs(s.v.f);
-    s.dtheta_abs = r_ * std::abs(s.v.df);
-    const double rel = s.f_abs / s.v.scale;
-    if (rel < rel_min_) {
-      rel_min_ = rel;
-      theta_min_ = th;
+    s.f_abs = Magnitude(s.v.f);
+    s.dtheta_abs = r_ * Magnitude(s.v.df);
+    if (track_closest_) {
+      const double rel = s.f_abs / s.v.scale;
+      if (rel < rel_min_) {
+        rel_min_ = rel;
+        theta_min_ = th;
+      }
     }
     if (!std::isfinite(s.f_abs) || !std::isfinite(s.dtheta_abs)) undecided_ = true;
     return s;
   }
 
-  // Winding increment from a to b; tree: the table's midpoints of the initial interval
-  // containing [a, b] (nullptr: none), node: the heap index of [a, b] in that tree.
-  double Segment(const Sample& a, const Sample& b, int depth, const TSample* tree, int node) {
-    if (undecided_) return 0.0;
+  // Cut crossings (CutCrossing) of the refined samples from a to b, whose principal increments
+  // are then the winding increment from a to b; tree: the table's midpoints of the initial
+  // interval containing [a, b] (nullptr: none), node: the heap index of [a, b] in that tree.
+  long Segment(const Sample& a, const Sample& b, int depth, const TSample* tree, int node) {
+    if (undecided_) return 0;
     const double fa = a.f_abs, fb = b.f_abs;
     const double width = b.theta - a.theta;
     const double lip = 2.0 * std::max(a.dtheta_abs, b.dtheta_abs);
     if (lip * width < std::max(fa, fb) && fa > 0.0 && fb > 0.0) {
-      return std::arg(b.v.f / a.v.f);
+      return CutCrossing(a.v.f, b.v.f);
     }
     if (depth >= o_.max_refine_depth || width <= 8.0 * std::numeric_limits<double>::epsilon() * kPi) {
       undecided_ = true;
-      return 0.0;
+      return 0;
     }
     const bool in_table = tree != nullptr && node <= kTreeNodes;
     const Sample m = SampleAt(0.5 * (a.theta + b.theta), in_table ? &tree[node - 1] : nullptr);
@@ -636,6 +691,7 @@ class Counter {
   int m0_;
   const UnitCircleTable* unit_table_;
   const UnitCirclePowers* unit_powers_;
+  bool track_closest_;  // theta_min, rel_min of the samples (the radius search's Newton start)
   bool psi_ = false, undecided_ = false;
   double r_ = 1.0, rel_min_ = 0.0, theta_min_ = 0.0;
 };
@@ -686,13 +742,11 @@ UnitCircleTable MakeUnitCircleTable(const HessenbergForm& hessenberg, int m0) {
   return table;
 }
 
-// The UnitCirclePowers for m0 and d (the same evaluations as CharacteristicFunction's).
+// The UnitCirclePowers for m0 and d (CharacteristicFunction::Powers, as AtPolar without a table).
 UnitCirclePowers MakeUnitCirclePowers(int m0, int d) {
   UnitCirclePowers p(static_cast<size_t>(m0) + 1);
   for (int i = 0; i <= m0; ++i) {
-    PowerSample& s = p[static_cast<size_t>(i)];
-    s.zd = CharacteristicFunction::ZToD(1.0, GridAngle(i, m0), d);
-    s.zmd = 1.0 / s.zd;
+    p[static_cast<size_t>(i)] = CharacteristicFunction::Powers(1.0, GridAngle(i, m0), d);
   }
   return p;
 }
@@ -942,7 +996,7 @@ RcStability ExactStabilityPrepared(const sim::StateSpace& T, const Eigen::Vector
                                    const UnitCirclePowers* unit_powers, const RcParameters& rc,
                                    const RcStabilityOptions& options) {
   const int n_t = T.NumStates();
-  CharacteristicFunction f(hessenberg, rc);
+  CharacteristicFunction f(hessenberg, rc, options.compute_radius);
   Counter counter(f, poles_t, f.D() + 1 + n_t, n_t, rc.m2, options, unit_table, unit_powers);
   RadiusSearch search(f, counter, poles_t, options);
 

@@ -292,6 +292,7 @@ double RcLoop::Step(double r) {
   for (const RowPair& p : pairs_) {
     Lanes2 acc = {B_[p.row] * u_, B_[p.row + 1] * u_};
     const double* w = &pair_a_[p.offset];
+#pragma GCC unroll 4
     for (int j = p.lo; j < p.hi; ++j, w += 2) {
       Lanes2 a;
       std::memcpy(&a, w, sizeof a);

@@ -32,6 +32,31 @@ Eigen::VectorXcd LeadResponse(int m2, const Eigen::VectorXd& omega, double ts) {
   return lead;
 }
 
+// min_i 1 - |Q_i| |1 - k_rc lead_i T_i| (the small-gain margin of (5) on the grid), the value
+// of the plain loop over i with std::abs. Found without a hypot per frequency: the squares
+// v_i = |Q_i|^2 |1 - k_rc lead_i T_i|^2 are within a few ulp of t_i^2, t_i = |Q_i| |...|, so
+// the largest t_i has v_i >= (1 - kCandidateRelTol) max v; only those candidates get the exact
+// expression, and 1 - t is non-increasing in t, so their minimum is the plain loop's, bit for
+// bit. Non-finite or extreme squares: the plain loop.
+double MinSmallGainMargin(const Eigen::VectorXd& q_abs, const Eigen::VectorXcd& lead, const Eigen::VectorXcd& t,
+                          double krc) {
+  constexpr double kCandidateRelTol = 1e-12;  // >> the ~8 ulp between v_i and t_i^2
+  constexpr double kTinySquare = 1e-290, kHugeSquare = 1e290;
+  const Eigen::Index n = t.size();
+  auto factor = [&](Eigen::Index i) { return 1.0 - krc * lead(i) * t(i); };
+  auto exact = [&](Eigen::Index i) { return 1.0 - q_abs(i) * std::abs(factor(i)); };
+  double v_max = -std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < n; ++i) v_max = std::max(v_max, q_abs(i) * q_abs(i) * std::norm(factor(i)));
+  double m = std::numeric_limits<double>::infinity();
+  const bool squares_ok = v_max > kTinySquare && v_max < kHugeSquare;
+  const double threshold = (1.0 - kCandidateRelTol) * v_max;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (squares_ok && !(q_abs(i) * q_abs(i) * std::norm(factor(i)) >= threshold)) continue;
+    m = std::min(m, exact(i));
+  }
+  return m;
+}
+
 // Cap of each table map, in grid values (8 or 16 bytes each).
 constexpr long kMaxMarginTableValues = 1L << 21;
 
@@ -195,11 +220,7 @@ RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions&
   }
   if (!q_abs) q_abs = std::make_shared<const Eigen::VectorXd>(QMagnitude(par.q, ctx.omega));
   if (!lead) lead = std::make_shared<const Eigen::VectorXcd>(LeadResponse(par.m2, ctx.omega, ts));
-  double m = std::numeric_limits<double>::infinity();
-  for (Eigen::Index i = 0; i < ctx.omega.size(); ++i) {
-    m = std::min(m, 1.0 - (*q_abs)(i) * std::abs(1.0 - par.krc * (*lead)(i) * ctx.T_response(i)));
-  }
-  out.small_gain_margin = m;
+  out.small_gain_margin = MinSmallGainMargin(*q_abs, *lead, ctx.T_response, par.krc);
   RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);
   out.simulation = RunSweepPoint(loop, r, samples_per_period, ctx.error_periods, ctx.divergence_factor);
   out.cycles_to_converge =

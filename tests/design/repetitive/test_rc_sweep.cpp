@@ -165,6 +165,25 @@ TEST(EvaluateRcGridPoint, AgreesWithTheSeparateAnalysisAndSimulationCalls) {
   }
 }
 
+TEST(EvaluateRcGridPoint, SmallGainMarginEqualsThePlainLoopBitForBit) {
+  // EvaluateRcGridPoint finds the minimum of 1 - |Q| |1 - k_rc z^m2 T| from the squared moduli
+  // and evaluates only the candidates with std::abs; SmallGainMarginOver takes the plain minimum
+  // of that expression with std::abs at every frequency: the same number, exactly.
+  const sim::StateSpace plant = test::RcStandInPlant();
+  const PidOptions pid;
+  RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  const RcGridContext ctx = MakeRcGridContext(plant, pid, 2000, count_only, 2, 1e3, 0.1);
+  const sim::StateSpace T = PidLoopStateSpace(plant, pid);
+  const int n = SamplesPerPeriod(50.0, kTs);
+  const Eigen::VectorXd r = PrefilteredTriangle(1.0, 50.0, kTs, 2, 250.0);
+  for (const RcOptions& rc : SomePoints()) {
+    const RcGridPointResult g = EvaluateRcGridPoint(ctx, rc, n, r);
+    EXPECT_EQ(g.small_gain_margin, SmallGainMarginOver(T, MakeRcParameters(rc, n, kTs), ctx.omega).min_margin)
+        << "krc " << rc.krc << " m1 " << rc.m1 << " cutoff " << rc.q_cutoff_hz;
+  }
+}
+
 TEST(EvaluateRcGridPoint, ContextCachesGiveBitIdenticalResults) {
   // The context's tables (T on the counting circle per M0, |Q| per cutoff, the lead per m2) hold
   // the very values each point would compute, so every field matches the uncached evaluation
