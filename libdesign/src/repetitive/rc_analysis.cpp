@@ -114,11 +114,27 @@ class ResolventEvaluator {
       y_.resize(n_);
       piv_.resize(n_);
       mult_.resize(n_);
+      inv_diag_.resize(n_);
     }
   }
 
-  // Returns T(z); tp = T'(z).
-  Complex Eval(Complex z, Complex* tp) {
+  // Returns T(z); tp = T'(z). Counting (the winding count's samples, whose values enter
+  // comparisons only): pivots chosen by squared moduli and divisions done as products with
+  // reciprocals (Reciprocal), no hypot or complex division; the values differ from the plain
+  // path's (Newton's) in rounding only.
+  Complex Eval(Complex z, Complex* tp, bool counting = false) {
+    return counting ? EvalWith<true>(z, tp) : EvalWith<false>(z, tp);
+  }
+
+ private:
+  // 1 / w as conj(w) / |w|^2 where |w|^2 is far from over- and underflow, else 1.0 / w.
+  static Complex Reciprocal(Complex w) {
+    const double n = std::norm(w);
+    return (n > kTinyNorm && n < kHugeNorm) ? std::conj(w) * (1.0 / n) : 1.0 / w;
+  }
+
+  template <bool kCounting>
+  Complex EvalWith(Complex z, Complex* tp) {
     if (n_ == 0) {
       *tp = 0.0;
       return d_;
@@ -130,7 +146,7 @@ class ResolventEvaluator {
     }
     // LU with adjacent pivoting: record swap and multiplier per step.
     for (int k = 0; k + 1 < n; ++k) {
-      piv_[k] = std::abs(W_(k + 1, k)) > std::abs(W_(k, k));
+      piv_[k] = kCounting ? std::norm(W_(k + 1, k)) > std::norm(W_(k, k)) : std::abs(W_(k + 1, k)) > std::abs(W_(k, k));
       if (piv_[k]) {
         for (int j = k; j < n; ++j) std::swap(W_(k, j), W_(k + 1, j));
       }
@@ -138,15 +154,18 @@ class ResolventEvaluator {
         mult_[k] = 0.0;
         continue;
       }
-      const Complex l = W_(k + 1, k) / W_(k, k);
+      const Complex l = kCounting ? W_(k + 1, k) * Reciprocal(W_(k, k)) : W_(k + 1, k) / W_(k, k);
       mult_[k] = l;
       W_(k + 1, k) = 0.0;
       for (int j = k + 1; j < n; ++j) W_(k + 1, j) -= l * W_(k, j);
     }
+    if (kCounting) {
+      for (int i = 0; i < n; ++i) inv_diag_[i] = Reciprocal(W_(i, i));
+    }
     for (int i = 0; i < n; ++i) x_(i) = b_(i);
-    Solve(x_);
+    Solve<kCounting>(x_);
     y_ = x_;
-    Solve(y_);
+    Solve<kCounting>(y_);
     Complex t = d_, tpp = 0.0;
     for (int i = 0; i < n; ++i) {
       t += c_(i) * x_(i);
@@ -156,7 +175,7 @@ class ResolventEvaluator {
     return t;
   }
 
- private:
+  template <bool kCounting>
   void Solve(Eigen::VectorXcd& v) {
     const int n = n_;
     for (int k = 0; k + 1 < n; ++k) {
@@ -166,7 +185,8 @@ class ResolventEvaluator {
     for (int i = n - 1; i >= 0; --i) {
       Complex acc = v(i);
       for (int l = i + 1; l < n; ++l) acc -= W_(i, l) * v(l);
-      v(i) = acc / W_(i, i);  // a pole exactly at z gives inf/nan, handled by the caller
+      // a pole exactly at z gives inf/nan, handled by the caller
+      v(i) = kCounting ? acc * inv_diag_[i] : acc / W_(i, i);
     }
   }
 
@@ -178,7 +198,7 @@ class ResolventEvaluator {
   Eigen::MatrixXcd W_;
   Eigen::VectorXcd x_, y_;
   std::vector<char> piv_;
-  std::vector<Complex> mult_;
+  std::vector<Complex> mult_, inv_diag_;
 };
 
 }  // namespace
@@ -518,7 +538,7 @@ class CharacteristicFunction {
       t = known->t;
       tp = known->tp;
     } else {
-      t = eval_.Eval(z, &tp);
+      t = eval_.Eval(z, &tp, inv_z != nullptr);  // the counting path gives inv_z
     }
     const Complex zm2 = m2_ == 0 ? Complex(1.0) : std::pow(z, m2_);
     const Complex zm2m1 = m2_ == 0 ? Complex(0.0) : (m2_ == 1 ? Complex(1.0) : std::pow(z, m2_ - 1));
@@ -725,7 +745,7 @@ UnitCircleTable MakeUnitCircleTable(const HessenbergForm& hessenberg, int m0) {
   ResolventEvaluator eval(hessenberg);
   auto sample = [&](double theta, TSample& t) {
     t.z = std::polar(1.0, theta);
-    t.t = eval.Eval(t.z, &t.tp);
+    t.t = eval.Eval(t.z, &t.tp, true);
   };
   // Midpoints of [a, b] and its halves, as Counter::Segment bisects.
   auto fill_tree = [&](auto& self, double a, double b, int node, TSample* tree) -> void {
