@@ -84,12 +84,17 @@ double WrapPi(double x) {
   return x;
 }
 
-// One Hessenberg reduction A = U H U^T of a SISO T: T(z) = d + c (zI - H)^-1 b.
+// One Hessenberg reduction A = U H U^T of a SISO T: T(z) = d + c (zI - H)^-1 b; and one complex
+// Schur form A = V S V^H (S upper triangular, V unitary): T(z) = d + c_s (zI - S)^-1 b_s with
+// b_s = V^H b, c_s = c V (schur_ok false when the Schur iteration did not converge).
 struct HessenbergForm {
   int n = 0;
   double d = 0.0;
   Eigen::MatrixXd H;
   Eigen::VectorXd b, c;
+  bool schur_ok = false;
+  Eigen::MatrixXcd S;
+  Eigen::VectorXcd bs, cs;
 
   explicit HessenbergForm(const sim::StateSpace& T) : n(T.NumStates()), d(T.D(0, 0)) {
     if (n > 0) {
@@ -98,6 +103,14 @@ struct HessenbergForm {
       const Eigen::MatrixXd U = hd.matrixQ();
       b = (U.transpose() * T.B).col(0);
       c = (T.C * U).row(0).transpose();
+      Eigen::ComplexSchur<Eigen::MatrixXcd> schur(T.A.cast<Complex>());
+      schur_ok = schur.info() == Eigen::Success;
+      if (schur_ok) {
+        S = schur.matrixT();
+        const Eigen::MatrixXcd& V = schur.matrixU();
+        bs = V.adjoint() * T.B.col(0).cast<Complex>();
+        cs = (T.C.row(0).cast<Complex>() * V).transpose();
+      }
     }
   }
 };
@@ -105,9 +118,13 @@ struct HessenbergForm {
 // T(z) and T'(z) at complex z from a HessenbergForm:
 // T(z) = d + c (zI - H)^-1 b, T'(z) = -c (zI - H)^-2 b. O(n^2) per point (Gaussian elimination
 // with adjacent-row pivoting on the Hessenberg matrix, as sim::FrequencyResponse does).
+// Counting (the winding count's samples, whose values enter comparisons only): from the Schur
+// form, two back substitutions with zI - S (no elimination, about 2.5 times fewer operations,
+// backward stable as the elimination is), divisions as products with reciprocals; the values
+// differ from the Hessenberg path's (Newton's) in rounding only.
 class ResolventEvaluator {
  public:
-  explicit ResolventEvaluator(const HessenbergForm& h) : n_(h.n), d_(h.d), H_(h.H), b_(h.b), c_(h.c) {
+  explicit ResolventEvaluator(const HessenbergForm& h) : h_(h), n_(h.n), d_(h.d), H_(h.H), b_(h.b), c_(h.c) {
     if (n_ > 0) {
       W_.resize(n_, n_);
       x_.resize(n_);
@@ -118,27 +135,13 @@ class ResolventEvaluator {
     }
   }
 
-  // Returns T(z); tp = T'(z). Counting (the winding count's samples, whose values enter
-  // comparisons only): pivots chosen by squared moduli and divisions done as products with
-  // reciprocals (Reciprocal), no hypot or complex division; the values differ from the plain
-  // path's (Newton's) in rounding only.
+  // Returns T(z); tp = T'(z).
   Complex Eval(Complex z, Complex* tp, bool counting = false) {
-    return counting ? EvalWith<true>(z, tp) : EvalWith<false>(z, tp);
-  }
-
- private:
-  // 1 / w as conj(w) / |w|^2 where |w|^2 is far from over- and underflow, else 1.0 / w.
-  static Complex Reciprocal(Complex w) {
-    const double n = std::norm(w);
-    return (n > kTinyNorm && n < kHugeNorm) ? std::conj(w) * (1.0 / n) : 1.0 / w;
-  }
-
-  template <bool kCounting>
-  Complex EvalWith(Complex z, Complex* tp) {
     if (n_ == 0) {
       *tp = 0.0;
       return d_;
     }
+    if (counting && h_.schur_ok) return EvalSchur(z, tp);
     const int n = n_;
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < n; ++j) W_(i, j) = -H_(i, j);
@@ -146,7 +149,7 @@ class ResolventEvaluator {
     }
     // LU with adjacent pivoting: record swap and multiplier per step.
     for (int k = 0; k + 1 < n; ++k) {
-      piv_[k] = kCounting ? std::norm(W_(k + 1, k)) > std::norm(W_(k, k)) : std::abs(W_(k + 1, k)) > std::abs(W_(k, k));
+      piv_[k] = std::abs(W_(k + 1, k)) > std::abs(W_(k, k));
       if (piv_[k]) {
         for (int j = k; j < n; ++j) std::swap(W_(k, j), W_(k + 1, j));
       }
@@ -154,18 +157,15 @@ class ResolventEvaluator {
         mult_[k] = 0.0;
         continue;
       }
-      const Complex l = kCounting ? W_(k + 1, k) * Reciprocal(W_(k, k)) : W_(k + 1, k) / W_(k, k);
+      const Complex l = W_(k + 1, k) / W_(k, k);
       mult_[k] = l;
       W_(k + 1, k) = 0.0;
       for (int j = k + 1; j < n; ++j) W_(k + 1, j) -= l * W_(k, j);
     }
-    if (kCounting) {
-      for (int i = 0; i < n; ++i) inv_diag_[i] = Reciprocal(W_(i, i));
-    }
     for (int i = 0; i < n; ++i) x_(i) = b_(i);
-    Solve<kCounting>(x_);
+    Solve(x_);
     y_ = x_;
-    Solve<kCounting>(y_);
+    Solve(y_);
     Complex t = d_, tpp = 0.0;
     for (int i = 0; i < n; ++i) {
       t += c_(i) * x_(i);
@@ -175,7 +175,39 @@ class ResolventEvaluator {
     return t;
   }
 
-  template <bool kCounting>
+ private:
+  // 1 / w as conj(w) / |w|^2 where |w|^2 is far from over- and underflow, else 1.0 / w.
+  static Complex Reciprocal(Complex w) {
+    const double n = std::norm(w);
+    return (n > kTinyNorm && n < kHugeNorm) ? std::conj(w) * (1.0 / n) : 1.0 / w;
+  }
+
+  // v := (zI - S)^-1 v by back substitution with the stored reciprocals of z - S(i, i).
+  void BackSubstitute(Eigen::VectorXcd& v) const {
+    const Eigen::MatrixXcd& S = h_.S;
+    for (int i = n_ - 1; i >= 0; --i) {
+      Complex acc = v(i);
+      for (int l = i + 1; l < n_; ++l) acc += S(i, l) * v(l);  // (zI - S)(i, l) = -S(i, l)
+      v(i) = acc * inv_diag_[i];  // a pole exactly at z gives inf/nan, handled by the caller
+    }
+  }
+
+  // T(z) = d + c_s x, x = (zI - S)^-1 b_s; T'(z) = -c_s (zI - S)^-1 x.
+  Complex EvalSchur(Complex z, Complex* tp) {
+    for (int i = 0; i < n_; ++i) inv_diag_[i] = Reciprocal(z - h_.S(i, i));
+    x_ = h_.bs;
+    BackSubstitute(x_);
+    y_ = x_;
+    BackSubstitute(y_);
+    Complex t = d_, tpp = 0.0;
+    for (int i = 0; i < n_; ++i) {
+      t += h_.cs(i) * x_(i);
+      tpp -= h_.cs(i) * y_(i);
+    }
+    *tp = tpp;
+    return t;
+  }
+
   void Solve(Eigen::VectorXcd& v) {
     const int n = n_;
     for (int k = 0; k + 1 < n; ++k) {
@@ -185,11 +217,11 @@ class ResolventEvaluator {
     for (int i = n - 1; i >= 0; --i) {
       Complex acc = v(i);
       for (int l = i + 1; l < n; ++l) acc -= W_(i, l) * v(l);
-      // a pole exactly at z gives inf/nan, handled by the caller
-      v(i) = kCounting ? acc * inv_diag_[i] : acc / W_(i, i);
+      v(i) = acc / W_(i, i);  // a pole exactly at z gives inf/nan, handled by the caller
     }
   }
 
+  const HessenbergForm& h_;
   int n_;
   double d_;
   const Eigen::MatrixXd& H_;
