@@ -169,27 +169,45 @@ std::string RunSweepRows(const StageInputs& in, const sim::StateSpace& gp, const
   pipeline::Progress progress("spm-rc", "sweep", count, quiet);
   std::mutex mu;
   std::atomic<long> done{0};
-  sim::ParallelFor(count, threads, [&](long j) {
-    const long idx = begin + j;
-    const GridPoint p = PointAt(s, idx);
-    const int n = design::SamplesPerPeriod(p.scan_hz, ts);
+  auto options_at = [&](const GridPoint& p) {
     design::RcOptions rc;
     rc.krc = p.krc;
     rc.m1 = p.m1;
     rc.m2 = p.m2;
     rc.q_cutoff_hz = p.q_cutoff_hz;
-    const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, rc, n, refs.at(p.scan_hz));
+    return rc;
+  };
+  auto store = [&](long j, const GridPoint& p, const design::RcGridPointResult& g) {
     const design::RcStability& st = g.stability;
     const design::RcSweepResult& res = g.simulation;
-    const double margin = g.small_gain_margin;
-    const int cycles = g.cycles_to_converge;
     rows[static_cast<size_t>(j)] =
-        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", idx, G17(p.scan_hz), G17(p.q_cutoff_hz), G17(p.krc),
-                    p.m2, p.m1, st.stable ? 1 : 0, G17(st.spectral_radius), G17(margin), res.diverged ? 1 : 0,
-                    G17(res.e_max_pct), G17(res.e_rms_pct), cycles);
+        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", begin + j, G17(p.scan_hz), G17(p.q_cutoff_hz),
+                    G17(p.krc), p.m2, p.m1, st.stable ? 1 : 0, G17(st.spectral_radius), G17(g.small_gain_margin),
+                    res.diverged ? 1 : 0, G17(res.e_max_pct), G17(res.e_rms_pct), g.cycles_to_converge);
     const long d = ++done;
     std::lock_guard<std::mutex> lock(mu);
     progress.Update(d);
+  };
+  // Points 2q and 2q + 1 of the block together (design::EvaluateRcGridPointPair, the same
+  // results as one by one) when both exist and share the scan rate.
+  sim::ParallelFor((count + 1) / 2, threads, [&](long q) {
+    const long j = 2 * q;
+    const GridPoint p = PointAt(s, begin + j);
+    const int n = design::SamplesPerPeriod(p.scan_hz, ts);
+    const Eigen::VectorXd& r = refs.at(p.scan_hz);
+    if (j + 1 < count && PointAt(s, begin + j + 1).scan_hz == p.scan_hz) {
+      const GridPoint p1 = PointAt(s, begin + j + 1);
+      const auto g = design::EvaluateRcGridPointPair(ctx, options_at(p), options_at(p1), n, r);
+      store(j, p, g[0]);
+      store(j + 1, p1, g[1]);
+      return;
+    }
+    store(j, p, design::EvaluateRcGridPoint(ctx, options_at(p), n, r));
+    if (j + 1 < count) {
+      const GridPoint p1 = PointAt(s, begin + j + 1);
+      store(j + 1, p1, design::EvaluateRcGridPoint(ctx, options_at(p1), design::SamplesPerPeriod(p1.scan_hz, ts),
+                                                   refs.at(p1.scan_hz)));
+    }
   });
   if (count > 0) progress.Finish();
   std::string csv = SweepCsvHeader();

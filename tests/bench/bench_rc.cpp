@@ -104,8 +104,8 @@ design::RcOptions GridPoint(long i) {
   return rc;
 }
 
-// Evaluates grid points 0, stride, 2 stride, ... (< kGridPoints) on `threads` threads; counts
-// points_per_s and stable_points.
+// Evaluates grid points 0, stride, 2 stride, ... (< kGridPoints) on `threads` threads, two at a
+// time (EvaluateRcGridPointPair, as spm-rc's sweep); counts points_per_s and stable_points.
 void RunGrid(benchmark::State& state, int threads, long stride) {
   const plants::RcPlantOptions p = spm::test::AfmRcStudyPlant();  // studies/afm_rc/rc.toml
   design::RcStabilityOptions count_only;
@@ -119,9 +119,13 @@ void RunGrid(benchmark::State& state, int threads, long stride) {
   for (auto _ : state) {
     std::atomic<long> next{0}, n_stable{0};
     auto work = [&] {
-      for (long j = next++; j < points; j = next++) {
-        const design::RcGridPointResult g = design::EvaluateRcGridPoint(ctx, GridPoint(j * stride), N, r);
-        if (g.stability.stable) ++n_stable;
+      for (long j = next.fetch_add(2); j < points; j = next.fetch_add(2)) {
+        if (j + 1 < points) {
+          const auto g = design::EvaluateRcGridPointPair(ctx, GridPoint(j * stride), GridPoint((j + 1) * stride), N, r);
+          n_stable += static_cast<long>(g[0].stability.stable) + static_cast<long>(g[1].stability.stable);
+        } else if (design::EvaluateRcGridPoint(ctx, GridPoint(j * stride), N, r).stability.stable) {
+          ++n_stable;
+        }
       }
     };
     std::vector<std::thread> pool;

@@ -268,13 +268,8 @@ namespace {
 typedef double Lanes2 __attribute__((vector_size(16)));
 }  // namespace
 
-double RcLoop::Step(double r) {
+double RcLoop::Output(double cx, double r) {
   // y = C x + D u with u = Dc (r - y + c) + f (f: the PID's state part) solved for y.
-  // Zero coefficients are skipped: x is finite (a run stops on divergence), so each skipped
-  // product is +-0 and leaves the sums unchanged.
-  const double* x = x_.data();
-  double cx = 0.0;
-  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x[i];
   c_ = has_rc_ ? rc_.Correction() : 0.0;
   double y = cx;
   if (dp_ != 0.0) {
@@ -283,6 +278,16 @@ double RcLoop::Step(double r) {
   e_ = r - y;
   if (has_rc_) rc_.Step(e_);
   u_ = pid_.Step(e_ + c_);
+  return y;
+}
+
+double RcLoop::Step(double r) {
+  // Zero coefficients are skipped: x is finite (a run stops on divergence), so each skipped
+  // product is +-0 and leaves the sums unchanged.
+  const double* x = x_.data();
+  double cx = 0.0;
+  for (int i = c_span_.first; i < c_span_.second; ++i) cx += C_[i] * x[i];
+  const double y = Output(cx, r);
   // x[k+1] = A x + B u, row i as acc = B_i u, then acc += A_ij x_j over the row's span in
   // increasing j. Two rows with the same span are summed side by side in the two lanes of one
   // register: each lane does the same operations in the same order as the scalar loop, so the
@@ -309,6 +314,61 @@ double RcLoop::Step(double r) {
   }
   x_.swap(xn_);
   return y;
+}
+
+RcLoopPair::RcLoopPair(RcLoop& a, RcLoop& b) : a_(a), b_(b) {
+  if (a.n_ != b.n_ || a.A_ != b.A_ || a.B_ != b.B_ || a.C_ != b.C_ || a.dp_ != b.dp_) {
+    throw InputError("the loops of an RcLoopPair have different plants", "RcLoopPair", "plant");
+  }
+  const int n = a.n_;
+  x_.resize(2 * static_cast<size_t>(n));
+  xn_.resize(x_.size());
+  for (int i = 0; i < n; ++i) {
+    x_[2 * i] = a.x_[i];
+    x_[2 * i + 1] = b.x_[i];
+  }
+}
+
+void RcLoopPair::Step(double r, double y[2]) {
+  const RcLoop& p = a_;  // the plant's data (the same in b_)
+  const auto lanes = [](const double* v) {
+    Lanes2 l;
+    std::memcpy(&l, v, sizeof l);
+    return l;
+  };
+  const double* x = x_.data();
+  Lanes2 cx = {0.0, 0.0};
+  for (int i = p.c_span_.first; i < p.c_span_.second; ++i) cx += p.C_[i] * lanes(&x[2 * i]);
+  y[0] = a_.Output(cx[0], r);
+  y[1] = b_.Output(cx[1], r);
+  const Lanes2 u = {a_.u_, b_.u_};
+  // RcLoop::Step's row sums, each lane one loop: acc = B_i u, then acc += A_ij x_j in order.
+  double* xn = xn_.data();
+  for (const RcLoop::RowPair& rp : p.pairs_) {
+    Lanes2 acc0 = p.B_[rp.row] * u, acc1 = p.B_[rp.row + 1] * u;
+    const double* w = &p.pair_a_[rp.offset];
+    for (int j = rp.lo; j < rp.hi; ++j, w += 2) {
+      const Lanes2 xj = lanes(&x[2 * j]);
+      acc0 += w[0] * xj;
+      acc1 += w[1] * xj;
+    }
+    std::memcpy(&xn[2 * rp.row], &acc0, sizeof acc0);
+    std::memcpy(&xn[2 * rp.row + 2], &acc1, sizeof acc1);
+  }
+  for (int i : p.single_rows_) {
+    const double* a = &p.A_[static_cast<size_t>(i) * p.n_];
+    Lanes2 acc = p.B_[i] * u;
+    for (int j = p.row_span_[i].first; j < p.row_span_[i].second; ++j) acc += a[j] * lanes(&x[2 * j]);
+    std::memcpy(&xn[2 * i], &acc, sizeof acc);
+  }
+  x_.swap(xn_);
+}
+
+void RcLoopPair::Release() {
+  for (int i = 0; i < a_.n_; ++i) {
+    a_.x_[i] = x_[2 * i];
+    b_.x_[i] = x_[2 * i + 1];
+  }
 }
 
 void RcLoop::Reset() {

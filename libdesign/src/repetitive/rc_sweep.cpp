@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -84,48 +85,98 @@ void RcSweepOptions::Validate() const {
           "divergence_factor > 1");
 }
 
+namespace {
+
+// The measurements of RunSweepPoint, one output sample after the other.
+class SweepMeasure {
+ public:
+  SweepMeasure(const Eigen::VectorXd& r, int samples_per_period, int error_periods, double divergence_factor)
+      : n_(r.size()), nper_(samples_per_period),
+        win_begin_(n_ - static_cast<long>(error_periods) * samples_per_period),
+        limit_(divergence_factor * std::max(r.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min())) {
+    res_.cycle_max_abs_error = Eigen::VectorXd::Constant(n_ / nper_, std::numeric_limits<double>::infinity());
+  }
+
+  // Takes y[k] for r[k]; false (and diverged) when |y| exceeds the limit: the run stops there.
+  bool Add(long k, double rk, double y) {
+    if (!(std::abs(y) <= limit_)) {
+      res_.diverged = true;
+      return false;
+    }
+    const double e = std::abs(rk - y);
+    cyc_ = std::max(cyc_, e);
+    if ((k + 1) % nper_ == 0) {
+      res_.cycle_max_abs_error((k + 1) / nper_ - 1) = cyc_;
+      cyc_ = 0.0;
+    }
+    if (k >= win_begin_) {
+      emax_ = std::max(emax_, e);
+      esq_ += e * e;
+      ymax_ = std::max(ymax_, y);
+      ymin_ = std::min(ymin_, y);
+    }
+    return true;
+  }
+
+  RcSweepResult Result() const {
+    RcSweepResult res = res_;
+    const double inf = std::numeric_limits<double>::infinity();
+    if (res.diverged) {
+      res.e_max_pct = res.e_rms_pct = res.max_abs_error = res.rms_error = inf;
+      return res;
+    }
+    const double range = ymax_ - ymin_;
+    res.max_abs_error = emax_;
+    res.rms_error = std::sqrt(esq_ / static_cast<double>(n_ - win_begin_));
+    res.e_max_pct = 100.0 * emax_ / range;
+    res.e_rms_pct = 100.0 * res.rms_error / range;
+    return res;
+  }
+
+ private:
+  long n_, nper_, win_begin_;
+  double limit_;
+  RcSweepResult res_;
+  double ymax_ = -std::numeric_limits<double>::infinity(), ymin_ = std::numeric_limits<double>::infinity();
+  double emax_ = 0.0, esq_ = 0.0, cyc_ = 0.0;
+};
+
+// Steps loop alone from sample k on until the end of r or its divergence.
+void RunAloneFrom(long k, RcLoop& loop, const Eigen::VectorXd& r, SweepMeasure& m) {
+  for (; k < r.size(); ++k) {
+    if (!m.Add(k, r(k), loop.Step(r(k)))) return;
+  }
+}
+
+}  // namespace
+
 RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_per_period, int error_periods,
                             double divergence_factor) {
   loop.Reset();
-  const long n = r.size();
-  const long nper = samples_per_period;
-  const long cycles = n / nper;
-  const long win_begin = n - static_cast<long>(error_periods) * nper;
-  const double limit = divergence_factor * std::max(r.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-  RcSweepResult res;
-  res.cycle_max_abs_error = Eigen::VectorXd::Constant(cycles, std::numeric_limits<double>::infinity());
-  double ymax = -std::numeric_limits<double>::infinity(), ymin = std::numeric_limits<double>::infinity();
-  double emax = 0.0, esq = 0.0, cyc = 0.0;
-  for (long k = 0; k < n; ++k) {
-    const double y = loop.Step(r(k));
-    if (!(std::abs(y) <= limit)) {
-      res.diverged = true;
-      break;
-    }
-    const double e = std::abs(r(k) - y);
-    cyc = std::max(cyc, e);
-    if ((k + 1) % nper == 0) {
-      res.cycle_max_abs_error((k + 1) / nper - 1) = cyc;
-      cyc = 0.0;
-    }
-    if (k >= win_begin) {
-      emax = std::max(emax, e);
-      esq += e * e;
-      ymax = std::max(ymax, y);
-      ymin = std::min(ymin, y);
-    }
+  SweepMeasure m(r, samples_per_period, error_periods, divergence_factor);
+  RunAloneFrom(0, loop, r, m);
+  return m.Result();
+}
+
+std::array<RcSweepResult, 2> RunSweepPointPair(RcLoop& a, RcLoop& b, const Eigen::VectorXd& r, int samples_per_period,
+                                               int error_periods, double divergence_factor) {
+  a.Reset();
+  b.Reset();
+  SweepMeasure ma(r, samples_per_period, error_periods, divergence_factor);
+  SweepMeasure mb = ma;
+  RcLoopPair pair(a, b);
+  bool a_on = true, b_on = true;
+  long k = 0;
+  double y[2];
+  for (; k < r.size() && a_on && b_on; ++k) {
+    pair.Step(r(k), y);
+    a_on = ma.Add(k, r(k), y[0]);
+    b_on = mb.Add(k, r(k), y[1]);
   }
-  const double inf = std::numeric_limits<double>::infinity();
-  if (res.diverged) {
-    res.e_max_pct = res.e_rms_pct = res.max_abs_error = res.rms_error = inf;
-    return res;
-  }
-  const double range = ymax - ymin;
-  res.max_abs_error = emax;
-  res.rms_error = std::sqrt(esq / static_cast<double>(n - win_begin));
-  res.e_max_pct = 100.0 * emax / range;
-  res.e_rms_pct = 100.0 * res.rms_error / range;
-  return res;
+  pair.Release();  // the one still running goes on alone
+  if (a_on) RunAloneFrom(k, a, r, ma);
+  if (b_on) RunAloneFrom(k, b, r, mb);
+  return {ma.Result(), mb.Result()};
 }
 
 std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidOptions& pid, const Eigen::VectorXd& r,
@@ -203,8 +254,11 @@ RcGridContext MakeRcGridContext(const sim::StateSpace& plant, const PidOptions& 
   return c;
 }
 
-RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions& rc, int samples_per_period,
-                                      const Eigen::VectorXd& r) {
+namespace {
+
+// EvaluateRcGridPoint without the simulation (and its cycles_to_converge).
+RcGridPointResult AnalyseRcGridPoint(const RcGridContext& ctx, const RcOptions& rc, int samples_per_period,
+                                     const Eigen::VectorXd& r) {
   const double ts = ctx.pid.sample_time_s;
   const RcParameters par = MakeRcParameters(rc, samples_per_period, ts);
   Require(r.size() >= static_cast<Eigen::Index>(ctx.error_periods) * samples_per_period, "EvaluateRcGridPoint r",
@@ -221,10 +275,37 @@ RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions&
   if (!q_abs) q_abs = std::make_shared<const Eigen::VectorXd>(QMagnitude(par.q, ctx.omega));
   if (!lead) lead = std::make_shared<const Eigen::VectorXcd>(LeadResponse(par.m2, ctx.omega, ts));
   out.small_gain_margin = MinSmallGainMargin(*q_abs, *lead, ctx.T_response, par.krc);
-  RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);
-  out.simulation = RunSweepPoint(loop, r, samples_per_period, ctx.error_periods, ctx.divergence_factor);
+  return out;
+}
+
+// Stores the simulation and its cycles_to_converge into out.
+void SetSimulation(const RcGridContext& ctx, RcSweepResult sim, RcGridPointResult& out) {
+  out.simulation = std::move(sim);
   out.cycles_to_converge =
       out.simulation.diverged ? -1 : CyclesToConverge(out.simulation.cycle_max_abs_error, ctx.converge_tolerance);
+}
+
+}  // namespace
+
+RcGridPointResult EvaluateRcGridPoint(const RcGridContext& ctx, const RcOptions& rc, int samples_per_period,
+                                      const Eigen::VectorXd& r) {
+  RcGridPointResult out = AnalyseRcGridPoint(ctx, rc, samples_per_period, r);
+  RcLoop loop(ctx.plant, ctx.pid, rc, samples_per_period);
+  SetSimulation(ctx, RunSweepPoint(loop, r, samples_per_period, ctx.error_periods, ctx.divergence_factor), out);
+  return out;
+}
+
+std::array<RcGridPointResult, 2> EvaluateRcGridPointPair(const RcGridContext& ctx, const RcOptions& a,
+                                                         const RcOptions& b, int samples_per_period,
+                                                         const Eigen::VectorXd& r) {
+  std::array<RcGridPointResult, 2> out = {AnalyseRcGridPoint(ctx, a, samples_per_period, r),
+                                          AnalyseRcGridPoint(ctx, b, samples_per_period, r)};
+  RcLoop loop_a(ctx.plant, ctx.pid, a, samples_per_period);
+  RcLoop loop_b(ctx.plant, ctx.pid, b, samples_per_period);
+  std::array<RcSweepResult, 2> sims =
+      RunSweepPointPair(loop_a, loop_b, r, samples_per_period, ctx.error_periods, ctx.divergence_factor);
+  SetSimulation(ctx, std::move(sims[0]), out[0]);
+  SetSimulation(ctx, std::move(sims[1]), out[1]);
   return out;
 }
 

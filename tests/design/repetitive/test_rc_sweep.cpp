@@ -184,6 +184,62 @@ TEST(EvaluateRcGridPoint, SmallGainMarginEqualsThePlainLoopBitForBit) {
   }
 }
 
+TEST(EvaluateRcGridPointPair, EachResultEqualsTheSinglePointEvaluationBitForBit) {
+  // The pair steps two loops in the lanes of one register (RcLoopPair): each lane does the
+  // single loop's arithmetic, so every field equals EvaluateRcGridPoint's exactly, also when one
+  // of the two diverges first and the other goes on alone (krc = 1.9, 2.5 diverge at different
+  // samples on this loop; 0.2 does not).
+  const sim::StateSpace plant = test::RcStandInPlant();
+  const PidOptions pid;
+  RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  const RcGridContext ctx = MakeRcGridContext(plant, pid, 500, count_only, 2, 1e3, 0.1);
+  const int n = SamplesPerPeriod(50.0, kTs);
+  const Eigen::VectorXd r = PrefilteredTriangle(1.0, 50.0, kTs, 8, 250.0);
+  std::vector<RcOptions> pts = SomePoints();
+  for (double krc : {1.9, 2.5}) {
+    RcOptions o;
+    o.krc = krc;
+    o.m1 = 0;
+    o.q_cutoff_hz = 4000.0;
+    pts.push_back(o);
+  }
+  int diverged = 0, converged = 0;
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    for (size_t j : {i + 1, pts.size() - 1 - i}) {
+      if (j == i) continue;
+      const auto pair = EvaluateRcGridPointPair(ctx, pts[i], pts[j], n, r);
+      const RcGridPointResult singles[2] = {EvaluateRcGridPoint(ctx, pts[i], n, r), EvaluateRcGridPoint(ctx, pts[j], n, r)};
+      for (int l = 0; l < 2; ++l) {
+        const RcGridPointResult& a = pair[l];
+        const RcGridPointResult& b = singles[l];
+        EXPECT_EQ(a.stability.stable, b.stability.stable);
+        EXPECT_EQ(a.small_gain_margin, b.small_gain_margin);
+        EXPECT_EQ(a.simulation.diverged, b.simulation.diverged);
+        EXPECT_EQ(a.simulation.e_max_pct, b.simulation.e_max_pct);
+        EXPECT_EQ(a.simulation.e_rms_pct, b.simulation.e_rms_pct);
+        EXPECT_EQ(a.simulation.max_abs_error, b.simulation.max_abs_error);
+        ASSERT_EQ(a.simulation.cycle_max_abs_error.size(), b.simulation.cycle_max_abs_error.size());
+        for (Eigen::Index c = 0; c < a.simulation.cycle_max_abs_error.size(); ++c) {
+          EXPECT_EQ(a.simulation.cycle_max_abs_error(c), b.simulation.cycle_max_abs_error(c));
+        }
+        EXPECT_EQ(a.cycles_to_converge, b.cycles_to_converge);
+        diverged += b.simulation.diverged;
+        converged += !b.simulation.diverged;
+      }
+    }
+  }
+  EXPECT_GT(diverged, 2);    // pairs with one or two diverging lanes ran
+  EXPECT_GT(converged, 20);
+}
+
+TEST(RcLoopPair, LoopsWithDifferentPlantsAreAnInputError) {
+  const PidOptions pid;
+  RcLoop a(test::RcStandInPlant(1000.0), pid);
+  RcLoop b(test::RcStandInPlant(1200.0), pid);
+  EXPECT_THROW(RcLoopPair(a, b), InputError);
+}
+
 TEST(EvaluateRcGridPoint, ContextCachesGiveBitIdenticalResults) {
   // The context's tables (T on the counting circle per M0, |Q| per cutoff, the lead per m2) hold
   // the very values each point would compute, so every field matches the uncached evaluation

@@ -195,7 +195,11 @@ class RcLoop {
   bool HasRc() const { return has_rc_; }
 
  private:
+  friend class RcLoopPair;
   void Init(const sim::StateSpace& plant, const PidOptions& pid);
+  // Given cx = C x[k]: y[k] (the algebraic loop solved), e_, c_, u_, and the RC and PID
+  // advanced to k + 1 (everything of Step but the plant's state update). Returns y[k].
+  double Output(double cx, double r);
   // pairs_, single_rows_ and pair_a_ from A_ and row_span_ (see Step).
   void PairRows();
   // Rows `row` and `row + 1` of A with the same span [lo, hi); their entries interleaved in
@@ -216,6 +220,27 @@ class RcLoop {
   bool has_rc_ = false;
   RepetitiveController rc_;
   double e_ = 0.0, u_ = 0.0, c_ = 0.0;
+};
+
+/// Two RcLoops with the same plant stepped side by side, each loop's state in one lane of a SIMD
+/// register (the PIDs and RCs of the two stay their own): every lane does the operations of
+/// RcLoop::Step in the same order, so both outputs are bit-identical to stepping each loop
+/// alone, while the two independent chains of additions overlap (RcLoop::Step is bound by the
+/// latency of its row sums). The pair takes the loops' current states; Release() hands the
+/// states back, after which each loop can go on alone with RcLoop::Step.
+class RcLoopPair {
+ public:
+  /// Throws InputError unless a and b have the same plant (A, B, C, D bit for bit).
+  RcLoopPair(RcLoop& a, RcLoop& b);
+  /// RcLoop::Step of both loops on r[k]; y[0], y[1] = their outputs y[k].
+  void Step(double r, double y[2]);
+  /// Writes the states back into the two loops.
+  void Release();
+
+ private:
+  RcLoop& a_;
+  RcLoop& b_;
+  std::vector<double> x_, xn_;  // interleaved: x_[2 i + l] = state i of loop l (a: 0, b: 1)
 };
 
 /// Trajectories of a loop simulation (one entry per sample).

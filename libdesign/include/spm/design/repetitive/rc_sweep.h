@@ -4,6 +4,7 @@
 // (k_rc, m1, m2, Q cutoff), each by the sample-by-sample RcLoop (circular buffer, O(n^2) work
 // per sample for the plant, O(1) for PID and RC, independent of N), in parallel over points.
 #include <Eigen/Dense>
+#include <array>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -58,6 +59,13 @@ std::vector<RcSweepResult> SweepRcLoops(const sim::StateSpace& plant, const PidO
 /// trajectory: the kernel of the sweep. Throws nothing beyond what RcLoop::Step does.
 RcSweepResult RunSweepPoint(RcLoop& loop, const Eigen::VectorXd& r, int samples_per_period, int error_periods,
                             double divergence_factor);
+
+/// RunSweepPoint of two loops with the same plant on the same r, stepped side by side as an
+/// RcLoopPair until one diverges (then the other goes on alone): each result is bit-identical
+/// to RunSweepPoint's, the pair about 1.5 times faster than two single runs. Throws InputError
+/// when the plants differ (RcLoopPair).
+std::array<RcSweepResult, 2> RunSweepPointPair(RcLoop& a, RcLoop& b, const Eigen::VectorXd& r, int samples_per_period,
+                                               int error_periods, double divergence_factor);
 
 /// Cycles until the error has settled: 1 + the last cycle index c with
 /// cycle_max_abs_error[c] > (1 + tolerance) * cycle_max_abs_error[last] (0 when every cycle is
@@ -126,5 +134,11 @@ struct RcGridPointResult {
 /// context. Throws InputError (rc.ValidateFor(N), r shorter than error_periods N).
 RcGridPointResult EvaluateRcGridPoint(const RcGridContext& context, const RcOptions& rc, int samples_per_period,
                                       const Eigen::VectorXd& r);
+
+/// EvaluateRcGridPoint of two points with the same N and r, their simulations run as one
+/// RunSweepPointPair: both results bit-identical to EvaluateRcGridPoint's. Same throws.
+std::array<RcGridPointResult, 2> EvaluateRcGridPointPair(const RcGridContext& context, const RcOptions& a,
+                                                         const RcOptions& b, int samples_per_period,
+                                                         const Eigen::VectorXd& r);
 
 }  // namespace spm::design
