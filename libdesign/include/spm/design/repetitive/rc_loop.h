@@ -175,7 +175,9 @@ sim::StateSpace PidLoopStateSpace(const sim::StateSpace& plant, const PidOptions
 ///   y[k] = C x[k] + D u[k],  e = r - y,  c = RC correction,  u = G_c(e + c),  x[k+1] = A x + B u,
 /// with the algebraic loop of a plant feedthrough D != 0 solved exactly (scalar).
 /// Work per sample O(n^2) for the plant (dense n x n, n = plant states; the zero leading and
-/// trailing entries of each row of A and of C are skipped), O(1) for PID and RC.
+/// trailing entries of each row of A and of C are skipped; two adjacent rows with the same
+/// nonzero span, as the 2 x 2 blocks of a modal plant have, are summed in the two lanes of one
+/// SIMD register, the same arithmetic per row as the scalar sum), O(1) for PID and RC.
 class RcLoop {
  public:
   /// RC loop. Throws InputError (options, plant not discrete SISO, sample time mismatch,
@@ -193,16 +195,52 @@ class RcLoop {
   bool HasRc() const { return has_rc_; }
 
  private:
+  friend class RcLoopPair;
   void Init(const sim::StateSpace& plant, const PidOptions& pid);
+  // Given cx = C x[k]: y[k] (the algebraic loop solved), e_, c_, u_, and the RC and PID
+  // advanced to k + 1 (everything of Step but the plant's state update). Returns y[k].
+  double Output(double cx, double r);
+  // pairs_, single_rows_ and pair_a_ from A_ and row_span_ (see Step).
+  void PairRows();
+  // Rows `row` and `row + 1` of A with the same span [lo, hi); their entries interleaved in
+  // pair_a_ from `offset`: A(row, lo), A(row + 1, lo), A(row, lo + 1), ...
+  struct RowPair {
+    int row, lo, hi;
+    size_t offset;
+  };
   int n_ = 0;
   std::vector<double> A_, B_, C_, x_, xn_;  // A_ row-major n x n
   std::vector<std::pair<int, int>> row_span_;  // [first, last + 1) of the nonzeros of row i of A
   std::pair<int, int> c_span_{0, 0};            // the same for C
+  std::vector<RowPair> pairs_;                  // adjacent rows with equal spans
+  std::vector<int> single_rows_;                // the other rows
+  std::vector<double> pair_a_;                  // the pairs' entries, interleaved
   double dp_ = 0.0, inv_loop_ = 1.0;
   PidController pid_;
   bool has_rc_ = false;
   RepetitiveController rc_;
   double e_ = 0.0, u_ = 0.0, c_ = 0.0;
+};
+
+/// Two RcLoops with the same plant stepped side by side, each loop's state in one lane of a SIMD
+/// register (the PIDs and RCs of the two stay their own): every lane does the operations of
+/// RcLoop::Step in the same order, so both outputs are bit-identical to stepping each loop
+/// alone, while the two independent chains of additions overlap (RcLoop::Step is bound by the
+/// latency of its row sums). The pair takes the loops' current states; Release() hands the
+/// states back, after which each loop can go on alone with RcLoop::Step.
+class RcLoopPair {
+ public:
+  /// Throws InputError unless a and b have the same plant (A, B, C, D bit for bit).
+  RcLoopPair(RcLoop& a, RcLoop& b);
+  /// RcLoop::Step of both loops on r[k]; y[0], y[1] = their outputs y[k].
+  void Step(double r, double y[2]);
+  /// Writes the states back into the two loops.
+  void Release();
+
+ private:
+  RcLoop& a_;
+  RcLoop& b_;
+  std::vector<double> x_, xn_;  // interleaved: x_[2 i + l] = state i of loop l (a: 0, b: 1)
 };
 
 /// Trajectories of a loop simulation (one entry per sample).
