@@ -3,11 +3,12 @@
 # As root: apt-get update (when the lists are empty or older than a day), then apt-get install.
 # Not root: prints the exact apt-get line and exits 2.
 set -euo pipefail
+# One dpkg-query for all packages (every make run that builds or runs a study passes here: one
+# query per package cost about 0.6 s a run). It prints "name status" for the packages it knows.
+installed=" $(dpkg-query -W -f='${Package} ${Status}\n' "$@" 2>/dev/null | awk '/ install ok installed$/ { printf "%s ", $1 }' || true)"
 missing=()
 for p in "$@"; do
-  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
-    missing+=("$p")
-  fi
+  case "$installed" in *" $p "*) ;; *) missing+=("$p") ;; esac
 done
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0

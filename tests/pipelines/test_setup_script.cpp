@@ -27,5 +27,15 @@ TEST(SetupScript, NotRootPrintsTheExactAptLineAndExitsTwo) {
             "spmtrack-no-such-package-a spmtrack-no-such-package-b");
 }
 
+// The installed packages are found by one dpkg-query: a name that is only a prefix of an
+// installed one (coreutil of coreutils) is still missing.
+TEST(SetupScript, APrefixOfAnInstalledPackageIsStillMissing) {
+  const auto dir = FreshTempDir("setup_prefix");
+  const auto r = RunCommand("SPM_SETUP_NOT_ROOT=1 bash " + kSetup + " coreutils coreutil", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.ErrLines().size(), 1u) << r.err;
+  EXPECT_EQ(r.ErrLines()[0], "setup: error: missing Debian packages, run as root: apt-get install -y coreutil");
+}
+
 }  // namespace
 }  // namespace spm::test

@@ -40,6 +40,9 @@ std::string FormatCsv(const CsvTable& table) {
   // std::to_chars(general, 17) writes what fmt's "{:.17g}" (and printf's "%.17g") writes, byte
   // for byte (tests/pipelines/test_output_csv.cpp), without a std::string per value (issue 17:
   // the tens of MB of stm_preview's trajectories were a third of that stage).
+  // The whole text once: "%.17g" is at most 24 characters, plus a separator; without it the
+  // string's regrowth copied stm_preview's 32 MB tables several times over (issue 17).
+  out.reserve(out.size() + rows * table.columns.size() * 25);
   char buf[64];
   for (size_t i = 0; i < rows; ++i) {
     for (size_t j = 0; j < table.columns.size(); ++j) {
