@@ -51,17 +51,23 @@ void BM_PreviewDesignSplitEngineAndSweep(benchmark::State& state) {
 }
 BENCHMARK(BM_PreviewDesignSplitEngineAndSweep)->Unit(benchmark::kMillisecond);
 
+// Argument: worker threads for the base grid (RootLocusOptions::threads). The target line is the
+// two-thread run (this 2-core machine, as the RC sweep's); the one-thread figure is printed beside
+// it. Wall time.
 void BM_RootLocus2000Rho(benchmark::State& state) {
   const sim::StateSpace g = StmX();
   const design::InverseWeights w = design::ZouDevasiaWeights(design::WeightOptions{});
   design::RootLocusOptions o;
   o.num_rho = 2000;
+  o.threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
     benchmark::DoNotOptimize(design::ComputeRootLocus(g, w, o));
   }
-  state.counters["target_ms"] = 50.0;   // issue 17, target 3
-  state.counters["today_ms"] = 211.0;   // issue 17's figure before the work
+  if (o.threads == 2) {
+    state.counters["target_ms"] = 50.0;   // issue 17, target 3
+    state.counters["today_ms"] = 211.0;   // issue 17's figure before the work
+  }
 }
-BENCHMARK(BM_RootLocus2000Rho)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RootLocus2000Rho)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -154,6 +154,8 @@ const std::vector<BadInput>& Catalogue() {
        "tp_ms"},
       {"AnInvertedRhoRange", "gave the root locus rho_min above rho_max",
        ANALYZE " --set root_locus.rho_min=10 --set root_locus.rho_max=1", {}, 2, "rho_max > rho_min"},
+      {"ANegativeRootLocusThreadCount", "gave the root locus -1 worker threads",
+       ANALYZE " --set root_locus.threads=-1", {}, 2, "threads >= 0"},
       {"AForwardFractionAboveOne", "gave the raster a forward fraction of 1.5",
        ANALYZE " --set trajectory.forward_fraction=1.5", {}, 2, "forward_fraction"},
       {"ANegativeLemma7Epsilon", "gave a negative accuracy epsilon", ANALYZE " --set preview.epsilon=-1", {}, 2,

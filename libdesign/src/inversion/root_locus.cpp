@@ -9,6 +9,7 @@
 #include "spm/sim/conversions.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/interconnect.h"
+#include "spm/sim/parallel.h"
 
 namespace spm::design {
 
@@ -80,6 +81,7 @@ void RootLocusOptions::Validate() const {
           "0 < lemma4_rho_small <= rho_min");
   Require(std::isfinite(lemma4_rho_large) && lemma4_rho_large >= rho_max, "RootLocusOptions::lemma4_rho_large",
           lemma4_rho_large, "lemma4_rho_large >= rho_max");
+  Require(threads >= 0, "RootLocusOptions::threads", threads, "threads >= 0");
 }
 
 namespace {
@@ -356,15 +358,21 @@ RootLocus TraceLocus(const GrqFamily& fam, const RootLocusOptions& options) {
   }
   base.front() = options.rho_min;
   base.back() = options.rho_max;
+  // The base rows are independent eigenvalue problems: each computed into its own slot on the
+  // workers (the same values for any thread count), then walked in order below. The grid ends
+  // by QZ (the rows the Lemma 4 checks read), the points between by the deflated QR of
+  // GrqFamily::Zeros.
+  std::vector<sim::ComplexVector> rows(base.size());
+  sim::ParallelFor(options.num_rho, options.threads, [&](long k) {
+    const bool end = k == 0 || k == options.num_rho - 1;
+    rows[k] = end ? fam.ZerosByQz(base[k]) : fam.Zeros(base[k]);
+  });
   out.rho.push_back(base[0]);
-  poles.push_back(fam.ZerosByQz(base[0]));
+  poles.push_back(rows[0]);
   Refiner ref{fam, options, out.rho, poles, 0, options.max_points - options.num_rho};
   for (int k = 1; k < options.num_rho; ++k) {
     const sim::ComplexVector pa = poles.back();
-    // The grid ends by QZ (the rows the Lemma 4 checks read), the points between by the
-    // deflated QR of GrqFamily::Zeros.
-    const bool end = k == options.num_rho - 1;
-    ref.Interval(base[k - 1], pa, base[k], end ? fam.ZerosByQz(base[k]) : fam.Zeros(base[k]), 0);
+    ref.Interval(base[k - 1], pa, base[k], rows[k], 0);
   }
   out.num_refined = ref.refined;
   const int nb = static_cast<int>(poles.front().size());

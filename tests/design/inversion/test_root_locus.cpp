@@ -162,6 +162,20 @@ TEST_F(RootLocusX, EveryRowEqualsTheQzZerosOfItsRho) {
             0.0);  // the first row is QZ itself
 }
 
+TEST_F(RootLocusX, IsTheSameBitForBitOnOneAndOnThreeWorkerThreads) {
+  // The base rows are computed on the workers into their own slots and walked in order after:
+  // the thread count must not change a single branch point (nor the refinement it triggers).
+  RootLocusOptions one, three;
+  one.threads = 1;
+  three.threads = 3;
+  const RootLocus a = ComputeRootLocus(*g_, *w_, one);
+  const RootLocus b = ComputeRootLocus(*g_, *w_, three);
+  ASSERT_EQ(a.rho, b.rho);
+  ASSERT_EQ(a.poles.rows(), b.poles.rows());
+  EXPECT_TRUE((a.poles.array() == b.poles.array()).all());
+  EXPECT_EQ(a.num_refined, b.num_refined);
+}
+
 TEST_F(RootLocusX, BadRhoRangeIsRejected) {
   RootLocusOptions o;
   o.rho_min = 0.0;
@@ -170,6 +184,9 @@ TEST_F(RootLocusX, BadRhoRangeIsRejected) {
   o.rho_max = 0.5;
   EXPECT_THROW(ComputeRootLocus(*g_, *w_, o), InputError);
   EXPECT_THROW(OptimalInversePolesAt(*g_, *w_, -1.0), InputError);
+  RootLocusOptions negative_threads;
+  negative_threads.threads = -1;
+  EXPECT_THROW(ComputeRootLocus(*g_, *w_, negative_threads), InputError);
 }
 
 TEST(MatchedRelativeDistance, IsTheWorstDisplacementAfterMatchingRelativeToTheLargerOfOneAndThePoint) {

@@ -35,6 +35,9 @@ struct RootLocusOptions {
   /// so at the grid ends they are still far (0.47 relative at rho = 1e-8 for the STM x axis).
   double lemma4_rho_small = 1e-16;  ///< rho of the rho -> 0 check; > 0, <= rho_min
   double lemma4_rho_large = 1e12;   ///< rho of the rho -> inf check; >= rho_max
+  /// Workers for the base grid's rows (independent eigenvalue problems; the locus is the same
+  /// for any count); 0 = std::thread::hardware_concurrency(); >= 0.
+  int threads = 0;
 
   void Validate() const;
 
@@ -48,6 +51,7 @@ struct RootLocusOptions {
     v("max_points", max_points, "", "cap on the number of rho values");
     v("lemma4_rho_small", lemma4_rho_small, "", "rho of the Lemma 4 check rho -> 0 (<= rho_min)");
     v("lemma4_rho_large", lemma4_rho_large, "", "rho of the Lemma 4 check rho -> inf (>= rho_max)");
+    v("threads", threads, "", "worker threads for the base grid, 0 = all cores; >= 0");
   }
 };
 
