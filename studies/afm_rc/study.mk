@@ -9,7 +9,7 @@
 #                         (truth.surrogate: G(s) behind hysteresis and creep, exact ZOH step); the margins also
 #                         on the measured points (plant.frf_file)                        -> rc/
 # rc/tracking_trajectories_25hz.csv feeds spm-image afm (Fig. 14, image.mk). The calibration itself
-# (about 20 s) reruns into calibration/, so that the report checks that the [plant] written in
+# (about 7 s) reruns into calibration/, so that the report checks that the [plant] written in
 # rc.toml is what it returns. Paths are handed on absolute ($(abspath)), so RESULTS may be anywhere.
 AFM_RC := $(RESULTS)/afm_rc
 AFM_RC_ABS := $(abspath $(AFM_RC))
