@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "spm/design/repetitive/rc_newton_step.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
 #include "spm/sim/frequency_response.h"
@@ -22,13 +23,9 @@ constexpr double kPi = std::numbers::pi;
 // Fewest points of the prediction grid on [0, pi] (short periods: a coarse grid would miss
 // the maximum of |F| between its points; the walk of step 2 corrects a near miss).
 constexpr int kMinPredictionGrid = 2048;
-// Newton on Phi: at most kMaxNewtonIterations steps; converged when the step is below
-// kNewtonFloorEps eps |z| (the rounding floor of z^D) or below kNewtonStallRelStep |z| and no
-// longer shrinking by kNewtonStallRatio (the same rule as ExactStability's refinement).
+// Newton on Phi: at most kMaxNewtonIterations steps, each by TakeRcNewtonStep (the step and
+// stop rule of ExactStability's refinement).
 constexpr int kMaxNewtonIterations = 50;
-constexpr double kNewtonFloorEps = 8.0;
-constexpr double kNewtonStallRelStep = 1e-13;
-constexpr double kNewtonStallRatio = 0.5;
 // The walk along the roots stops after kMaxWalkSteps moves; a neighbour's Newton root is the
 // same root when it lies within kSameRootSpacing root spacings (2 pi |z| / D) of it.
 constexpr int kMaxWalkSteps = 1000;
@@ -92,17 +89,12 @@ bool NewtonRoot(CharacteristicAt& phi, Complex z, Complex* root, const Complex* 
       df = df * (z - *pole) + f;
       f *= z - *pole;
     }
-    Complex step = f / df;
-    if (!std::isfinite(std::abs(step))) return false;
-    if (std::abs(step) > max_step) step *= max_step / std::abs(step);
-    z -= step;
-    const double as = std::abs(step);
-    if (as <= kNewtonFloorEps * std::numeric_limits<double>::epsilon() * std::abs(z) ||
-        (as <= kNewtonStallRelStep * std::abs(z) && as >= kNewtonStallRatio * last_step)) {
+    const RcNewtonStep taken = TakeRcNewtonStep(f, df, max_step, last_step, z);
+    if (taken == RcNewtonStep::kFailed) return false;
+    if (taken == RcNewtonStep::kConverged) {
       *root = z.imag() < 0.0 ? std::conj(z) : z;
       return true;
     }
-    last_step = as;
   }
   return false;
 }

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "spm/design/repetitive/rc_newton_step.h"
 #include "spm/sim/conversions.h"
 #include "spm/sim/discretize.h"
 #include "spm/sim/errors.h"
@@ -849,12 +850,6 @@ constexpr double kLargestBracketRadius = 1e12;
 // width is options.radius_rel_tol when that is larger), and the bound on bisection steps.
 constexpr double kCoarseRelWidth = 1e-6;
 constexpr int kMaxBisections = 200;
-// Newton has converged when the step reaches the rounding floor of Phi (~ (D + 1) eps relative
-// in z^D, i.e. ~ eps in z: kNewtonFloorEps eps |z|) or is below kNewtonStallRelStep |z| and no
-// longer shrinks by kNewtonStallRatio.
-constexpr double kNewtonFloorEps = 8.0;
-constexpr double kNewtonStallRelStep = 1e-13;
-constexpr double kNewtonStallRatio = 0.5;
 // After the fine bisection a Newton root is accepted within kRetryAcceptRelWidth hi of the bracket.
 constexpr double kRetryAcceptRelWidth = 1e-6;
 
@@ -959,17 +954,12 @@ class RadiusSearch {
     for (int it = 0; it < options_.max_newton_iterations; ++it) {
       const auto v = f_.AtPoint(z);
       if (!(std::abs(v.df) > 0.0)) return false;
-      Complex step = v.f / v.df;
-      if (!std::isfinite(std::abs(step))) return false;
-      if (std::abs(step) > max_step) step *= max_step / std::abs(step);
-      z -= step;
-      const double as = std::abs(step);
-      if (as <= kNewtonFloorEps * std::numeric_limits<double>::epsilon() * std::abs(z) ||
-          (as <= kNewtonStallRelStep * std::abs(z) && as >= kNewtonStallRatio * last_step)) {
+      const RcNewtonStep taken = TakeRcNewtonStep(v.f, v.df, max_step, last_step, z);
+      if (taken == RcNewtonStep::kFailed) return false;
+      if (taken == RcNewtonStep::kConverged) {
         *root = z.imag() < 0.0 ? std::conj(z) : z;
         return true;
       }
-      last_step = as;
     }
     return false;
   }
