@@ -20,6 +20,7 @@ namespace spm::image_stage {
 namespace {
 
 using pipeline::Trim;
+using pipeline::TrimView;
 
 // A uniform step: every t_{k+1} - t_k within this fraction of the mean step.
 constexpr double kUniformStepTol = 1e-6;
@@ -41,13 +42,6 @@ class LineCursor {
   const std::string& text_;
   size_t pos_ = 0;
 };
-
-// `s` without leading and trailing blanks, tabs and carriage returns (pipeline::Trim on a view).
-std::string_view TrimView(std::string_view s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string_view::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
-}
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
