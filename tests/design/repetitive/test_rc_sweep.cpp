@@ -21,6 +21,14 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kTs = 1e-4;
 
 
+// The grid context of the sweep tests: stability counted without the radius, 2 error periods,
+// divergence at 1e3 times the reference, converged within 10 %.
+RcGridContext CountOnlyContext(const sim::StateSpace& plant, const PidOptions& pid, int grid_points) {
+  RcStabilityOptions count_only;
+  count_only.compute_radius = false;
+  return MakeRcGridContext(plant, pid, grid_points, count_only, 2, 1e3, 0.1);
+}
+
 std::vector<RcOptions> SomePoints() {
   std::vector<RcOptions> pts;
   for (double krc : {0.2, 0.4, 1.1}) {
@@ -139,9 +147,7 @@ TEST(CyclesToConverge, CountsTheCyclesBeforeTheErrorStaysNearItsLastValue) {
 TEST(EvaluateRcGridPoint, AgreesWithTheSeparateAnalysisAndSimulationCalls) {
   const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
-  RcStabilityOptions count_only;
-  count_only.compute_radius = false;
-  const RcGridContext ctx = MakeRcGridContext(plant, pid, 2000, count_only, 2, 1e3, 0.1);
+  const RcGridContext ctx = CountOnlyContext(plant, pid, 2000);
   const int n = SamplesPerPeriod(25.0, kTs);
   const Eigen::VectorXd r = PrefilteredTriangle(1.0, 25.0, kTs, 6, 250.0);
   for (double fc : {250.0, 2000.0}) {
@@ -171,9 +177,7 @@ TEST(EvaluateRcGridPoint, SmallGainMarginEqualsThePlainLoopBitForBit) {
   // of that expression with std::abs at every frequency: the same number, exactly.
   const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
-  RcStabilityOptions count_only;
-  count_only.compute_radius = false;
-  const RcGridContext ctx = MakeRcGridContext(plant, pid, 2000, count_only, 2, 1e3, 0.1);
+  const RcGridContext ctx = CountOnlyContext(plant, pid, 2000);
   const sim::StateSpace T = PidLoopStateSpace(plant, pid);
   const int n = SamplesPerPeriod(50.0, kTs);
   const Eigen::VectorXd r = PrefilteredTriangle(1.0, 50.0, kTs, 2, 250.0);
@@ -191,9 +195,7 @@ TEST(EvaluateRcGridPointPair, EachResultEqualsTheSinglePointEvaluationBitForBit)
   // samples on this loop; 0.2 does not).
   const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
-  RcStabilityOptions count_only;
-  count_only.compute_radius = false;
-  const RcGridContext ctx = MakeRcGridContext(plant, pid, 500, count_only, 2, 1e3, 0.1);
+  const RcGridContext ctx = CountOnlyContext(plant, pid, 500);
   const int n = SamplesPerPeriod(50.0, kTs);
   const Eigen::VectorXd r = PrefilteredTriangle(1.0, 50.0, kTs, 8, 250.0);
   std::vector<RcOptions> pts = SomePoints();
@@ -247,9 +249,7 @@ TEST(EvaluateRcGridPoint, ContextCachesGiveBitIdenticalResults) {
   // compared bit for bit).
   const sim::StateSpace plant = test::RcStandInPlant();
   const PidOptions pid;
-  RcStabilityOptions count_only;
-  count_only.compute_radius = false;
-  const RcGridContext cached = MakeRcGridContext(plant, pid, 500, count_only, 2, 1e3, 0.1);
+  const RcGridContext cached = CountOnlyContext(plant, pid, 500);
   RcGridContext plain = cached;
   plain.stability_cache = RcStabilityCache();
   plain.margin_tables = nullptr;
